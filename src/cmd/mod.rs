@@ -1,0 +1,88 @@
+//! The command line: one file per subcommand (its arguments, help and `run`), and the
+//! options they share (CLI.md).
+
+pub mod compass;
+pub mod ingest;
+pub mod simulate;
+pub mod survey;
+pub mod trajectory;
+
+use crate::io::output::Format;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(name = "gyrosurvey", version, about = "Survey processor for a single-axis MEMS gyro-inclinometer", long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The whole chain: ingest, compass, trajectory, QC.
+    Survey(survey::Args),
+    /// Validate a raw log, apply calibration, find point stations.
+    Ingest(ingest::Args),
+    /// Point compassing from a raw log or a *.positions.csv.
+    Compass(compass::Args),
+    /// Coordinates (north, east, TVD) from measured depth, inclination, azimuth.
+    Trajectory(trajectory::Args),
+    /// Synthetic probe logs with known truth.
+    #[command(subcommand)]
+    Simulate(simulate::Which),
+}
+
+/// Options every computing command takes (CLI.md).
+#[derive(Debug, Clone, clap::Args)]
+pub struct Common {
+    /// Output form: table for people, csv or json for programs.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Write there (atomically) instead of stdout.
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Latitude in degrees (north positive); overrides the log's `latitude_deg`.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub latitude: Option<f64>,
+    /// A calibration file (*.cal.json, FORMATS.md section 4).
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
+    /// No progress bars or notes on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Survey(a) => survey::run(a),
+        Command::Ingest(a) => ingest::run(a),
+        Command::Compass(a) => compass::run(a),
+        Command::Trajectory(a) => trajectory::run(a),
+        Command::Simulate(w) => simulate::run(w),
+    }
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal or `quiet` is set.
+pub fn progress_bar(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {bytes}/{total_bytes} ({bytes_per_sec}, {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// Prints a note on stderr unless quiet.
+pub fn note(quiet: bool, msg: impl std::fmt::Display) {
+    if !quiet {
+        eprintln!("note: {msg}");
+    }
+}

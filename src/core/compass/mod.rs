@@ -1,0 +1,1 @@
+//! Point compassing (to be written)

@@ -1,0 +1,10 @@
+//! The pure core: physics and algorithms, SI units, no I/O.
+
+pub mod compass;
+pub mod earth;
+pub mod frames;
+pub mod sample;
+pub mod sensor;
+pub mod simulate;
+pub mod stations;
+pub mod trajectory;

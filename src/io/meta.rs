@@ -1,0 +1,112 @@
+//! The metadata block that opens every CSV file of the project: lines starting with `#`
+//! before the header, `key = value` (FORMATS.md section 1). A first line such as
+//! `# gyrosurvey-log 1` (no `=`) names the file kind and version.
+
+use crate::error::{DataError, Location};
+use std::io::BufRead;
+
+/// Metadata of a file, in the order it was given; unknown keys are kept.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Metadata {
+    /// The `# gyrosurvey-... N` line, if any.
+    pub kind: Option<String>,
+    pub entries: Vec<(String, String)>,
+}
+
+impl Metadata {
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.entries.iter().rev().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+
+    /// Sets `key` (replacing an earlier value).
+    pub fn set(&mut self, key: &str, value: impl Into<String>) {
+        let value = value.into();
+        if let Some(e) = self.entries.iter_mut().find(|(k, _)| k == key) {
+            e.1 = value;
+        } else {
+            self.entries.push((key.to_string(), value));
+        }
+    }
+
+    /// A numeric value, with an error that names the file and line it came from.
+    pub fn get_f64(&self, key: &str, file: &str) -> Result<Option<f64>, DataError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(v) => match v.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(Some(x)),
+                _ => Err(DataError::value(
+                    Location::file(file),
+                    v,
+                    format!("metadata `{key}` is not a finite number"),
+                )),
+            },
+        }
+    }
+
+    /// Writes the block as `# key = value` lines, `kind` first.
+    pub fn write_to(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        if let Some(k) = &self.kind {
+            writeln!(out, "# {k}")?;
+        }
+        for (k, v) in &self.entries {
+            writeln!(out, "# {k} = {v}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Reads the leading `#` lines of `reader`, leaving it at the header line. Returns the
+/// metadata and the number of lines consumed (so later line numbers stay true).
+pub fn read_metadata<R: BufRead>(reader: &mut R, file: &str) -> Result<(Metadata, u64), DataError> {
+    let mut meta = Metadata::default();
+    let mut lines = 0u64;
+    loop {
+        let buf = reader.fill_buf().map_err(|e| DataError::io(Location::file(file), e))?;
+        if buf.first() != Some(&b'#') {
+            return Ok((meta, lines));
+        }
+        let mut line = Vec::new();
+        reader.read_until(b'\n', &mut line).map_err(|e| DataError::io(Location::file(file), e))?;
+        lines += 1;
+        let text = std::str::from_utf8(&line).map_err(|_| {
+            DataError::value(Location::line(file, lines), String::from_utf8_lossy(&line), "metadata line is not UTF-8")
+        })?;
+        let body = text.trim_start_matches('#').trim();
+        if body.is_empty() {
+            continue;
+        }
+        match body.split_once('=') {
+            Some((k, v)) => meta.entries.push((k.trim().to_string(), v.trim().to_string())),
+            None if lines == 1 => meta.kind = Some(body.to_string()),
+            // A free comment: kept as a key without value would confuse; keep as a note.
+            None => meta.entries.push(("note".to_string(), body.to_string())),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_block_and_stops_at_header() {
+        let text = "# gyrosurvey-log 1\n# latitude_deg = 61.2\n# probe = VRG-42 s/n 0017\nt_s,gyro_dph\n1,2\n";
+        let mut r = std::io::Cursor::new(text.as_bytes());
+        let (m, n) = read_metadata(&mut r, "x.csv").unwrap();
+        assert_eq!(n, 3);
+        assert_eq!(m.kind.as_deref(), Some("gyrosurvey-log 1"));
+        assert_eq!(m.get("probe"), Some("VRG-42 s/n 0017"));
+        assert_eq!(m.get_f64("latitude_deg", "x.csv").unwrap(), Some(61.2));
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut r, &mut rest).unwrap();
+        assert!(rest.starts_with("t_s,"));
+    }
+
+    #[test]
+    fn bad_number_names_key() {
+        let mut r = std::io::Cursor::new(b"# latitude_deg = north\n".as_slice());
+        let (m, _) = read_metadata(&mut r, "x.csv").unwrap();
+        let e = m.get_f64("latitude_deg", "x.csv").unwrap_err().to_string();
+        assert!(e.contains("latitude_deg") && e.contains("north"), "{e}");
+    }
+}

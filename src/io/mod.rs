@@ -1,0 +1,11 @@
+//! The edges: readers and writers of the file formats (FORMATS.md), in the units the
+//! files carry, converted to and from SI at the boundary.
+
+pub mod calibration;
+pub mod log_reader;
+pub mod log_writer;
+pub mod meta;
+pub mod output;
+pub mod positions;
+pub mod sensor_file;
+pub mod stations_file;

@@ -1,0 +1,193 @@
+//! Writing results: the output forms (table, CSV, JSON), atomic files, and the rule
+//! that an output never replaces an input.
+
+use anyhow::{bail, Context, Result};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The output form every computing command offers (CLI.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Format {
+    /// Aligned columns for people.
+    #[default]
+    Table,
+    /// Comma-separated, one header line, unit-suffixed column names.
+    Csv,
+    /// One JSON document, unit-suffixed keys.
+    Json,
+}
+
+/// A file written under a temporary name beside its destination and renamed into place
+/// by [`AtomicFile::commit`]; dropped without commit, it removes the temporary and the
+/// destination is untouched (FORMATS.md section 5).
+pub struct AtomicFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+    out: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    pub fn create(dest: &Path) -> Result<Self> {
+        let dir = match dest.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = dest.file_name().with_context(|| format!("{}: not a file name", dest.display()))?;
+        let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+        let f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        Ok(AtomicFile { tmp, dest: dest.to_path_buf(), out: Some(BufWriter::with_capacity(1 << 16, f)) })
+    }
+
+    /// Flushes, syncs and renames into place.
+    pub fn commit(mut self) -> Result<()> {
+        let out = self.out.take().expect("committed once");
+        let f = out.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", self.tmp.display()))?;
+        f.sync_all().with_context(|| format!("cannot sync {}", self.tmp.display()))?;
+        std::fs::rename(&self.tmp, &self.dest)
+            .with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.dest.display()))?;
+        Ok(())
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.out.as_mut().expect("not committed").write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.as_mut().expect("not committed").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Refuses an output path that names one of the inputs (an input is never overwritten).
+pub fn ensure_not_input(output: &Path, inputs: &[&Path]) -> Result<()> {
+    let out = std::fs::canonicalize(output).ok();
+    for input in inputs {
+        let same = match (&out, std::fs::canonicalize(input).ok()) {
+            (Some(a), Some(b)) => *a == b,
+            _ => output == *input,
+        };
+        if same {
+            bail!("refusing to write {}: it is an input of this command", output.display());
+        }
+    }
+    Ok(())
+}
+
+/// Writes `body` to `path` atomically, or to stdout when `path` is None. `body` gets the
+/// writer and streams into it.
+pub fn emit(path: Option<&Path>, body: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    match path {
+        Some(p) => {
+            let mut f = AtomicFile::create(p)?;
+            body(&mut f)?;
+            f.commit()
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = BufWriter::with_capacity(1 << 16, stdout.lock());
+            body(&mut lock)?;
+            lock.flush()?;
+            Ok(())
+        }
+    }
+}
+
+/// Renders rows as aligned columns under a header (the `table` form). Numbers are right-
+/// aligned, text left-aligned.
+pub fn render_table(headers: &[&str], rows: &[Vec<String>]) -> String {
+    let mut widths: Vec<usize> = headers.iter().map(|h| h.len()).collect();
+    for r in rows {
+        for (i, c) in r.iter().enumerate() {
+            if i < widths.len() {
+                widths[i] = widths[i].max(c.chars().count());
+            }
+        }
+    }
+    let mut s = String::new();
+    let line = |s: &mut String, cells: &mut dyn Iterator<Item = &str>| {
+        let mut first = true;
+        for (i, c) in cells.enumerate() {
+            if !first {
+                s.push_str("  ");
+            }
+            first = false;
+            let w = widths.get(i).copied().unwrap_or(0);
+            let numeric = c.parse::<f64>().is_ok() || c == "-";
+            if numeric {
+                s.push_str(&format!("{c:>w$}"));
+            } else {
+                s.push_str(&format!("{c:<w$}"));
+            }
+        }
+        while s.ends_with(' ') {
+            s.pop();
+        }
+        s.push('\n');
+    };
+    line(&mut s, &mut headers.iter().copied());
+    let total: usize = widths.iter().sum::<usize>() + 2 * widths.len().saturating_sub(1);
+    s.push_str(&"-".repeat(total));
+    s.push('\n');
+    for r in rows {
+        line(&mut s, &mut r.iter().map(|c| c.as_str()));
+    }
+    s
+}
+
+/// Formats an optional number with `digits` decimals, `-` where absent (tables), empty
+/// (CSV) is the caller's choice.
+pub fn fmt_opt(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        _ => "-".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_file_leaves_nothing_on_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out.csv");
+        std::fs::write(&dest, "old").unwrap();
+        {
+            let mut f = AtomicFile::create(&dest).unwrap();
+            f.write_all(b"half").unwrap();
+            // dropped without commit
+        }
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "old");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        let mut f = AtomicFile::create(&dest).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new");
+    }
+
+    #[test]
+    fn refuses_to_overwrite_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("in.csv");
+        std::fs::write(&p, "x").unwrap();
+        assert!(ensure_not_input(&p, &[&p]).is_err());
+        assert!(ensure_not_input(&dir.path().join("other.csv"), &[&p]).is_ok());
+    }
+
+    #[test]
+    fn table_aligns() {
+        let t = render_table(&["md_m", "name"], &[vec!["1.0".into(), "a".into()], vec!["100.0".into(), "bb".into()]]);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines[2], "  1.0  a");
+        assert_eq!(lines[3], "100.0  bb");
+    }
+}

@@ -1,0 +1,189 @@
+//! Sensor specification files (`*.sensor.json`): the error magnitudes of a probe in the
+//! units of a data sheet, and optionally its acquisition timing. Every key optional
+//! (defaults: [`SensorSpec::default`], [`Acquisition::default`]); unknown keys are an
+//! error so that a typo cannot pass silently.
+//!
+//! ```json
+//! {"gyro_bias_dph": 3.0, "gyro_drift_dph_per_h": 1.0, "gyro_arw_dprh": 0.01,
+//!  "gyro_bias_instability_dph": 0.02, "gyro_g_sensitivity_dph_per_g": [0.5, -0.3, 0.2],
+//!  "gyro_g_sensitivity_residual_dph_per_g": 0.0,
+//!  "accel_bias_g": 1e-4, "accel_scale": 1e-4, "accel_noise_g_rhz": 2e-5,
+//!  "frame_position_error_deg": 0.05, "tau_s": 40, "turn_time_s": 5, "sample_rate_hz": 100}
+//! ```
+
+use crate::core::sensor::{Acquisition, SensorSpec};
+use crate::error::{DataError, Location};
+use crate::units::*;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// The file form, in data-sheet units. All fields optional.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_dph: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_drift_dph_per_h: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_arw_dprh: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_instability_dph: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_g_sensitivity_dph_per_g: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_g_sensitivity_residual_dph_per_g: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_g: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_scale: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_noise_g_rhz: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame_position_error_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub turn_time_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_rate_hz: Option<f64>,
+}
+
+impl SensorFile {
+    /// Parses the JSON text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<SensorFile, DataError> {
+        let f: SensorFile = serde_json::from_str(text).map_err(|e| {
+            DataError::format(Location::cell(file, e.line() as u64, e.column(), ""), format!("sensor file: {e}"))
+        })?;
+        f.validate(file)?;
+        Ok(f)
+    }
+
+    fn validate(&self, file: &str) -> Result<(), DataError> {
+        let checks: [(&str, Option<f64>, bool); 13] = [
+            ("gyro_bias_dph", self.gyro_bias_dph, true),
+            ("gyro_drift_dph_per_h", self.gyro_drift_dph_per_h, true),
+            ("gyro_arw_dprh", self.gyro_arw_dprh, false),
+            ("gyro_bias_instability_dph", self.gyro_bias_instability_dph, false),
+            ("gyro_g_sensitivity_residual_dph_per_g", self.gyro_g_sensitivity_residual_dph_per_g, false),
+            ("accel_bias_g", self.accel_bias_g, false),
+            ("accel_scale", self.accel_scale, false),
+            ("accel_noise_g_rhz", self.accel_noise_g_rhz, false),
+            ("frame_position_error_deg", self.frame_position_error_deg, false),
+            ("tau_s", self.tau_s, false),
+            ("turn_time_s", self.turn_time_s, false),
+            ("sample_rate_hz", self.sample_rate_hz, false),
+            ("gyro_g_sensitivity_dph_per_g", self.gyro_g_sensitivity_dph_per_g.map(|v| v.iter().sum()), true),
+        ];
+        for (key, v, signed) in checks {
+            if let Some(x) = v {
+                if !x.is_finite() || (!signed && x < 0.0) {
+                    return Err(DataError::value(
+                        Location::file(file),
+                        format!("{key} = {x}"),
+                        if signed { "must be finite" } else { "must be a finite number >= 0" },
+                    ));
+                }
+            }
+        }
+        for (key, v) in [("tau_s", self.tau_s), ("sample_rate_hz", self.sample_rate_hz)] {
+            if v == Some(0.0) {
+                return Err(DataError::value(Location::file(file), format!("{key} = 0"), "must be > 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The specification in SI, defaults filled in.
+    pub fn spec(&self) -> SensorSpec {
+        let d = SensorSpec::default();
+        SensorSpec {
+            gyro_bias_rps: self.gyro_bias_dph.map(dph_to_rps).unwrap_or(d.gyro_bias_rps),
+            gyro_drift_rps_per_s: self.gyro_drift_dph_per_h.map(|x| dph_to_rps(x) / 3600.0).unwrap_or(d.gyro_drift_rps_per_s),
+            gyro_arw_rprs: self.gyro_arw_dprh.map(dprh_to_rprs).unwrap_or(d.gyro_arw_rprs),
+            gyro_bias_instability_rps: self.gyro_bias_instability_dph.map(dph_to_rps).unwrap_or(d.gyro_bias_instability_rps),
+            gyro_g_sensitivity_rps_per_mps2: self
+                .gyro_g_sensitivity_dph_per_g
+                .map(|v| Vector3::from(v).map(|x| dph_to_rps(x) / STANDARD_GRAVITY_MPS2))
+                .unwrap_or(d.gyro_g_sensitivity_rps_per_mps2),
+            gyro_g_sensitivity_residual_rps_per_mps2: self
+                .gyro_g_sensitivity_residual_dph_per_g
+                .map(|x| dph_to_rps(x) / STANDARD_GRAVITY_MPS2)
+                .unwrap_or(d.gyro_g_sensitivity_residual_rps_per_mps2),
+            accel_bias_mps2: self.accel_bias_g.map(g_to_mps2).unwrap_or(d.accel_bias_mps2),
+            accel_scale: self.accel_scale.unwrap_or(d.accel_scale),
+            accel_noise_mps2_rhz: self.accel_noise_g_rhz.map(g_to_mps2).unwrap_or(d.accel_noise_mps2_rhz),
+            frame_position_error_rad: self
+                .frame_position_error_deg
+                .map(f64::to_radians)
+                .unwrap_or(d.frame_position_error_rad),
+        }
+    }
+
+    /// The acquisition timing, defaults filled in.
+    pub fn acquisition(&self) -> Acquisition {
+        let d = Acquisition::default();
+        Acquisition {
+            tau_s: self.tau_s.unwrap_or(d.tau_s),
+            turn_time_s: self.turn_time_s.unwrap_or(d.turn_time_s),
+            sample_rate_hz: self.sample_rate_hz.unwrap_or(d.sample_rate_hz),
+        }
+    }
+
+    /// The file form of a specification (for writing a truth file's header or a report).
+    pub fn from_spec(s: &SensorSpec, a: &Acquisition) -> SensorFile {
+        let g = s.gyro_g_sensitivity_rps_per_mps2.map(|x| rps_to_dph(x) * STANDARD_GRAVITY_MPS2);
+        SensorFile {
+            gyro_bias_dph: Some(rps_to_dph(s.gyro_bias_rps)),
+            gyro_drift_dph_per_h: Some(rps_to_dph(s.gyro_drift_rps_per_s) * 3600.0),
+            gyro_arw_dprh: Some(rprs_to_dprh(s.gyro_arw_rprs)),
+            gyro_bias_instability_dph: Some(rps_to_dph(s.gyro_bias_instability_rps)),
+            gyro_g_sensitivity_dph_per_g: Some([g.x, g.y, g.z]),
+            gyro_g_sensitivity_residual_dph_per_g: Some(
+                rps_to_dph(s.gyro_g_sensitivity_residual_rps_per_mps2) * STANDARD_GRAVITY_MPS2,
+            ),
+            accel_bias_g: Some(mps2_to_g(s.accel_bias_mps2)),
+            accel_scale: Some(s.accel_scale),
+            accel_noise_g_rhz: Some(mps2_to_g(s.accel_noise_mps2_rhz)),
+            frame_position_error_deg: Some(s.frame_position_error_rad.to_degrees()),
+            tau_s: Some(a.tau_s),
+            turn_time_s: Some(a.turn_time_s),
+            sample_rate_hz: Some(a.sample_rate_hz),
+        }
+    }
+}
+
+/// Reads a sensor file from disk.
+pub fn read_sensor_file(path: &std::path::Path) -> Result<SensorFile, DataError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| DataError::io(Location::file(&file), e))?;
+    SensorFile::parse(&text, &file)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_key_is_an_error() {
+        let e = SensorFile::parse(r#"{"gyro_bais_dph": 3}"#, "s.json").unwrap_err().to_string();
+        assert!(e.contains("s.json") && e.contains("gyro_bais_dph"), "{e}");
+    }
+
+    #[test]
+    fn round_trip_through_file_form() {
+        let s = SensorSpec::default();
+        let a = Acquisition::default();
+        let f = SensorFile::from_spec(&s, &a);
+        let back = SensorFile::parse(&serde_json::to_string(&f).unwrap(), "x").unwrap();
+        let s2 = back.spec();
+        assert!((s2.gyro_arw_rprs - s.gyro_arw_rprs).abs() < 1e-18);
+        assert!((s2.gyro_drift_rps_per_s - s.gyro_drift_rps_per_s).abs() < 1e-20);
+        assert_eq!(back.acquisition(), a);
+    }
+
+    #[test]
+    fn negative_noise_rejected() {
+        assert!(SensorFile::parse(r#"{"gyro_arw_dprh": -1}"#, "s.json").is_err());
+    }
+}

@@ -1,0 +1,212 @@
+//! Stations files (`*.stations.csv`, FORMATS.md section 3): measured depth, inclination,
+//! azimuth, and an optional toolface, one row a station. Depth in metres (`md_m`) or
+//! feet (`md_ft`); the table remembers which so outputs answer in the same unit.
+
+use crate::error::{DataError, Location};
+use crate::io::meta::{read_metadata, Metadata};
+use crate::units::FOOT_M;
+use std::io::BufRead;
+
+/// The length unit a stations file uses (and its outputs keep).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LengthUnit {
+    Metre,
+    Foot,
+}
+
+impl LengthUnit {
+    /// Metres in one of this unit.
+    pub fn metres(self) -> f64 {
+        match self {
+            LengthUnit::Metre => 1.0,
+            LengthUnit::Foot => FOOT_M,
+        }
+    }
+
+    /// The column-name suffix: `m` or `ft`.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            LengthUnit::Metre => "m",
+            LengthUnit::Foot => "ft",
+        }
+    }
+}
+
+/// One station, SI inside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationRow {
+    pub md_m: f64,
+    /// Inclination from the vertical, rad, [0, pi].
+    pub inclination_rad: f64,
+    /// Azimuth clockwise from north, rad, [0, 2 pi).
+    pub azimuth_rad: f64,
+    /// Housing toolface, rad, if the file has `toolface_deg`.
+    pub toolface_rad: Option<f64>,
+    /// The extra columns' text, in the order of [`StationsTable::extra_names`].
+    pub extra: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationsTable {
+    pub metadata: Metadata,
+    pub unit: LengthUnit,
+    pub rows: Vec<StationRow>,
+    pub extra_names: Vec<String>,
+}
+
+/// Reads a stations file from `reader`; `file` names it in errors.
+///
+/// Required columns: `md_m` or `md_ft`, `inclination_deg` ([0, 180]), `azimuth_deg`
+/// (any finite value, wrapped to [0, 360)). Optional: `toolface_deg`. Depth must not
+/// decrease. Other columns are kept as text.
+pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTable, DataError> {
+    let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(false).from_reader(reader);
+    let headers = rdr
+        .byte_headers()
+        .map_err(|e| csv_error(e, file, meta_lines))?
+        .iter()
+        .map(|h| String::from_utf8_lossy(h).trim().to_string())
+        .collect::<Vec<_>>();
+    if headers.iter().all(|h| h.is_empty()) {
+        return Err(DataError::format(Location::file(file), "empty file: no header line"));
+    }
+    let header_line = meta_lines + 1;
+    let find = |name: &str| headers.iter().position(|h| h == name);
+    let (md_col, unit) = match (find("md_m"), find("md_ft")) {
+        (Some(c), None) => (c, LengthUnit::Metre),
+        (None, Some(c)) => (c, LengthUnit::Foot),
+        (Some(_), Some(_)) => {
+            return Err(DataError::format(Location::line(file, header_line), "both `md_m` and `md_ft` columns"))
+        }
+        (None, None) => return Err(missing(file, header_line, "md_m` or `md_ft", &headers)),
+    };
+    let inc_col = find("inclination_deg").ok_or_else(|| missing(file, header_line, "inclination_deg", &headers))?;
+    let azi_col = find("azimuth_deg").ok_or_else(|| missing(file, header_line, "azimuth_deg", &headers))?;
+    let tf_col = find("toolface_deg");
+    let used = [Some(md_col), Some(inc_col), Some(azi_col), tf_col];
+    let extra_cols: Vec<usize> = (0..headers.len()).filter(|c| !used.contains(&Some(*c))).collect();
+    let extra_names = extra_cols.iter().map(|&c| headers[c].clone()).collect();
+
+    let mut rows = Vec::new();
+    let mut rec = csv::ByteRecord::new();
+    let mut last_md = f64::NEG_INFINITY;
+    loop {
+        match rdr.read_byte_record(&mut rec) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_error(e, file, meta_lines)),
+        }
+        let line = rec.position().map(|p| p.line()).unwrap_or(0) + meta_lines;
+        let num = |c: usize| -> Result<f64, DataError> { parse_cell(&rec, c, &headers[c], file, line) };
+        let md = num(md_col)? * unit.metres();
+        let inc_deg = num(inc_col)?;
+        let azi_deg = num(azi_col)?;
+        if !(0.0..=180.0).contains(&inc_deg) {
+            return Err(DataError::value(
+                Location::cell(file, line, inc_col + 1, &headers[inc_col]),
+                cell_text(&rec, inc_col),
+                "inclination must be within [0, 180] deg",
+            ));
+        }
+        if md < last_md {
+            return Err(DataError::value(
+                Location::cell(file, line, md_col + 1, &headers[md_col]),
+                cell_text(&rec, md_col),
+                "measured depth decreases",
+            ));
+        }
+        last_md = md;
+        let toolface_rad = match tf_col {
+            Some(c) if !rec.get(c).unwrap_or(b"").iter().all(u8::is_ascii_whitespace) => Some(num(c)?.to_radians()),
+            _ => None,
+        };
+        rows.push(StationRow {
+            md_m: md,
+            inclination_rad: inc_deg.to_radians(),
+            azimuth_rad: crate::units::wrap_2pi(azi_deg.to_radians()),
+            toolface_rad,
+            extra: extra_cols.iter().map(|&c| cell_text(&rec, c)).collect(),
+        });
+    }
+    if rows.is_empty() {
+        return Err(DataError::format(Location::file(file), "no stations: the file has a header but no rows"));
+    }
+    Ok(StationsTable { metadata, unit, rows, extra_names })
+}
+
+fn missing(file: &str, line: u64, name: &str, headers: &[String]) -> DataError {
+    DataError::format(
+        Location::line(file, line),
+        format!("missing required column `{name}` (header has: {})", headers.join(", ")),
+    )
+}
+
+fn cell_text(rec: &csv::ByteRecord, c: usize) -> String {
+    String::from_utf8_lossy(rec.get(c).unwrap_or(b"")).into_owned()
+}
+
+/// Parses one numeric cell: finite numbers only, the error names line, column and value.
+pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
+    let raw = rec.get(c).unwrap_or(b"");
+    let text = std::str::from_utf8(raw).map(str::trim).unwrap_or("");
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(DataError::value(
+            Location::cell(file, line, c + 1, name),
+            String::from_utf8_lossy(raw),
+            "not a finite number (NaN and infinity are not data)",
+        )),
+        Err(_) => Err(DataError::value(Location::cell(file, line, c + 1, name), String::from_utf8_lossy(raw), "not a number")),
+    }
+}
+
+/// Turns a csv-crate error into a located [`DataError`].
+pub(crate) fn csv_error(e: csv::Error, file: &str, meta_lines: u64) -> DataError {
+    let line = e.position().map(|p| p.line() + meta_lines);
+    let at = match line {
+        Some(l) => Location::line(file, l),
+        None => Location::file(file),
+    };
+    match e.into_kind() {
+        csv::ErrorKind::Io(io) => DataError::io(at, io),
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => DataError::format(
+            at,
+            format!("row has {len} fields, the header has {expected_len} (wrong delimiter or a truncated line?)"),
+        ),
+        csv::ErrorKind::Utf8 { .. } => DataError::format(at, "the text is not UTF-8 (binary data?)"),
+        other => DataError::format(at, format!("{other:?}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_feet_and_extras() {
+        let t = "# well = 2\nmd_ft,inclination_deg,azimuth_deg,tvd_published_ft\n0,0,0,0\n100,1.5,-10,99.9\n";
+        let s = read_stations(t.as_bytes(), "w.csv").unwrap();
+        assert_eq!(s.unit, LengthUnit::Foot);
+        assert_eq!(s.rows.len(), 2);
+        assert!((s.rows[1].md_m - 30.48).abs() < 1e-12);
+        assert!((s.rows[1].azimuth_rad.to_degrees() - 350.0).abs() < 1e-9);
+        assert_eq!(s.extra_names, vec!["tvd_published_ft".to_string()]);
+        assert_eq!(s.rows[1].extra, vec!["99.9".to_string()]);
+        assert_eq!(s.metadata.get("well"), Some("2"));
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let t = "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,abc,0\n";
+        let e = read_stations(t.as_bytes(), "w.csv").unwrap_err().to_string();
+        assert!(e.starts_with("w.csv:3:2 (column `inclination_deg`)"), "{e}");
+        assert!(e.contains("abc"), "{e}");
+        let t = "md_m,inclination_deg,azimuth_deg\n0,0,NaN\n";
+        let e = read_stations(t.as_bytes(), "w.csv").unwrap_err().to_string();
+        assert!(e.contains("w.csv:2:3") && e.contains("finite"), "{e}");
+        let t = "md_m,inclination_deg\n0,0\n";
+        let e = read_stations(t.as_bytes(), "w.csv").unwrap_err().to_string();
+        assert!(e.contains("azimuth_deg"), "{e}");
+    }
+}

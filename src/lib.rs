@@ -1,0 +1,23 @@
+//! gyrosurvey: the survey processor of a borehole gyro-inclinometer built around one
+//! single-axis MEMS gyro and a three-axis accelerometer on a motor-turned frame.
+//!
+//! The crate is split in two, and the split is the architecture:
+//!
+//! - [`core`]: the physics. Earth model, frames, point compassing, station finding,
+//!   trajectory, simulation. Pure functions over slices and values, SI units inside
+//!   (radians, rad/s, m/s^2, metres, seconds). No I/O, no terminal, no command line.
+//! - [`io`]: the edges. Readers and writers of the file formats of
+//!   `../shared/spec/FORMATS.md`, in the units the files carry (`_deg`, `_dph`, `_g`),
+//!   converted to SI at the boundary.
+//! - [`cmd`]: one file per subcommand: its arguments, its help, its `run()`.
+//!
+//! The conventions (METHOD.md section 2): geographic frame ENU; sensor frame z up-hole;
+//! azimuth A of the down-hole direction clockwise from north in [0, 2 pi); inclination
+//! theta from the vertical in [0, pi]; frame toolface psi about z, psi = 0 puts +y on
+//! the high side; the gyro's sensitive axis is the frame's x axis.
+
+pub mod cmd;
+pub mod core;
+pub mod error;
+pub mod io;
+pub mod units;

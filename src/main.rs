@@ -1,0 +1,17 @@
+//! `gyrosurvey`: parse, dispatch, print the error chain, exit (0 ok, 1 data or device
+//! failure, 2 usage error from clap).
+
+use clap::Parser;
+use gyrosurvey::cmd::{run, Cli};
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        // A closed pipe on stdout (`gyrosurvey ... | head`) is success, not an error.
+        if e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)) {
+            std::process::exit(0);
+        }
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
