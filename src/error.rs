@@ -14,15 +14,27 @@ pub struct Location {
 
 impl Location {
     pub fn file(file: impl Into<String>) -> Self {
-        Location { file: file.into(), line: None, column: None }
+        Location {
+            file: file.into(),
+            line: None,
+            column: None,
+        }
     }
 
     pub fn line(file: impl Into<String>, line: u64) -> Self {
-        Location { file: file.into(), line: Some(line), column: None }
+        Location {
+            file: file.into(),
+            line: Some(line),
+            column: None,
+        }
     }
 
     pub fn cell(file: impl Into<String>, line: u64, column: usize, name: impl Into<String>) -> Self {
-        Location { file: file.into(), line: Some(line), column: Some((column, name.into())) }
+        Location {
+            file: file.into(),
+            line: Some(line),
+            column: Some((column, name.into())),
+        }
     }
 }
 
@@ -47,7 +59,11 @@ impl fmt::Display for Location {
 pub enum DataError {
     /// A value that is there but wrong (does not parse, NaN, out of range, time backwards).
     #[error("{at}: {message}: `{value}`")]
-    Value { at: Location, value: String, message: String },
+    Value {
+        at: Location,
+        value: String,
+        message: String,
+    },
     /// Something wrong that is not one value (a missing column, an empty file).
     #[error("{at}: {message}")]
     Format { at: Location, message: String },
@@ -67,11 +83,18 @@ impl DataError {
         if value.chars().count() > 40 {
             value = value.chars().take(40).collect::<String>() + "...";
         }
-        DataError::Value { at, value: value.escape_debug().to_string(), message: message.into() }
+        DataError::Value {
+            at,
+            value: value.escape_debug().to_string(),
+            message: message.into(),
+        }
     }
 
     pub fn format(at: Location, message: impl Into<String>) -> Self {
-        DataError::Format { at, message: message.into() }
+        DataError::Format {
+            at,
+            message: message.into(),
+        }
     }
 
     pub fn io(at: Location, source: std::io::Error) -> Self {

@@ -25,7 +25,11 @@ pub fn normal_gravity_mps2(latitude_rad: f64) -> f64 {
 /// The earth-rate vector in the geographic frame G = ENU, rad/s:
 /// `Omega * (0, cos phi, sin phi)` (METHOD.md section 2).
 pub fn earth_rate_enu_rps(latitude_rad: f64) -> Vector3<f64> {
-    Vector3::new(0.0, EARTH_RATE_RPS * latitude_rad.cos(), EARTH_RATE_RPS * latitude_rad.sin())
+    Vector3::new(
+        0.0,
+        EARTH_RATE_RPS * latitude_rad.cos(),
+        EARTH_RATE_RPS * latitude_rad.sin(),
+    )
 }
 
 /// Horizontal earth rate Omega cos(phi), rad/s: the magnitude that a level pair of
@@ -46,7 +50,10 @@ pub struct Site {
 impl Site {
     /// A site at `latitude_rad` with WGS-84 normal gravity.
     pub fn at_latitude(latitude_rad: f64) -> Self {
-        Site { latitude_rad, gravity_mps2: normal_gravity_mps2(latitude_rad) }
+        Site {
+            latitude_rad,
+            gravity_mps2: normal_gravity_mps2(latitude_rad),
+        }
     }
 
     pub fn earth_rate_enu_rps(&self) -> Vector3<f64> {

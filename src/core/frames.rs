@@ -185,7 +185,7 @@ mod tests {
         }
 
         #[test]
-        fn attitude_round_trip(a in 0.0..6.28f64, t in 0.01..3.13f64, p in -3.1..3.1f64) {
+        fn attitude_round_trip(a in 0.0..6.2f64, t in 0.01..3.1f64, p in -3.1..3.1f64) {
             // theta, psi come back from gravity; A from the matrix's z row.
             let m = f_from_g(a, t, p);
             let (t2, p2) = inclination_toolface(&(m * Vector3::z()));

@@ -50,7 +50,11 @@ pub enum StationProblem {
     /// Frame position `position` (1..=5) never came to rest at its angle.
     MissingPosition { position: u8 },
     /// Frame position `position` rested for less than the averaging time asked for.
-    ShortPosition { position: u8, duration_s: f64, wanted_s: f64 },
+    ShortPosition {
+        position: u8,
+        duration_s: f64,
+        wanted_s: f64,
+    },
 }
 
 impl StationProblem {
@@ -67,8 +71,15 @@ impl std::fmt::Display for StationProblem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StationProblem::MissingPosition { position } => write!(f, "position {position} missing"),
-            StationProblem::ShortPosition { position, duration_s, wanted_s } => {
-                write!(f, "position {position} held {duration_s:.1} s, less than {wanted_s:.1} s")
+            StationProblem::ShortPosition {
+                position,
+                duration_s,
+                wanted_s,
+            } => {
+                write!(
+                    f,
+                    "position {position} held {duration_s:.1} s, less than {wanted_s:.1} s"
+                )
             }
         }
     }
@@ -89,6 +100,11 @@ pub struct StationPositions {
 impl StationPositions {
     /// True when all five positions are there in order.
     pub fn is_complete(&self) -> bool {
-        self.positions.len() == 5 && self.positions.iter().enumerate().all(|(i, p)| p.position as usize == i + 1)
+        self.positions.len() == 5
+            && self
+                .positions
+                .iter()
+                .enumerate()
+                .all(|(i, p)| p.position as usize == i + 1)
     }
 }

@@ -176,7 +176,10 @@ mod tests {
 
     #[test]
     fn position_sigma_is_allan_at_tau() {
-        let spec = SensorSpec { gyro_bias_instability_rps: 0.0, ..Default::default() };
+        let spec = SensorSpec {
+            gyro_bias_instability_rps: 0.0,
+            ..Default::default()
+        };
         // 0.01 deg/sqrt(h) over 36 s = 0.01 h: 0.1 deg/h.
         let s = crate::units::rps_to_dph(spec.gyro_position_sigma_rps(36.0));
         assert!((s - 0.1).abs() < 1e-12);
@@ -197,6 +200,10 @@ pub struct Acquisition {
 
 impl Default for Acquisition {
     fn default() -> Self {
-        Acquisition { tau_s: 40.0, turn_time_s: 5.0, sample_rate_hz: 100.0 }
+        Acquisition {
+            tau_s: 40.0,
+            turn_time_s: 5.0,
+            sample_rate_hz: 100.0,
+        }
     }
 }

@@ -15,7 +15,11 @@ pub struct Metadata {
 
 impl Metadata {
     pub fn get(&self, key: &str) -> Option<&str> {
-        self.entries.iter().rev().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+        self.entries
+            .iter()
+            .rev()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
     }
 
     /// Sets `key` (replacing an earlier value).
@@ -66,10 +70,16 @@ pub fn read_metadata<R: BufRead>(reader: &mut R, file: &str) -> Result<(Metadata
             return Ok((meta, lines));
         }
         let mut line = Vec::new();
-        reader.read_until(b'\n', &mut line).map_err(|e| DataError::io(Location::file(file), e))?;
+        reader
+            .read_until(b'\n', &mut line)
+            .map_err(|e| DataError::io(Location::file(file), e))?;
         lines += 1;
         let text = std::str::from_utf8(&line).map_err(|_| {
-            DataError::value(Location::line(file, lines), String::from_utf8_lossy(&line), "metadata line is not UTF-8")
+            DataError::value(
+                Location::line(file, lines),
+                String::from_utf8_lossy(&line),
+                "metadata line is not UTF-8",
+            )
         })?;
         let body = text.trim_start_matches('#').trim();
         if body.is_empty() {

@@ -33,17 +33,27 @@ impl AtomicFile {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let name = dest.file_name().with_context(|| format!("{}: not a file name", dest.display()))?;
+        let name = dest
+            .file_name()
+            .with_context(|| format!("{}: not a file name", dest.display()))?;
         let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
         let f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        Ok(AtomicFile { tmp, dest: dest.to_path_buf(), out: Some(BufWriter::with_capacity(1 << 16, f)) })
+        Ok(AtomicFile {
+            tmp,
+            dest: dest.to_path_buf(),
+            out: Some(BufWriter::with_capacity(1 << 16, f)),
+        })
     }
 
     /// Flushes, syncs and renames into place.
     pub fn commit(mut self) -> Result<()> {
         let out = self.out.take().expect("committed once");
-        let f = out.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", self.tmp.display()))?;
-        f.sync_all().with_context(|| format!("cannot sync {}", self.tmp.display()))?;
+        let f = out
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
+        f.sync_all()
+            .with_context(|| format!("cannot sync {}", self.tmp.display()))?;
         std::fs::rename(&self.tmp, &self.dest)
             .with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.dest.display()))?;
         Ok(())
@@ -185,7 +195,10 @@ mod tests {
 
     #[test]
     fn table_aligns() {
-        let t = render_table(&["md_m", "name"], &[vec!["1.0".into(), "a".into()], vec!["100.0".into(), "bb".into()]]);
+        let t = render_table(
+            &["md_m", "name"],
+            &[vec!["1.0".into(), "a".into()], vec!["100.0".into(), "bb".into()]],
+        );
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines[2], "  1.0  a");
         assert_eq!(lines[3], "100.0  bb");

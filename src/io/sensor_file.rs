@@ -53,7 +53,10 @@ impl SensorFile {
     /// Parses the JSON text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<SensorFile, DataError> {
         let f: SensorFile = serde_json::from_str(text).map_err(|e| {
-            DataError::format(Location::cell(file, e.line() as u64, e.column(), ""), format!("sensor file: {e}"))
+            DataError::format(
+                Location::cell(file, e.line() as u64, e.column(), ""),
+                format!("sensor file: {e}"),
+            )
         })?;
         f.validate(file)?;
         Ok(f)
@@ -65,7 +68,11 @@ impl SensorFile {
             ("gyro_drift_dph_per_h", self.gyro_drift_dph_per_h, true),
             ("gyro_arw_dprh", self.gyro_arw_dprh, false),
             ("gyro_bias_instability_dph", self.gyro_bias_instability_dph, false),
-            ("gyro_g_sensitivity_residual_dph_per_g", self.gyro_g_sensitivity_residual_dph_per_g, false),
+            (
+                "gyro_g_sensitivity_residual_dph_per_g",
+                self.gyro_g_sensitivity_residual_dph_per_g,
+                false,
+            ),
             ("accel_bias_g", self.accel_bias_g, false),
             ("accel_scale", self.accel_scale, false),
             ("accel_noise_g_rhz", self.accel_noise_g_rhz, false),
@@ -73,7 +80,11 @@ impl SensorFile {
             ("tau_s", self.tau_s, false),
             ("turn_time_s", self.turn_time_s, false),
             ("sample_rate_hz", self.sample_rate_hz, false),
-            ("gyro_g_sensitivity_dph_per_g", self.gyro_g_sensitivity_dph_per_g.map(|v| v.iter().sum()), true),
+            (
+                "gyro_g_sensitivity_dph_per_g",
+                self.gyro_g_sensitivity_dph_per_g.map(|v| v.iter().sum()),
+                true,
+            ),
         ];
         for (key, v, signed) in checks {
             if let Some(x) = v {
@@ -81,14 +92,22 @@ impl SensorFile {
                     return Err(DataError::value(
                         Location::file(file),
                         format!("{key} = {x}"),
-                        if signed { "must be finite" } else { "must be a finite number >= 0" },
+                        if signed {
+                            "must be finite"
+                        } else {
+                            "must be a finite number >= 0"
+                        },
                     ));
                 }
             }
         }
         for (key, v) in [("tau_s", self.tau_s), ("sample_rate_hz", self.sample_rate_hz)] {
             if v == Some(0.0) {
-                return Err(DataError::value(Location::file(file), format!("{key} = 0"), "must be > 0"));
+                return Err(DataError::value(
+                    Location::file(file),
+                    format!("{key} = 0"),
+                    "must be > 0",
+                ));
             }
         }
         Ok(())
@@ -99,9 +118,15 @@ impl SensorFile {
         let d = SensorSpec::default();
         SensorSpec {
             gyro_bias_rps: self.gyro_bias_dph.map(dph_to_rps).unwrap_or(d.gyro_bias_rps),
-            gyro_drift_rps_per_s: self.gyro_drift_dph_per_h.map(|x| dph_to_rps(x) / 3600.0).unwrap_or(d.gyro_drift_rps_per_s),
+            gyro_drift_rps_per_s: self
+                .gyro_drift_dph_per_h
+                .map(|x| dph_to_rps(x) / 3600.0)
+                .unwrap_or(d.gyro_drift_rps_per_s),
             gyro_arw_rprs: self.gyro_arw_dprh.map(dprh_to_rprs).unwrap_or(d.gyro_arw_rprs),
-            gyro_bias_instability_rps: self.gyro_bias_instability_dph.map(dph_to_rps).unwrap_or(d.gyro_bias_instability_rps),
+            gyro_bias_instability_rps: self
+                .gyro_bias_instability_dph
+                .map(dph_to_rps)
+                .unwrap_or(d.gyro_bias_instability_rps),
             gyro_g_sensitivity_rps_per_mps2: self
                 .gyro_g_sensitivity_dph_per_g
                 .map(|v| Vector3::from(v).map(|x| dph_to_rps(x) / STANDARD_GRAVITY_MPS2))
@@ -132,7 +157,9 @@ impl SensorFile {
 
     /// The file form of a specification (for writing a truth file's header or a report).
     pub fn from_spec(s: &SensorSpec, a: &Acquisition) -> SensorFile {
-        let g = s.gyro_g_sensitivity_rps_per_mps2.map(|x| rps_to_dph(x) * STANDARD_GRAVITY_MPS2);
+        let g = s
+            .gyro_g_sensitivity_rps_per_mps2
+            .map(|x| rps_to_dph(x) * STANDARD_GRAVITY_MPS2);
         SensorFile {
             gyro_bias_dph: Some(rps_to_dph(s.gyro_bias_rps)),
             gyro_drift_dph_per_h: Some(rps_to_dph(s.gyro_drift_rps_per_s) * 3600.0),
@@ -166,7 +193,9 @@ mod tests {
 
     #[test]
     fn unknown_key_is_an_error() {
-        let e = SensorFile::parse(r#"{"gyro_bais_dph": 3}"#, "s.json").unwrap_err().to_string();
+        let e = SensorFile::parse(r#"{"gyro_bais_dph": 3}"#, "s.json")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("s.json") && e.contains("gyro_bais_dph"), "{e}");
     }
 

@@ -61,7 +61,10 @@ pub struct StationsTable {
 /// decrease. Other columns are kept as text.
 pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTable, DataError> {
     let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(false).from_reader(reader);
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(false)
+        .from_reader(reader);
     let headers = rdr
         .byte_headers()
         .map_err(|e| csv_error(e, file, meta_lines))?
@@ -77,7 +80,10 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
         (Some(c), None) => (c, LengthUnit::Metre),
         (None, Some(c)) => (c, LengthUnit::Foot),
         (Some(_), Some(_)) => {
-            return Err(DataError::format(Location::line(file, header_line), "both `md_m` and `md_ft` columns"))
+            return Err(DataError::format(
+                Location::line(file, header_line),
+                "both `md_m` and `md_ft` columns",
+            ))
         }
         (None, None) => return Err(missing(file, header_line, "md_m` or `md_ft", &headers)),
     };
@@ -130,9 +136,17 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
         });
     }
     if rows.is_empty() {
-        return Err(DataError::format(Location::file(file), "no stations: the file has a header but no rows"));
+        return Err(DataError::format(
+            Location::file(file),
+            "no stations: the file has a header but no rows",
+        ));
     }
-    Ok(StationsTable { metadata, unit, rows, extra_names })
+    Ok(StationsTable {
+        metadata,
+        unit,
+        rows,
+        extra_names,
+    })
 }
 
 fn missing(file: &str, line: u64, name: &str, headers: &[String]) -> DataError {
@@ -157,7 +171,11 @@ pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str
             String::from_utf8_lossy(raw),
             "not a finite number (NaN and infinity are not data)",
         )),
-        Err(_) => Err(DataError::value(Location::cell(file, line, c + 1, name), String::from_utf8_lossy(raw), "not a number")),
+        Err(_) => Err(DataError::value(
+            Location::cell(file, line, c + 1, name),
+            String::from_utf8_lossy(raw),
+            "not a number",
+        )),
     }
 }
 
