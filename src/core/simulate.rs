@@ -1,1 +1,1017 @@
-//! (to be written)
+//! The point-mode probe simulator: a seeded, streaming source of raw samples with known
+//! truth (METHOD.md sections 1-4). Pure: no I/O; the log writer and the command line sit
+//! around it.
+//!
+//! # The survey timeline
+//!
+//! Per station k (stations visited in the plan's order):
+//!
+//! 1. **travel** from the previous station's depth at `travel_speed_mps` (none before the
+//!    first station: the log starts with the probe at rest there). Depth, inclination,
+//!    azimuth, housing toolface and frame angle move linearly in time (azimuth and
+//!    toolface the short way round); the gyro sees the kinematic rate
+//!    `theta' cos psi - A' sin theta sin psi` of METHOD.md eq. 16. That rate is exact for
+//!    this interpolated attitude; the real probe's path between stations is not known, so
+//!    travel samples are approximate by nature (the finder excludes them anyway). The
+//!    centripetal acceleration of the curved path (`v^2 * curvature`, about 1e-3 m/s^2 at
+//!    1 m/s and 3 deg/30 m) is left out of the accelerometers.
+//! 2. **settle** for `settle_s` at rest, the frame at its position-1 angle.
+//! 3. **five positions**: the frame rests at nominal 0, 90, 180, 270 deg, then goes back
+//!    to 0 by turning -270 deg (the frame angle is continuous, never wrapped). Each rest
+//!    lasts `tau_s + rest_margin_s`: the margin lets a station finder drop a short
+//!    settling time after each stop and still average a full `tau_s`. Turns take
+//!    `turn_time_s` per 90 deg with a raised-cosine profile (zero rate at both ends);
+//!    samples are logged during turns too.
+//!
+//! Samples are at `t = i / sample_rate_hz`, i = 0, 1, ... up to the end of the last
+//! station's fifth position.
+//!
+//! # The sensors
+//!
+//! Attitude `M = f_from_g(A, theta, psi)` with the frame toolface
+//! `psi = housing_toolface + frame_angle` (a frame angle of +90 deg turns the old y axis
+//! into the new x axis, `wx(psi + 90) = wy(psi)`).
+//!
+//! - Gyro on the frame's x axis: `w = e_x . (M Omega_enu) + kinematic + bias(t) + k . n +
+//!   GM(t) + white`. The frame's own rotation is about z and does not project on x, so
+//!   turns add nothing kinematic. `bias(t) = dw0 + dw1 (t - t_mid1)` within a station
+//!   (METHOD.md section 3), `t_mid1` the mid-time of position 1's rest. `dw0` is the
+//!   survey-constant bias `spec.gyro_bias_rps` (its sign as given) plus a per-station
+//!   turn-on variation of sigma `0.1 |gyro_bias|`; `dw1 ~ N(0, gyro_drift)` per station.
+//!   During travel the bias moves linearly from the last station's end value to the next
+//!   one's. `k = spec.gyro_g_sensitivity + residual`, the residual drawn once per survey
+//!   from `N(0, gyro_g_sensitivity_residual)` per axis, `n` the true specific force. GM is
+//!   a first-order Gauss-Markov process of steady-state sigma `gyro_bias_instability_rps`
+//!   and correlation time [`BIAS_INSTABILITY_CORRELATION_S`] (a stand-in for flicker: it
+//!   does not average down within a position). White noise has the per-sample sigma
+//!   `arw * sqrt(fs)`, so an average over tau has sigma `arw / sqrt(tau)`.
+//! - Accelerometers: `n = M (0, 0, g)` with per-axis scale `(1 + s_i)`, `s_i ~ N(0,
+//!   accel_scale)`, bias `b_i ~ N(0, accel_bias)`, both constant over the survey, and white
+//!   noise of per-sample sigma `accel_noise * sqrt(fs)`.
+//! - Frame: each rest angle is nominal + `N(0, frame_position_error)`; the frame-angle
+//!   sensor reads the actual angle.
+//! - Temperature: `15 degC + 0.03 degC/m * depth`, informational; no sensor depends on it.
+//!
+//! # Randomness
+//!
+//! Two ChaCha8 streams from `seed`: stream 0 draws the survey and station parameters (so
+//! the truth does not depend on the sample rate), stream 1 the per-sample noise. Every
+//! draw is made whether or not its sigma is zero, so changing one error magnitude does
+//! not reshuffle the others.
+
+use crate::core::earth::Site;
+use crate::core::frames::{f_from_g, heading_of};
+use crate::core::sample::Sample;
+use crate::core::sensor::{Acquisition, SensorSpec};
+use crate::units::{wrap_2pi, wrap_pi};
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// Correlation time of the Gauss-Markov bias-instability process, s.
+pub const BIAS_INSTABILITY_CORRELATION_S: f64 = 100.0;
+
+/// Per-station turn-on variation of the gyro bias, as a fraction of `|gyro_bias|` (1 sigma).
+pub const BIAS_STATION_VARIATION: f64 = 0.1;
+
+/// Temperature model: surface value, degC, and gradient along measured depth, degC/m.
+const SURFACE_TEMP_C: f64 = 15.0;
+const TEMP_GRADIENT_C_PER_M: f64 = 0.03;
+
+/// The nominal frame angles of the five positions, rad.
+pub const NOMINAL_FRAME_RAD: [f64; 5] = [0.0, FRAC_PI_2, PI, 3.0 * FRAC_PI_2, 0.0];
+
+/// One station to simulate.
+///
+/// # Units
+/// `md_m` metres; `inclination_rad` in [0, pi]; `azimuth_rad` clockwise from north (any
+/// finite value); `housing_toolface_rad` the housing's toolface (psi of the frame at
+/// frame angle 0), None to draw it uniformly in [0, 2 pi) from the seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationPlan {
+    pub md_m: f64,
+    pub inclination_rad: f64,
+    pub azimuth_rad: f64,
+    pub housing_toolface_rad: Option<f64>,
+}
+
+/// A point survey to simulate: stations, site, sensor errors, timing, seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointSurveyPlan {
+    pub stations: Vec<StationPlan>,
+    pub site: Site,
+    pub spec: SensorSpec,
+    pub acquisition: Acquisition,
+    /// Cable speed between stations, m/s (> 0).
+    pub travel_speed_mps: f64,
+    /// Rest at a station before position 1 starts, s.
+    pub settle_s: f64,
+    /// Extra rest at every position beyond `acquisition.tau_s`, s (see the module doc).
+    pub rest_margin_s: f64,
+    pub seed: u64,
+}
+
+impl PointSurveyPlan {
+    /// A plan with the default sensor ([`SensorSpec::default`]), timing
+    /// ([`Acquisition::default`]), 1 m/s travel, 10 s settle, 2 s rest margin and seed 0.
+    pub fn new(stations: Vec<StationPlan>, site: Site) -> Self {
+        PointSurveyPlan {
+            stations,
+            site,
+            spec: SensorSpec::default(),
+            acquisition: Acquisition::default(),
+            travel_speed_mps: 1.0,
+            settle_s: 10.0,
+            rest_margin_s: 2.0,
+            seed: 0,
+        }
+    }
+
+    /// Checks that every number is one the simulator can work with (finite, in range).
+    /// The message names the field in SI.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |what: &str, v: f64, want: &str| Err(PlanError(format!("{what} = {v}: {want}")));
+        if self.stations.is_empty() {
+            return Err(PlanError("no stations to simulate".into()));
+        }
+        for (i, s) in self.stations.iter().enumerate() {
+            let n = i + 1;
+            if !s.md_m.is_finite() {
+                return bad(&format!("station {n} md_m"), s.md_m, "must be finite");
+            }
+            if !(0.0..=PI).contains(&s.inclination_rad) {
+                return bad(
+                    &format!("station {n} inclination_rad"),
+                    s.inclination_rad,
+                    "must be in [0, pi]",
+                );
+            }
+            if !s.azimuth_rad.is_finite() {
+                return bad(&format!("station {n} azimuth_rad"), s.azimuth_rad, "must be finite");
+            }
+            if let Some(t) = s.housing_toolface_rad.filter(|t| !t.is_finite()) {
+                return bad(&format!("station {n} housing_toolface_rad"), t, "must be finite");
+            }
+        }
+        let lat = self.site.latitude_rad;
+        if !(-FRAC_PI_2..=FRAC_PI_2).contains(&lat) {
+            return bad("latitude_rad", lat, "must be in [-pi/2, pi/2]");
+        }
+        let positive = [
+            ("gravity_mps2", self.site.gravity_mps2),
+            ("travel_speed_mps", self.travel_speed_mps),
+            ("tau_s", self.acquisition.tau_s),
+            ("sample_rate_hz", self.acquisition.sample_rate_hz),
+        ];
+        for (what, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(what, v, "must be a finite number > 0");
+            }
+        }
+        let s = &self.spec;
+        let non_negative = [
+            ("settle_s", self.settle_s),
+            ("rest_margin_s", self.rest_margin_s),
+            ("turn_time_s", self.acquisition.turn_time_s),
+            ("gyro_drift_rps_per_s", s.gyro_drift_rps_per_s),
+            ("gyro_arw_rprs", s.gyro_arw_rprs),
+            ("gyro_bias_instability_rps", s.gyro_bias_instability_rps),
+            (
+                "gyro_g_sensitivity_residual_rps_per_mps2",
+                s.gyro_g_sensitivity_residual_rps_per_mps2,
+            ),
+            ("accel_bias_mps2", s.accel_bias_mps2),
+            ("accel_scale", s.accel_scale),
+            ("accel_noise_mps2_rhz", s.accel_noise_mps2_rhz),
+            ("frame_position_error_rad", s.frame_position_error_rad),
+        ];
+        for (what, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(what, v, "must be a finite number >= 0");
+            }
+        }
+        if !s.gyro_bias_rps.is_finite() {
+            return bad("gyro_bias_rps", s.gyro_bias_rps, "must be finite");
+        }
+        if let Some(k) = s.gyro_g_sensitivity_rps_per_mps2.iter().find(|k| !k.is_finite()) {
+            return bad("gyro_g_sensitivity_rps_per_mps2", *k, "must be finite");
+        }
+        Ok(())
+    }
+}
+
+/// A plan the simulator cannot run (see [`PointSurveyPlan::validate`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("simulation plan: {0}")]
+pub struct PlanError(pub String);
+
+/// A sensor without any error: for tests that need the exact signals.
+pub fn perfect_sensor() -> SensorSpec {
+    SensorSpec {
+        gyro_bias_rps: 0.0,
+        gyro_drift_rps_per_s: 0.0,
+        gyro_arw_rprs: 0.0,
+        gyro_bias_instability_rps: 0.0,
+        gyro_g_sensitivity_rps_per_mps2: Vector3::zeros(),
+        gyro_g_sensitivity_residual_rps_per_mps2: 0.0,
+        accel_bias_mps2: 0.0,
+        accel_scale: 0.0,
+        accel_noise_mps2_rhz: 0.0,
+        frame_position_error_rad: 0.0,
+    }
+}
+
+/// What the simulator did at one station: the answers a processor should find.
+///
+/// # Units
+/// Angles in radians: `inclination_rad` [0, pi], `azimuth_rad` [0, 2 pi) as planned;
+/// `housing_toolface_rad`, `toolface_rad` (the frame toolface psi01 at position 1) and
+/// `heading_rad` (the frame heading Phi0 at position 1, [`heading_of`] of `M^T`) in
+/// [0, 2 pi); `frame_angles_rad` the actual frame angles of positions 1..5 relative to the
+/// housing, not wrapped (about 0, pi/2, pi, 3 pi/2, 0). Rates in rad/s, drift in rad/s
+/// per s, times in s from the log's start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationTruth {
+    /// 1-based station number.
+    pub station: usize,
+    pub md_m: f64,
+    pub inclination_rad: f64,
+    pub azimuth_rad: f64,
+    pub housing_toolface_rad: f64,
+    pub toolface_rad: f64,
+    pub heading_rad: f64,
+    /// dw0: the deterministic bias at position 1's mid-time (without the Gauss-Markov
+    /// term, the g-sensitive term and noise).
+    pub gyro_bias_rps: f64,
+    /// dw1: the bias drift within the station.
+    pub gyro_drift_rps_per_s: f64,
+    pub frame_angles_rad: [f64; 5],
+    /// Arrival at the station (start of the settle).
+    pub t_start_s: f64,
+    /// End of position 5's rest.
+    pub t_end_s: f64,
+    /// Each position's rest window `(start, end)`, s (the settle is not included).
+    pub position_windows_s: [(f64, f64); 5],
+}
+
+impl StationTruth {
+    /// Mid-time of position `k` (0-based) rest window, s.
+    pub fn position_mid_s(&self, k: usize) -> f64 {
+        let (a, b) = self.position_windows_s[k.min(4)];
+        0.5 * (a + b)
+    }
+}
+
+/// The survey-constant errors the simulator drew, in SI (for tests and error budgets).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurveyErrors {
+    /// The g-sensitivity the gyro actually has: the spec's systematic part plus the
+    /// drawn residual, rad/s per (m/s^2).
+    pub gyro_g_sensitivity_rps_per_mps2: Vector3<f64>,
+    /// Accelerometer bias per axis, m/s^2.
+    pub accel_bias_mps2: Vector3<f64>,
+    /// Accelerometer scale-factor error per axis (the reading is `(1 + s) n`).
+    pub accel_scale: Vector3<f64>,
+}
+
+/// A probe pose along the timeline. Angles in rad (see [`StationTruth`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pose {
+    md_m: f64,
+    inclination_rad: f64,
+    azimuth_rad: f64,
+    housing_toolface_rad: f64,
+    frame_rad: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Motion {
+    Rest,
+    /// Every coordinate moves linearly by `delta` over the segment.
+    Travel {
+        delta: Pose,
+    },
+    /// The frame turns by `delta_rad` with a raised-cosine profile.
+    Turn {
+        delta_rad: f64,
+    },
+}
+
+/// One piece of the timeline, `[t0_s, t1_s)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segment {
+    t0_s: f64,
+    t1_s: f64,
+    from: Pose,
+    motion: Motion,
+    /// The deterministic gyro bias is linear within a segment: value at t0 and slope.
+    bias_t0_rps: f64,
+    bias_slope_rps_per_s: f64,
+}
+
+impl Segment {
+    fn fraction(&self, t_s: f64) -> f64 {
+        let d = self.t1_s - self.t0_s;
+        if d > 0.0 {
+            ((t_s - self.t0_s) / d).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    }
+
+    /// The pose at `t_s` and the rates `(A', theta')` in rad/s (the only ones that project
+    /// on the gyro's x axis, METHOD.md eq. 16).
+    fn pose_at(&self, t_s: f64) -> (Pose, f64, f64) {
+        let u = self.fraction(t_s);
+        let p = self.from;
+        match self.motion {
+            Motion::Rest => (p, 0.0, 0.0),
+            Motion::Travel { delta: d } => {
+                let dt = self.t1_s - self.t0_s;
+                let pose = Pose {
+                    md_m: p.md_m + u * d.md_m,
+                    inclination_rad: p.inclination_rad + u * d.inclination_rad,
+                    azimuth_rad: p.azimuth_rad + u * d.azimuth_rad,
+                    housing_toolface_rad: p.housing_toolface_rad + u * d.housing_toolface_rad,
+                    frame_rad: p.frame_rad + u * d.frame_rad,
+                };
+                (pose, d.azimuth_rad / dt, d.inclination_rad / dt)
+            }
+            Motion::Turn { delta_rad } => {
+                let pose = Pose {
+                    frame_rad: p.frame_rad + delta_rad * 0.5 * (1.0 - (PI * u).cos()),
+                    ..p
+                };
+                (pose, 0.0, 0.0)
+            }
+        }
+    }
+}
+
+/// The streaming point-mode simulator: an iterator of [`Sample`]s (SI) in time order.
+/// Memory is proportional to the number of stations, not samples; the same plan gives
+/// the same samples bit for bit.
+#[derive(Debug, Clone)]
+pub struct PointSimulator {
+    truth: Vec<StationTruth>,
+    errors: SurveyErrors,
+    segments: Vec<Segment>,
+    segment: usize,
+    site: Site,
+    spec: SensorSpec,
+    sample_rate_hz: f64,
+    next_index: u64,
+    sample_count: u64,
+    noise: ChaCha8Rng,
+    /// Gauss-Markov state, rad/s, and its per-sample coefficients.
+    gm_rps: f64,
+    gm_phi: f64,
+    gm_step_sigma_rps: f64,
+}
+
+/// A standard normal draw.
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    rng.sample(StandardNormal)
+}
+
+impl PointSimulator {
+    /// Lays out the timeline and draws the survey's and stations' errors.
+    ///
+    /// The plan should pass [`PointSurveyPlan::validate`]; an invalid plan gives an empty
+    /// stream and no truth (never a panic or an endless stream).
+    pub fn new(plan: &PointSurveyPlan) -> Self {
+        let mut params = ChaCha8Rng::seed_from_u64(plan.seed);
+        let mut noise = ChaCha8Rng::seed_from_u64(plan.seed);
+        noise.set_stream(1);
+        let spec = &plan.spec;
+        let mut draw3 = |sigma: f64| Vector3::from_fn(|_, _| sigma * normal(&mut params));
+        let accel_bias_mps2 = draw3(spec.accel_bias_mps2);
+        let accel_scale = draw3(spec.accel_scale);
+        let k_residual = draw3(spec.gyro_g_sensitivity_residual_rps_per_mps2);
+        let errors = SurveyErrors {
+            gyro_g_sensitivity_rps_per_mps2: spec.gyro_g_sensitivity_rps_per_mps2 + k_residual,
+            accel_bias_mps2,
+            accel_scale,
+        };
+        let fs = plan.acquisition.sample_rate_hz;
+        let gm_phi = if fs > 0.0 {
+            (-1.0 / (fs * BIAS_INSTABILITY_CORRELATION_S)).exp()
+        } else {
+            0.0
+        };
+        let b = spec.gyro_bias_instability_rps;
+        let gm_rps = b * normal(&mut noise);
+        let mut sim = PointSimulator {
+            truth: Vec::new(),
+            errors,
+            segments: Vec::new(),
+            segment: 0,
+            site: plan.site,
+            spec: spec.clone(),
+            sample_rate_hz: fs,
+            next_index: 0,
+            sample_count: 0,
+            noise,
+            gm_rps,
+            gm_phi,
+            gm_step_sigma_rps: b * (1.0 - gm_phi * gm_phi).max(0.0).sqrt(),
+        };
+        if plan.validate().is_err() {
+            return sim;
+        }
+        sim.lay_out(plan, &mut params);
+        let t_end = sim.segments.last().map_or(0.0, |s| s.t1_s);
+        sim.sample_count = (t_end * fs).floor() as u64 + 1;
+        sim
+    }
+
+    /// Builds the segments and the truth of every station.
+    fn lay_out(&mut self, plan: &PointSurveyPlan, params: &mut ChaCha8Rng) {
+        let spec = &plan.spec;
+        let acq = &plan.acquisition;
+        let hold_s = acq.tau_s + plan.rest_margin_s;
+        let mut t = 0.0;
+        // Where the probe is and what its bias is at the end of the previous station.
+        let mut last: Option<(Pose, f64)> = None;
+        for (i, st) in plan.stations.iter().enumerate() {
+            // Draw everything, used or not, so the streams stay aligned (module doc).
+            let toolface_draw = params.gen_range(0.0..TAU);
+            let frame_err: [f64; 5] = std::array::from_fn(|_| spec.frame_position_error_rad * normal(params));
+            let dw0 = spec.gyro_bias_rps + BIAS_STATION_VARIATION * spec.gyro_bias_rps.abs() * normal(params);
+            let dw1 = spec.gyro_drift_rps_per_s * normal(params);
+
+            let housing = wrap_2pi(st.housing_toolface_rad.unwrap_or(toolface_draw));
+            let frames: [f64; 5] = std::array::from_fn(|k| NOMINAL_FRAME_RAD[k] + frame_err[k]);
+            let at_station = Pose {
+                md_m: st.md_m,
+                inclination_rad: st.inclination_rad,
+                azimuth_rad: wrap_2pi(st.azimuth_rad),
+                housing_toolface_rad: housing,
+                frame_rad: frames[0],
+            };
+            // The timeline of the station, then its bias model dw0 + dw1 (t - t_mid1).
+            let t_arrive = match last {
+                Some((from, _)) => t + (st.md_m - from.md_m).abs() / plan.travel_speed_mps,
+                None => t,
+            };
+            let mut windows = [(0.0, 0.0); 5];
+            let mut turns = [(0.0, 0.0); 4];
+            let mut tw = t_arrive + plan.settle_s;
+            for k in 0..5 {
+                windows[k] = (tw, tw + hold_s);
+                tw += hold_s;
+                if k < 4 {
+                    let turn_s =
+                        acq.turn_time_s * ((NOMINAL_FRAME_RAD[k + 1] - NOMINAL_FRAME_RAD[k]).abs() / FRAC_PI_2);
+                    turns[k] = (tw, tw + turn_s);
+                    tw += turn_s;
+                }
+            }
+            let t_mid1 = 0.5 * (windows[0].0 + windows[0].1);
+            let bias_at = |time: f64| dw0 + dw1 * (time - t_mid1);
+
+            if let Some((from, bias_from)) = last {
+                let delta = Pose {
+                    md_m: at_station.md_m - from.md_m,
+                    inclination_rad: at_station.inclination_rad - from.inclination_rad,
+                    azimuth_rad: wrap_pi(at_station.azimuth_rad - from.azimuth_rad),
+                    housing_toolface_rad: wrap_pi(at_station.housing_toolface_rad - from.housing_toolface_rad),
+                    frame_rad: at_station.frame_rad - from.frame_rad,
+                };
+                let dt = t_arrive - t;
+                let slope = if dt > 0.0 {
+                    (bias_at(t_arrive) - bias_from) / dt
+                } else {
+                    0.0
+                };
+                self.push(t, t_arrive, from, Motion::Travel { delta }, bias_from, slope);
+            }
+            let rest = |sim: &mut Self, t0: f64, t1: f64, frame_rad: f64| {
+                let pose = Pose {
+                    frame_rad,
+                    ..at_station
+                };
+                sim.push(t0, t1, pose, Motion::Rest, bias_at(t0), dw1);
+            };
+            rest(self, t_arrive, windows[0].0, frames[0]);
+            for k in 0..5 {
+                rest(self, windows[k].0, windows[k].1, frames[k]);
+                if k < 4 {
+                    let (t0, t1) = turns[k];
+                    let pose = Pose {
+                        frame_rad: frames[k],
+                        ..at_station
+                    };
+                    let turn = Motion::Turn {
+                        delta_rad: frames[k + 1] - frames[k],
+                    };
+                    self.push(t0, t1, pose, turn, bias_at(t0), dw1);
+                }
+            }
+            t = windows[4].1;
+
+            let psi01 = housing + frames[0];
+            let m = f_from_g(at_station.azimuth_rad, st.inclination_rad, psi01);
+            self.truth.push(StationTruth {
+                station: i + 1,
+                md_m: st.md_m,
+                inclination_rad: st.inclination_rad,
+                azimuth_rad: at_station.azimuth_rad,
+                housing_toolface_rad: housing,
+                toolface_rad: wrap_2pi(psi01),
+                heading_rad: heading_of(&m.transpose()),
+                gyro_bias_rps: dw0,
+                gyro_drift_rps_per_s: dw1,
+                frame_angles_rad: frames,
+                t_start_s: t_arrive,
+                t_end_s: t,
+                position_windows_s: windows,
+            });
+            last = Some((
+                Pose {
+                    frame_rad: frames[4],
+                    ..at_station
+                },
+                bias_at(t),
+            ));
+        }
+    }
+
+    fn push(&mut self, t0_s: f64, t1_s: f64, from: Pose, motion: Motion, bias_t0_rps: f64, slope: f64) {
+        // Empty pieces (zero travel, zero settle, instant turns) carry no samples.
+        if t1_s > t0_s {
+            self.segments.push(Segment {
+                t0_s,
+                t1_s,
+                from,
+                motion,
+                bias_t0_rps,
+                bias_slope_rps_per_s: slope,
+            });
+        }
+    }
+
+    /// The truth of every station, in plan order.
+    pub fn truth(&self) -> &[StationTruth] {
+        &self.truth
+    }
+
+    /// The survey-constant errors drawn from the seed.
+    pub fn errors(&self) -> &SurveyErrors {
+        &self.errors
+    }
+
+    /// Total number of samples the stream yields.
+    pub fn sample_count(&self) -> u64 {
+        self.sample_count
+    }
+
+    /// Time of the last sample's segment end, s (the log's span).
+    pub fn duration_s(&self) -> f64 {
+        self.segments.last().map_or(0.0, |s| s.t1_s)
+    }
+
+    /// The error-free signals at `t_s` in segment `seg`: true gyro rate along x (earth
+    /// rate and kinematic rate, rad/s), true specific force in F (m/s^2), and the pose.
+    fn signals(&self, seg: &Segment, t_s: f64) -> (f64, Vector3<f64>, Pose) {
+        let (pose, a_dot, theta_dot) = seg.pose_at(t_s);
+        let psi = pose.housing_toolface_rad + pose.frame_rad;
+        let m = f_from_g(pose.azimuth_rad, pose.inclination_rad, psi);
+        let earth_x = m.row(0).transpose().dot(&self.site.earth_rate_enu_rps());
+        // METHOD.md eq. 16, x row: theta' cos psi - A' sin theta sin psi.
+        let kinematic_x = theta_dot * psi.cos() - a_dot * pose.inclination_rad.sin() * psi.sin();
+        let n = m.column(2) * self.site.gravity_mps2;
+        (earth_x + kinematic_x, n, pose)
+    }
+}
+
+impl Iterator for PointSimulator {
+    type Item = Sample;
+
+    fn next(&mut self) -> Option<Sample> {
+        if self.next_index >= self.sample_count {
+            return None;
+        }
+        let t_s = self.next_index as f64 / self.sample_rate_hz;
+        self.next_index += 1;
+        while self.segment + 1 < self.segments.len() && t_s >= self.segments[self.segment].t1_s {
+            self.segment += 1;
+        }
+        let seg = *self.segments.get(self.segment)?;
+        let (w_true, n_true, pose) = self.signals(&seg, t_s);
+        let fs = self.sample_rate_hz;
+        let bias = seg.bias_t0_rps + seg.bias_slope_rps_per_s * (t_s - seg.t0_s);
+        let g_sensitive = self.errors.gyro_g_sensitivity_rps_per_mps2.dot(&n_true);
+        let white = self.spec.gyro_arw_rprs * fs.sqrt() * normal(&mut self.noise);
+        let gyro_rps = w_true + bias + g_sensitive + self.gm_rps + white;
+        self.gm_rps = self.gm_phi * self.gm_rps + self.gm_step_sigma_rps * normal(&mut self.noise);
+        let accel_sigma = self.spec.accel_noise_mps2_rhz * fs.sqrt();
+        let accel_noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
+        let accel_mps2 =
+            n_true.component_mul(&self.errors.accel_scale.add_scalar(1.0)) + self.errors.accel_bias_mps2 + accel_noise;
+        Some(Sample {
+            t_s,
+            depth_m: Some(pose.md_m),
+            frame_rad: Some(pose.frame_rad),
+            gyro_rps,
+            accel_mps2,
+            temp_c: Some(SURFACE_TEMP_C + TEMP_GRADIENT_C_PER_M * pose.md_m),
+        })
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = usize::try_from(self.sample_count - self.next_index).unwrap_or(usize::MAX);
+        (left, Some(left))
+    }
+}
+
+impl ExactSizeIterator for PointSimulator {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::earth::EARTH_RATE_RPS;
+    use crate::units::{dph_to_rps, dprh_to_rprs, g_to_mps2};
+
+    const LAT_DEG: f64 = 61.2;
+
+    fn station(md_m: f64, inc_deg: f64, azi_deg: f64, tf_deg: Option<f64>) -> StationPlan {
+        StationPlan {
+            md_m,
+            inclination_rad: inc_deg.to_radians(),
+            azimuth_rad: azi_deg.to_radians(),
+            housing_toolface_rad: tf_deg.map(f64::to_radians),
+        }
+    }
+
+    /// A short survey: vertical, slightly tilted, inclined in every quadrant.
+    fn plan(spec: SensorSpec, fs: f64, tau_s: f64) -> PointSurveyPlan {
+        let stations = vec![
+            station(100.0, 0.0, 0.0, Some(30.0)),
+            station(130.0, 0.5, 75.0, None),
+            station(160.0, 10.0, 135.0, Some(200.0)),
+            station(190.0, 35.0, 250.0, None),
+            station(190.0, 80.0, 340.0, Some(-45.0)),
+        ];
+        PointSurveyPlan {
+            spec,
+            acquisition: Acquisition {
+                tau_s,
+                turn_time_s: 3.0,
+                sample_rate_hz: fs,
+            },
+            travel_speed_mps: 2.0,
+            settle_s: 4.0,
+            rest_margin_s: 1.0,
+            seed: 7,
+            ..PointSurveyPlan::new(stations, Site::at_latitude(LAT_DEG.to_radians()))
+        }
+    }
+
+    /// METHOD.md section 2, sign-corrected eq. 1, x row, written out (not via `f_from_g`).
+    fn wx_eq1(a: f64, theta: f64, psi: f64) -> f64 {
+        let (sa, ca) = a.sin_cos();
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = psi.sin_cos();
+        let (sf, cf) = LAT_DEG.to_radians().sin_cos();
+        EARTH_RATE_RPS * sf * st * sp - EARTH_RATE_RPS * cf * (sa * cp - ca * ct * sp)
+    }
+
+    fn in_window(s: &Sample, w: (f64, f64)) -> bool {
+        s.t_s >= w.0 && s.t_s < w.1
+    }
+
+    /// Means of gyro and accelerometers over each position window of each station.
+    fn position_means(samples: &[Sample], truth: &[StationTruth]) -> Vec<[(f64, Vector3<f64>); 5]> {
+        truth
+            .iter()
+            .map(|tr| {
+                std::array::from_fn(|k| {
+                    let inside: Vec<&Sample> = samples
+                        .iter()
+                        .filter(|s| in_window(s, tr.position_windows_s[k]))
+                        .collect();
+                    let n = inside.len() as f64;
+                    let g = inside.iter().map(|s| s.gyro_rps).sum::<f64>() / n;
+                    let a = inside.iter().map(|s| s.accel_mps2).sum::<Vector3<f64>>() / n;
+                    (g, a)
+                })
+            })
+            .collect()
+    }
+
+    fn std_dev(x: impl Iterator<Item = f64> + Clone) -> f64 {
+        let n = x.clone().count() as f64;
+        let mean = x.clone().sum::<f64>() / n;
+        (x.map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    }
+
+    #[test]
+    fn deterministic_for_a_seed() {
+        let p = plan(SensorSpec::default(), 10.0, 5.0);
+        let a: Vec<Sample> = PointSimulator::new(&p).collect();
+        let b: Vec<Sample> = PointSimulator::new(&p).collect();
+        assert_eq!(a, b);
+        assert_eq!(PointSimulator::new(&p).truth(), PointSimulator::new(&p).truth());
+        let other: Vec<Sample> = PointSimulator::new(&PointSurveyPlan { seed: 8, ..p.clone() }).collect();
+        assert_eq!(a.len(), other.len());
+        assert_ne!(a, other);
+    }
+
+    #[test]
+    fn error_free_means_match_eq1_and_accelerometer_angles() {
+        let p = plan(perfect_sensor(), 10.0, 5.0);
+        let sim = PointSimulator::new(&p);
+        let truth = sim.truth().to_vec();
+        let samples: Vec<Sample> = sim.collect();
+        let g = p.site.gravity_mps2;
+        for (tr, means) in truth.iter().zip(position_means(&samples, &truth)) {
+            for (k, (w, n)) in means.iter().enumerate() {
+                let psi = tr.housing_toolface_rad + NOMINAL_FRAME_RAD[k];
+                let want = wx_eq1(tr.azimuth_rad, tr.inclination_rad, psi);
+                assert!(
+                    (w - want).abs() < 1e-18,
+                    "station {} pos {}: {w} vs {want}",
+                    tr.station,
+                    k + 1
+                );
+                // Eq. 1: n = g (s theta s psi, s theta c psi, c theta).
+                assert!((n.norm() - g).abs() < 1e-12);
+                let theta = n.x.hypot(n.y).atan2(n.z);
+                assert!((theta - tr.inclination_rad).abs() < 1e-12, "station {}", tr.station);
+                if tr.inclination_rad > 0.0 {
+                    assert!(wrap_pi(n.x.atan2(n.y) - psi).abs() < 1e-9, "station {}", tr.station);
+                }
+            }
+            // The quarter turn: position 2 reads wy at psi01 (METHOD.md section 2).
+            assert!((means[1].0 + means[3].0).abs() < 1e-18 && (means[0].0 + means[2].0).abs() < 1e-18);
+        }
+    }
+
+    #[test]
+    fn truth_toolface_and_heading_are_consistent() {
+        let p = plan(perfect_sensor(), 10.0, 5.0);
+        let sim = PointSimulator::new(&p);
+        let truth = sim.truth().to_vec();
+        let samples: Vec<Sample> = sim.collect();
+        let phi = p.site.latitude_rad;
+        let g = p.site.gravity_mps2;
+        for (tr, means) in truth.iter().zip(position_means(&samples, &truth)) {
+            let (wx1, n) = means[0];
+            let wx2 = means[1].0;
+            if tr.inclination_rad > 0.0 {
+                assert!(wrap_pi(n.x.atan2(n.y) - tr.toolface_rad).abs() < 1e-9);
+            }
+            if tr.inclination_rad < 0.01 {
+                // METHOD.md eq. 13 (small mu, nu): the heading from the two earth-rate components.
+                let h = (wx1 * g - n.x * EARTH_RATE_RPS * phi.sin()).atan2(wx2 * g - n.y * EARTH_RATE_RPS * phi.sin());
+                assert!(wrap_pi(h - tr.heading_rad).abs() < 2e-4, "station {}", tr.station);
+            }
+            if tr.inclination_rad == 0.0 {
+                // Vertical: M is a turn about the vertical by psi - A.
+                assert!(wrap_pi(tr.toolface_rad - tr.azimuth_rad - tr.heading_rad).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn timeline_matches_the_plan() {
+        let spec = SensorSpec {
+            frame_position_error_rad: 0.2f64.to_radians(),
+            ..perfect_sensor()
+        };
+        let p = plan(spec, 20.0, 6.0);
+        let sim = PointSimulator::new(&p);
+        let truth = sim.truth().to_vec();
+        let count = sim.sample_count();
+        let samples: Vec<Sample> = sim.collect();
+        assert_eq!(samples.len() as u64, count);
+        let fs = p.acquisition.sample_rate_hz;
+        for (i, s) in samples.iter().enumerate() {
+            assert_eq!(s.t_s, i as f64 / fs);
+        }
+        assert_eq!(truth[0].t_start_s, 0.0);
+        let hold = p.acquisition.tau_s + p.rest_margin_s;
+        let turn = p.acquisition.turn_time_s;
+        for (i, tr) in truth.iter().enumerate() {
+            assert_eq!(tr.md_m, p.stations[i].md_m);
+            assert!((tr.position_windows_s[0].0 - tr.t_start_s - p.settle_s).abs() < 1e-9);
+            for k in 0..5 {
+                let (a, b) = tr.position_windows_s[k];
+                assert!((b - a - hold).abs() < 1e-9);
+                if k < 4 {
+                    let gap = tr.position_windows_s[k + 1].0 - b;
+                    let want = if k == 3 { 3.0 * turn } else { turn };
+                    assert!((gap - want).abs() < 1e-9, "turn {k}: {gap}");
+                }
+                let nominal = [0.0, 90.0, 180.0, 270.0, 0.0][k];
+                assert!((tr.frame_angles_rad[k].to_degrees() - nominal).abs() < 1.0);
+                let rest: Vec<&Sample> = samples.iter().filter(|s| in_window(s, (a, b))).collect();
+                assert!((rest.len() as f64 - hold * fs).abs() <= 1.0);
+                assert!(rest.iter().all(|s| s.frame_rad == Some(tr.frame_angles_rad[k])));
+                assert!(rest.iter().all(|s| s.depth_m == Some(tr.md_m)));
+            }
+            assert_eq!(tr.t_end_s, tr.position_windows_s[4].1);
+            if i > 0 {
+                let travel = (tr.md_m - truth[i - 1].md_m).abs() / p.travel_speed_mps;
+                assert!((tr.t_start_s - truth[i - 1].t_end_s - travel).abs() < 1e-9);
+            }
+        }
+        // The frame angle is continuous (never wrapped) and moves monotonically in each turn.
+        for w in samples.windows(2) {
+            let (a, b) = (w[0].frame_rad.unwrap_or(0.0), w[1].frame_rad.unwrap_or(0.0));
+            assert!(
+                (b - a).abs() < FRAC_PI_2 / (turn * fs) * 2.0,
+                "jump at t = {}",
+                w[1].t_s
+            );
+        }
+        let last = truth.last().map_or(0.0, |t| t.t_end_s);
+        assert!(samples.last().is_some_and(|s| s.t_s <= last && s.t_s > last - 1.0 / fs));
+    }
+
+    #[test]
+    fn noise_statistics_match_the_spec() {
+        let spec = SensorSpec {
+            gyro_arw_rprs: dprh_to_rprs(0.05),
+            accel_noise_mps2_rhz: g_to_mps2(2e-5),
+            ..perfect_sensor()
+        };
+        let fs = 50.0;
+        let noisy: Vec<Sample> = PointSimulator::new(&plan(spec.clone(), fs, 40.0)).collect();
+        let clean: Vec<Sample> = PointSimulator::new(&plan(perfect_sensor(), fs, 40.0)).collect();
+        assert_eq!(noisy.len(), clean.len());
+        let gyro = noisy.iter().zip(&clean).map(|(a, b)| a.gyro_rps - b.gyro_rps);
+        let want = spec.gyro_arw_rprs * fs.sqrt();
+        let got = std_dev(gyro.clone());
+        assert!((got / want - 1.0).abs() < 0.03, "gyro sigma {got} vs {want}");
+        assert!((gyro.sum::<f64>() / noisy.len() as f64).abs() < 4.0 * want / (noisy.len() as f64).sqrt());
+        for axis in 0..3 {
+            let acc = noisy
+                .iter()
+                .zip(&clean)
+                .map(|(a, b)| a.accel_mps2[axis] - b.accel_mps2[axis]);
+            let want = spec.accel_noise_mps2_rhz * fs.sqrt();
+            let got = std_dev(acc);
+            assert!((got / want - 1.0).abs() < 0.03, "accel {axis} sigma {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn bias_instability_is_a_stationary_gauss_markov_process() {
+        let b = dph_to_rps(0.05);
+        let spec = SensorSpec {
+            gyro_bias_instability_rps: b,
+            ..perfect_sensor()
+        };
+        let mut p = plan(spec, 1.0, 20_000.0);
+        p.stations.truncate(1);
+        let noisy: Vec<Sample> = PointSimulator::new(&p).collect();
+        p.spec = perfect_sensor();
+        let clean: Vec<Sample> = PointSimulator::new(&p).collect();
+        let gm: Vec<f64> = noisy.iter().zip(&clean).map(|(a, b)| a.gyro_rps - b.gyro_rps).collect();
+        // About T / (2 Tc) = 500 independent stretches: the sample sigma is within ~3 %.
+        let got = std_dev(gm.iter().copied());
+        assert!((got / b - 1.0).abs() < 0.15, "{got} vs {b}");
+        // Correlated over Tc: neighbouring samples nearly equal, Tc apart about e^-1.
+        let lag = |l: usize| gm.iter().zip(&gm[l..]).map(|(x, y)| x * y).sum::<f64>() / (gm.len() - l) as f64;
+        let r1 = lag(1) / lag(0);
+        let r100 = lag(100) / lag(0);
+        assert!(r1 > 0.98, "{r1}");
+        assert!((r100 - (-1f64).exp()).abs() < 0.15, "{r100}");
+    }
+
+    #[test]
+    fn gyro_bias_and_drift_follow_the_truth() {
+        let spec = SensorSpec {
+            gyro_bias_rps: dph_to_rps(3.0),
+            gyro_drift_rps_per_s: dph_to_rps(20.0) / 3600.0,
+            ..perfect_sensor()
+        };
+        let noisy = PointSimulator::new(&plan(spec.clone(), 5.0, 10.0));
+        let truth = noisy.truth().to_vec();
+        let noisy: Vec<Sample> = noisy.collect();
+        let clean: Vec<Sample> = PointSimulator::new(&plan(perfect_sensor(), 5.0, 10.0)).collect();
+        for tr in &truth {
+            let t_mid1 = tr.position_mid_s(0);
+            for (a, b) in noisy.iter().zip(&clean) {
+                // [start, end): a station at the same depth as the last one starts where it ends.
+                if a.t_s >= tr.t_start_s && a.t_s < tr.t_end_s {
+                    let want = tr.gyro_bias_rps + tr.gyro_drift_rps_per_s * (a.t_s - t_mid1);
+                    assert!(
+                        (a.gyro_rps - b.gyro_rps - want).abs() < 1e-17,
+                        "{} {} {want}",
+                        a.t_s,
+                        a.gyro_rps - b.gyro_rps
+                    );
+                }
+            }
+        }
+        // Over many stations: dw0 scatters about the survey bias by 10 %, dw1 by the spec.
+        let many = PointSurveyPlan {
+            stations: (0..2000).map(|i| station(10.0 * i as f64, 5.0, 0.0, None)).collect(),
+            ..plan(spec.clone(), 5.0, 10.0)
+        };
+        let sim = PointSimulator::new(&many);
+        let dw0 = sim.truth().iter().map(|t| t.gyro_bias_rps);
+        let dw1 = sim.truth().iter().map(|t| t.gyro_drift_rps_per_s);
+        let mean0 = dw0.clone().sum::<f64>() / 2000.0;
+        assert!((mean0 / spec.gyro_bias_rps - 1.0).abs() < 0.01);
+        assert!((std_dev(dw0) / (BIAS_STATION_VARIATION * spec.gyro_bias_rps) - 1.0).abs() < 0.1);
+        assert!((std_dev(dw1) / spec.gyro_drift_rps_per_s - 1.0).abs() < 0.1);
+    }
+
+    #[test]
+    fn systematic_errors_are_applied_as_drawn() {
+        let spec = SensorSpec {
+            gyro_g_sensitivity_rps_per_mps2: Vector3::new(1e-7, -2e-7, 3e-7),
+            gyro_g_sensitivity_residual_rps_per_mps2: 1e-8,
+            accel_bias_mps2: g_to_mps2(1e-3),
+            accel_scale: 1e-3,
+            ..perfect_sensor()
+        };
+        let sim = PointSimulator::new(&plan(spec.clone(), 5.0, 5.0));
+        let e = sim.errors().clone();
+        let k_residual = e.gyro_g_sensitivity_rps_per_mps2 - spec.gyro_g_sensitivity_rps_per_mps2;
+        assert!(k_residual.norm() > 0.0 && k_residual.amax() < 6.0 * 1e-8);
+        assert!(e.accel_bias_mps2.amax() > 0.0 && e.accel_bias_mps2.amax() < 6.0 * spec.accel_bias_mps2);
+        let noisy: Vec<Sample> = sim.collect();
+        let clean: Vec<Sample> = PointSimulator::new(&plan(perfect_sensor(), 5.0, 5.0)).collect();
+        for (a, b) in noisy.iter().zip(&clean) {
+            let n = b.accel_mps2;
+            let k_n = e.gyro_g_sensitivity_rps_per_mps2.dot(&n);
+            // Travel adds kinematic rates of up to 0.1 rad/s: compare to their rounding.
+            assert!(
+                (a.gyro_rps - b.gyro_rps - k_n).abs() < 1e-16,
+                "{} {} {k_n}",
+                a.t_s,
+                a.gyro_rps - b.gyro_rps
+            );
+            let want = n.component_mul(&e.accel_scale.add_scalar(1.0)) + e.accel_bias_mps2;
+            assert!((a.accel_mps2 - want).amax() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn travel_rate_is_the_attitude_derivative() {
+        // omega x = -dM/dt M^T (F relative to G, components in F), checked against eq. 16.
+        let sim = PointSimulator::new(&plan(perfect_sensor(), 5.0, 5.0));
+        let mut checked = 0;
+        for seg in sim
+            .segments
+            .iter()
+            .filter(|s| matches!(s.motion, Motion::Travel { .. }))
+        {
+            let t = 0.5 * (seg.t0_s + seg.t1_s);
+            let m_at = |t: f64| {
+                let (p, _, _) = seg.pose_at(t);
+                f_from_g(p.azimuth_rad, p.inclination_rad, p.housing_toolface_rad + p.frame_rad)
+            };
+            let h = 1e-3;
+            let dm = (m_at(t + h) - m_at(t - h)) / (2.0 * h);
+            let omega = -dm * m_at(t).transpose();
+            let (w, _, pose) = sim.signals(seg, t);
+            let m = m_at(t);
+            let earth = (m * sim.site.earth_rate_enu_rps()).x;
+            assert!(
+                (w - earth - omega[(2, 1)]).abs() < 1e-9,
+                "{} vs {}",
+                w - earth,
+                omega[(2, 1)]
+            );
+            if let Motion::Travel { delta } = seg.motion {
+                assert!((pose.md_m - seg.from.md_m - 0.5 * delta.md_m).abs() < 1e-9);
+            }
+            checked += 1;
+        }
+        assert!(checked >= 3);
+    }
+
+    #[test]
+    fn invalid_plan_gives_an_empty_stream() {
+        for bad in [
+            PointSurveyPlan {
+                stations: vec![],
+                ..plan(perfect_sensor(), 5.0, 5.0)
+            },
+            plan(perfect_sensor(), 0.0, 5.0),
+            plan(perfect_sensor(), f64::NAN, 5.0),
+            plan(perfect_sensor(), 5.0, -1.0),
+            PointSurveyPlan {
+                travel_speed_mps: 0.0,
+                ..plan(perfect_sensor(), 5.0, 5.0)
+            },
+        ] {
+            assert!(bad.validate().is_err());
+            let sim = PointSimulator::new(&bad);
+            assert!(sim.truth().is_empty());
+            assert_eq!(sim.count(), 0);
+        }
+        let mut p = plan(perfect_sensor(), 5.0, 5.0);
+        p.stations[2].inclination_rad = 4.0;
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("station 3 inclination_rad"), "{e}");
+    }
+}
