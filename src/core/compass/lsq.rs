@@ -1,0 +1,143 @@
+//! Least-squares compassing over all frame positions (METHOD.md section 4, last part).
+//!
+//! The frame of position 1 (F1) is the reference. Each position k is F1 turned about z by
+//! its measured frame angle d_k (from the frame-angle sensor; the nominal 90-degree steps
+//! where there is none), so the gyro axis at position k is `a_k = Rz(d_k) a` in F1, and
+//! the accelerometers of all positions, turned back into F1 and weighted so the four
+//! directions count equally, give the up direction `u` in F1 (their x and y biases cancel).
+//!
+//! With a horizontal basis (h1, h2) of F1 (perpendicular to u), north is
+//! `N = cos(alpha) h1 + sin(alpha) h2` and the earth rate `Omega cphi N + Omega sphi u`, so
+//! the reading of position k at time t_k is
+//!
+//! ```text
+//! w_k = Omega sphi (a_k . u) + Omega cphi (cos(alpha) a_k.h1 + sin(alpha) a_k.h2) + dw0 + dw1 (t_k - t_1)
+//! ```
+//!
+//! The heading alpha and the drift terms dw0, dw1 are fitted by Gauss-Newton (three
+//! unknowns, five equations), started from the linear fit that frees the horizontal
+//! earth rate's magnitude (four unknowns: `P = Omega cphi cos(alpha)`, `Q = ... sin`),
+//! whose magnitude is the earth-rate check. Knowing the magnitude is what keeps the fit
+//! good where eq. (7) degrades (high inclination): it fuses (5) and (7). There is no
+//! division by sin(theta) or cos(theta): vertical stations are solved the same way.
+
+use super::{angles_of, gravity_in_f1, mean_gravity, relative_frame_angles, CompassOptions, Estimate, Formula};
+use crate::core::earth::{Site, EARTH_RATE_RPS};
+use crate::core::frames::rz_active;
+use crate::core::sample::PositionMean;
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptions) -> Result<Estimate, String> {
+    if positions.len() < 4 {
+        return Err(format!(
+            "least squares needs at least four frame positions for its four unknowns; this station has {}",
+            positions.len()
+        ));
+    }
+    let rel = relative_frame_angles(positions);
+    let n = gravity_in_f1(positions, &rel);
+    let g = n.norm();
+    if !(g > 0.0) || !g.is_finite() {
+        return Err("no gravity measured (accelerometers read zero)".into());
+    }
+    let u = n / g;
+    // The F1 axis closest to horizontal spans the reference direction h1: it never
+    // degenerates (at least one axis is at 54.7 deg or more from the vertical).
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let b = axes
+        .iter()
+        .map(|a| a - u * a.dot(&u))
+        .max_by(|p, q| p.norm().total_cmp(&q.norm()))
+        .unwrap_or_else(Vector3::x);
+    let h1 = b.normalize();
+    let h2 = u.cross(&h1);
+
+    let (sphi, cphi) = site.latitude_rad.sin_cos();
+    let h = EARTH_RATE_RPS * cphi;
+    let t1 = positions[0].t_s;
+    let m = positions.len();
+    let mut p = DVector::zeros(m);
+    let mut q = DVector::zeros(m);
+    let mut r = DVector::zeros(m);
+    let mut dt = DVector::zeros(m);
+    for (k, (pos, d)) in positions.iter().zip(&rel).enumerate() {
+        let a = rz_active(*d) * opts.gyro_axis;
+        p[k] = a.dot(&h1);
+        q[k] = a.dot(&h2);
+        r[k] = pos.gyro_rps - EARTH_RATE_RPS * sphi * a.dot(&u);
+        dt[k] = pos.t_s - t1;
+    }
+    // Without a spread of times (a summary with no times) the drift is not observable.
+    let with_drift = dt.amax() > 1e-9;
+
+    // The linear fit with a free magnitude: the start, and the earth-rate check.
+    let cols = if with_drift { 4 } else { 3 };
+    let mut hm = DMatrix::zeros(m, cols);
+    for k in 0..m {
+        hm[(k, 0)] = p[k];
+        hm[(k, 1)] = q[k];
+        hm[(k, 2)] = 1.0;
+        if with_drift {
+            hm[(k, 3)] = dt[k];
+        }
+    }
+    let lin = hm
+        .clone()
+        .svd(true, true)
+        .solve(&r, 1e-9)
+        .map_err(|e| format!("least squares failed: {e}"))?;
+    let (p_lin, q_lin) = (lin[0], lin[1]);
+    let mut alpha = q_lin.atan2(p_lin);
+    let mut dw0 = lin[2];
+    let mut dw1 = if with_drift { lin[3] } else { 0.0 };
+
+    // Gauss-Newton on (alpha, dw0, dw1) with the magnitude known.
+    for _ in 0..50 {
+        let (sa, ca) = alpha.sin_cos();
+        let mut j = DMatrix::zeros(m, cols - 1);
+        let mut res = DVector::zeros(m);
+        for k in 0..m {
+            let model = h * (ca * p[k] + sa * q[k]) + dw0 + dw1 * dt[k];
+            res[k] = r[k] - model;
+            j[(k, 0)] = h * (-sa * p[k] + ca * q[k]);
+            j[(k, 1)] = 1.0;
+            if with_drift {
+                j[(k, 2)] = dt[k];
+            }
+        }
+        let step = j
+            .svd(true, true)
+            .solve(&res, 1e-12)
+            .map_err(|e| format!("least squares failed: {e}"))?;
+        alpha += step[0];
+        dw0 += step[1];
+        if with_drift {
+            dw1 += step[2];
+        }
+        if step[0].abs() < 1e-13 {
+            break;
+        }
+    }
+    if !alpha.is_finite() {
+        return Err("least squares did not converge".into());
+    }
+    let north = alpha.cos() * h1 + alpha.sin() * h2;
+    let east = north.cross(&u);
+    let g_from_f1 = Matrix3::from_rows(&[east.transpose(), north.transpose(), u.transpose()]);
+    let (inclination, azimuth, heading) = angles_of(&g_from_f1);
+    let omega_f1 = h * north + EARTH_RATE_RPS * sphi * u;
+    Ok(Estimate {
+        g_from_f1,
+        inclination_rad: inclination,
+        azimuth_rad: azimuth,
+        heading_rad: heading,
+        toolface_rad: crate::units::wrap_2pi(u.x.atan2(u.y)),
+        wx1_rps: omega_f1.x,
+        wx2_rps: omega_f1.y,
+        bias_rps: dw0,
+        drift_rps_per_s: dw1,
+        earth_rate_rps: p_lin.hypot(q_lin),
+        gravity_mps2: mean_gravity(positions),
+        formula: Formula::Lsq,
+    })
+}
