@@ -60,7 +60,7 @@ pub(crate) fn solve(
     // The closed forms assume the nominal 90-degree steps (that is what they are).
     let n = gravity_in_f1(positions, &NOMINAL_RAD);
     let g = n.norm();
-    if !(g > 0.0) {
+    if g.is_nan() || g <= 0.0 {
         return Err("no gravity measured (accelerometers read zero)".into());
     }
     let (theta, psi) = inclination_toolface(&n);

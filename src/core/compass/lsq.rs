@@ -37,7 +37,7 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
     let rel = relative_frame_angles(positions);
     let n = gravity_in_f1(positions, &rel);
     let g = n.norm();
-    if !(g > 0.0) || !g.is_finite() {
+    if !g.is_finite() || g <= 0.0 {
         return Err("no gravity measured (accelerometers read zero)".into());
     }
     let u = n / g;

@@ -59,13 +59,13 @@ fn tau_of(p: &PositionMean, opts: &CompassOptions) -> f64 {
 /// residual g-sensitivity of the gyro. The gyro's constant bias and linear drift are
 /// estimated by every method and do not enter (the paper's doubled correction makes its
 /// wx2 carry `dw1 tau`, which enters through the drift term below).
-pub fn propagate(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nominal: &Estimate) -> Sigmas {
+pub(crate) fn propagate(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nominal: &Estimate) -> Sigmas {
     let spec = &opts.spec;
     let mut var = [0.0f64; 5];
     let omega_f1 = nominal.g_from_f1.transpose() * site.earth_rate_enu_rps();
     let rel = super::relative_frame_angles(positions);
     let mut add = |perturb: &dyn Fn(&mut [PositionMean], f64), sigma: f64| {
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             return;
         }
         let mut plus = positions.to_vec();
