@@ -1,0 +1,70 @@
+//! The paper's laboratory table (METHOD.md section 10): `--method paper` reproduces every
+//! printed wx1, wx2 and heading error, and the default method beats the paper's RMS.
+
+use std::path::PathBuf;
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/paper").join(name)
+}
+
+fn compass(args: &[&str]) -> serde_json::Value {
+    let out = assert_cmd::Command::cargo_bin("gyrosurvey")
+        .unwrap()
+        .arg("compass")
+        .arg(data("paper-table.positions.csv"))
+        .args(args)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// (true heading, printed wx1, printed wx2, printed heading error) per row.
+fn printed() -> Vec<(f64, f64, f64, f64)> {
+    let text = std::fs::read_to_string(data("paper-table.expected.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[1], v[2], v[3], v[4])
+        })
+        .collect()
+}
+
+fn heading_error(st: &serde_json::Value, true_deg: f64) -> f64 {
+    let h = st["heading_deg"].as_f64().or(st["azimuth_deg"].as_f64()).unwrap();
+    (h - true_deg + 540.0) % 360.0 - 180.0
+}
+
+#[test]
+fn paper_method_reproduces_the_printed_table() {
+    let doc = compass(&["--method", "paper"]);
+    let st = doc["stations"].as_array().unwrap();
+    let rows = printed();
+    assert_eq!(st.len(), rows.len());
+    for (s, &(true_deg, wx1, wx2, err)) in st.iter().zip(&rows) {
+        // The printed values have three decimals (deg/h) and two (deg).
+        assert!((s["wx1_dph"].as_f64().unwrap() - wx1).abs() <= 0.0006, "{s}");
+        assert!((s["wx2_dph"].as_f64().unwrap() - wx2).abs() <= 0.0006, "{s}");
+        assert!((heading_error(s, true_deg) - err).abs() <= 0.0051, "{s}: printed {err}");
+        // A level table is a vertical station: the gyro's answer is the heading.
+        assert!(s["azimuth_deg"].is_null());
+    }
+}
+
+#[test]
+fn default_method_beats_the_papers_rms() {
+    let rms = |doc: &serde_json::Value| {
+        let e: Vec<f64> =
+            doc["stations"].as_array().unwrap().iter().zip(printed()).map(|(s, r)| heading_error(s, r.0)).collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let paper = rms(&compass(&["--method", "paper"]));
+    let closed = rms(&compass(&["--method", "closed"]));
+    let default = rms(&compass(&[]));
+    // METHOD.md section 9 item 2: 0.66 deg with the paper's form, 0.57 corrected.
+    assert!((paper - 0.659).abs() < 0.002, "paper {paper}");
+    assert!((closed - 0.567).abs() < 0.002, "closed {closed}");
+    assert!(default < 0.58 && default < paper, "default {default}");
+}
