@@ -1,1 +1,337 @@
-//! (to be written)
+//! The raw probe log writer (FORMATS.md section 1), CSV or JSON Lines, one sample at a
+//! time: the simulator streams into it, and serial acquisition writes every sample as it
+//! arrives. Per sample it formats into one reused buffer (no allocation) and hands that
+//! to the writer in one `write_all`; give it a buffered writer (e.g.
+//! [`crate::io::output::AtomicFile`]) unless every sample must reach the file at once.
+//!
+//! Numbers are written with fixed decimals, enough to keep a simulated MEMS probe's
+//! noise: `t_s` 4, `depth_m` 3, `frame_deg` 4, `gyro_dph` 4, `a*_g` 7, `temp_c` 2.
+//!
+//! It never writes what the reader rejects: a NaN or infinite value, time that does not
+//! increase, or a sample without a value for a column the log has, is an
+//! [`std::io::ErrorKind::InvalidInput`] error and nothing of that sample is written.
+
+use crate::core::sample::Sample;
+use crate::io::meta::Metadata;
+use crate::units::{mps2_to_g, rps_to_dph};
+use std::io::{self, Write};
+
+/// The form of a written log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WriteFormat {
+    /// `#` metadata lines, a header line, one comma-separated row per sample.
+    #[default]
+    Csv,
+    /// One JSON object per line: first `{"meta": {...}}` with the metadata (values as
+    /// strings, the `# gyrosurvey-log 1` kind line under `"kind"`), then one object per
+    /// sample with the CSV column names as keys.
+    JsonLines,
+}
+
+/// Which optional columns a log carries (the required `t_s, gyro_dph, ax_g, ay_g, az_g`
+/// always are).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LogColumns {
+    pub depth: bool,
+    pub frame: bool,
+    pub temp: bool,
+}
+
+impl LogColumns {
+    /// Every optional column: `depth_m`, `frame_deg`, `temp_c`.
+    pub fn all() -> Self {
+        LogColumns {
+            depth: true,
+            frame: true,
+            temp: true,
+        }
+    }
+
+    /// The column names in the order written: `t_s, depth_m, frame_deg, gyro_dph, ax_g,
+    /// ay_g, az_g, temp_c` less the optional ones left out.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = vec!["t_s"];
+        if self.depth {
+            v.push("depth_m");
+        }
+        if self.frame {
+            v.push("frame_deg");
+        }
+        v.extend(["gyro_dph", "ax_g", "ay_g", "az_g"]);
+        if self.temp {
+            v.push("temp_c");
+        }
+        v
+    }
+}
+
+/// Decimals per column (module doc).
+const T_DECIMALS: u32 = 4;
+const DEPTH_DECIMALS: u32 = 3;
+const FRAME_DECIMALS: u32 = 4;
+const GYRO_DECIMALS: u32 = 4;
+const ACCEL_DECIMALS: u32 = 7;
+const TEMP_DECIMALS: u32 = 2;
+
+/// Streams samples into `W` as a raw log.
+pub struct LogWriter<W: Write> {
+    out: W,
+    format: WriteFormat,
+    columns: LogColumns,
+    names: Vec<&'static str>,
+    buf: Vec<u8>,
+    last_t_s: f64,
+}
+
+impl<W: Write> LogWriter<W> {
+    /// Writes the metadata block and the header (CSV) or the `meta` object (JSON Lines).
+    pub fn new(mut out: W, meta: &Metadata, columns: LogColumns, format: WriteFormat) -> io::Result<Self> {
+        let names = columns.names();
+        match format {
+            WriteFormat::Csv => {
+                meta.write_to(&mut out)?;
+                writeln!(out, "{}", names.join(","))?;
+            }
+            WriteFormat::JsonLines => {
+                let mut m = serde_json::Map::new();
+                if let Some(k) = &meta.kind {
+                    m.insert("kind".into(), k.clone().into());
+                }
+                for (k, v) in &meta.entries {
+                    m.insert(k.clone(), v.clone().into());
+                }
+                let line = serde_json::json!({ "meta": m });
+                writeln!(out, "{line}")?;
+            }
+        }
+        Ok(LogWriter {
+            out,
+            format,
+            columns,
+            names,
+            buf: Vec::with_capacity(160),
+            last_t_s: f64::NEG_INFINITY,
+        })
+    }
+
+    /// Writes one sample (SI in, the log's units out).
+    pub fn write(&mut self, s: &Sample) -> io::Result<()> {
+        let need = |v: Option<f64>, name: &str| v.ok_or_else(|| invalid(format!("sample lacks `{name}`")));
+        let mut values = [(0.0, 0); 8];
+        let mut n = 0;
+        let mut put = |x: f64, d: u32| {
+            values[n] = (x, d);
+            n += 1;
+        };
+        put(s.t_s, T_DECIMALS);
+        if self.columns.depth {
+            put(need(s.depth_m, "depth_m")?, DEPTH_DECIMALS);
+        }
+        if self.columns.frame {
+            put(need(s.frame_rad, "frame_deg")?.to_degrees(), FRAME_DECIMALS);
+        }
+        put(rps_to_dph(s.gyro_rps), GYRO_DECIMALS);
+        for a in s.accel_mps2.iter() {
+            put(mps2_to_g(*a), ACCEL_DECIMALS);
+        }
+        if self.columns.temp {
+            put(need(s.temp_c, "temp_c")?, TEMP_DECIMALS);
+        }
+        let values = &values[..n];
+        if let Some(i) = values.iter().position(|(x, _)| !x.is_finite()) {
+            return Err(invalid(format!("`{}` is not finite at t_s = {}", self.names[i], s.t_s)));
+        }
+        if s.t_s <= self.last_t_s {
+            return Err(invalid(format!(
+                "t_s = {} does not increase (previous {})",
+                s.t_s, self.last_t_s
+            )));
+        }
+        self.buf.clear();
+        let json = self.format == WriteFormat::JsonLines;
+        if json {
+            self.buf.push(b'{');
+        }
+        for (i, ((x, d), name)) in values.iter().zip(&self.names).enumerate() {
+            if i > 0 {
+                self.buf.push(b',');
+            }
+            if json {
+                self.buf.push(b'"');
+                self.buf.extend_from_slice(name.as_bytes());
+                self.buf.extend_from_slice(b"\":");
+            }
+            push_fixed(&mut self.buf, *x, *d);
+        }
+        if json {
+            self.buf.push(b'}');
+        }
+        self.buf.push(b'\n');
+        self.out.write_all(&self.buf)?;
+        self.last_t_s = s.t_s;
+        Ok(())
+    }
+
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
+    /// Flushes and gives the writer back (e.g. to commit an `AtomicFile`).
+    pub fn into_inner(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+fn invalid(msg: String) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidInput, msg)
+}
+
+/// Appends `x` with exactly `decimals` digits after the point, rounded half away from
+/// zero; `-0.000` is written `0.000`. Finite `x` only (the caller checks).
+fn push_fixed(buf: &mut Vec<u8>, x: f64, decimals: u32) {
+    let scale = 10u64.pow(decimals);
+    let scaled = (x * scale as f64).round();
+    // Beyond 2^53 the integer path would lose digits: let std format it (rare: only
+    // absurd magnitudes such as 1e12 deg/h reach it).
+    if scaled.abs() >= 9.0e15 {
+        let _ = write!(buf, "{x:.prec$}", prec = decimals as usize);
+        return;
+    }
+    let mut u = scaled.abs() as u64;
+    if scaled < 0.0 && u != 0 {
+        buf.push(b'-');
+    }
+    let frac = u % scale;
+    u /= scale;
+    push_digits(buf, u, 1);
+    if decimals > 0 {
+        buf.push(b'.');
+        push_digits(buf, frac, decimals as usize);
+    }
+}
+
+/// Appends the decimal digits of `v`, zero-padded to at least `width`.
+fn push_digits(buf: &mut Vec<u8>, mut v: u64, width: usize) {
+    let mut tmp = [b'0'; 20];
+    let mut i = tmp.len();
+    while v > 0 {
+        i -= 1;
+        tmp[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+    }
+    let start = i.min(tmp.len() - width.min(tmp.len()));
+    buf.extend_from_slice(&tmp[start..]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+    use proptest::prelude::*;
+
+    fn sample(t_s: f64) -> Sample {
+        Sample {
+            t_s,
+            depth_m: Some(250.0),
+            frame_rad: Some(90f64.to_radians()),
+            gyro_rps: crate::units::dph_to_rps(-5.468),
+            accel_mps2: Vector3::new(1.2e-4, -4e-5, 0.99991).map(crate::units::g_to_mps2),
+            temp_c: Some(31.2),
+        }
+    }
+
+    fn meta() -> Metadata {
+        let mut m = Metadata {
+            kind: Some("gyrosurvey-log 1".into()),
+            ..Default::default()
+        };
+        m.set("latitude_deg", "61.2");
+        m
+    }
+
+    #[test]
+    fn csv_rows_have_fixed_decimals() {
+        let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), WriteFormat::Csv).unwrap();
+        w.write(&sample(0.0)).unwrap();
+        w.write(&sample(0.01)).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let want = "# gyrosurvey-log 1\n# latitude_deg = 61.2\n\
+                    t_s,depth_m,frame_deg,gyro_dph,ax_g,ay_g,az_g,temp_c\n\
+                    0.0000,250.000,90.0000,-5.4680,0.0001200,-0.0000400,0.9999100,31.20\n\
+                    0.0100,250.000,90.0000,-5.4680,0.0001200,-0.0000400,0.9999100,31.20\n";
+        assert_eq!(text, want);
+    }
+
+    #[test]
+    fn json_lines_are_json_with_the_column_keys() {
+        let cols = LogColumns {
+            depth: false,
+            frame: true,
+            temp: false,
+        };
+        let mut w = LogWriter::new(Vec::new(), &meta(), cols, WriteFormat::JsonLines).unwrap();
+        w.write(&sample(1.5)).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+        assert_eq!(lines[0]["meta"]["kind"], "gyrosurvey-log 1");
+        assert_eq!(lines[0]["meta"]["latitude_deg"], "61.2");
+        let row = lines[1].as_object().unwrap();
+        assert_eq!(row.keys().collect::<Vec<_>>().len(), 6);
+        assert_eq!(row["t_s"].as_f64(), Some(1.5));
+        assert_eq!(row["frame_deg"].as_f64(), Some(90.0));
+        assert_eq!(row["az_g"].as_f64(), Some(0.99991));
+        assert!(row.get("depth_m").is_none());
+    }
+
+    #[test]
+    fn refuses_what_a_reader_would_reject() {
+        let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), WriteFormat::Csv).unwrap();
+        w.write(&sample(1.0)).unwrap();
+        let kind = |r: io::Result<()>| r.unwrap_err().kind();
+        assert_eq!(kind(w.write(&sample(1.0))), io::ErrorKind::InvalidInput);
+        let nan = Sample {
+            gyro_rps: f64::NAN,
+            ..sample(2.0)
+        };
+        let e = w.write(&nan).unwrap_err().to_string();
+        assert!(e.contains("gyro_dph"), "{e}");
+        let no_depth = Sample {
+            depth_m: None,
+            ..sample(2.0)
+        };
+        assert!(w.write(&no_depth).unwrap_err().to_string().contains("depth_m"));
+        // Nothing of the refused samples was written; the stream goes on.
+        w.write(&sample(2.0)).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(text.lines().count(), 5);
+    }
+
+    #[test]
+    fn negative_zero_and_carries() {
+        let f = |x: f64, d: u32| {
+            let mut b = Vec::new();
+            push_fixed(&mut b, x, d);
+            String::from_utf8(b).unwrap()
+        };
+        assert_eq!(f(-0.00001, 4), "0.0000");
+        assert_eq!(f(-0.00006, 4), "-0.0001");
+        assert_eq!(f(9.99996, 4), "10.0000");
+        assert_eq!(f(-123.4, 0), "-123");
+        assert_eq!(f(1e20, 2), "100000000000000000000.00");
+    }
+
+    proptest! {
+        #[test]
+        fn fixed_decimals_round_to_the_nearest(x in -1e6..1e6f64, d in 0u32..8) {
+            let mut b = Vec::new();
+            push_fixed(&mut b, x, d);
+            let text = String::from_utf8(b).unwrap();
+            let back: f64 = text.parse().unwrap();
+            let half = 0.5 * 10f64.powi(-(d as i32));
+            prop_assert!((back - x).abs() <= half * (1.0 + 1e-9) + 1e-9 * x.abs(), "{x} -> {text}");
+            let digits = text.split('.').nth(1).map_or(0, str::len);
+            prop_assert_eq!(digits, d as usize);
+        }
+    }
+}
