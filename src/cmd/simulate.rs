@@ -1,14 +1,422 @@
-//! `gyrosurvey simulate` (stub: to be written).
+//! `gyrosurvey simulate point`: a synthetic point-mode survey log (FORMATS.md section 1)
+//! with its truth file, from a stations file or one station on the command line, a
+//! latitude and a sensor model (`*.sensor.json` and flags; flags win). The physics and
+//! the timeline are in [`crate::core::simulate`].
+//!
+//! ```text
+//! gyrosurvey simulate point --stations well.stations.csv --latitude 61.2 -o well.csv \
+//!     --truth well.truth.csv --rate 5 --tau 40 --seed 1
+//! ```
+
+use crate::core::earth::Site;
+use crate::core::simulate::{PointSimulator, PointSurveyPlan, StationPlan, StationTruth};
+use crate::io::log_writer::{LogColumns, LogWriter, WriteFormat};
+use crate::io::meta::Metadata;
+use crate::io::output::{ensure_not_input, AtomicFile};
+use crate::io::sensor_file::{read_sensor_file, SensorFile};
+use crate::io::stations_file::read_stations;
+use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
+use anyhow::{bail, Context, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Which {
-    /// A point-mode survey log.
+    /// A point-mode survey log: at each station the frame rests at 0, 90, 180, 270, 0 deg.
     Point(PointArgs),
 }
 
-#[derive(Debug, clap::Args)]
-pub struct PointArgs {}
+/// The highest sample rate whose time stamps stay distinct with `t_s` written to 4
+/// decimals.
+const MAX_RATE_HZ: f64 = 10_000.0;
 
-pub fn run(_w: Which) -> anyhow::Result<()> {
-    anyhow::bail!("simulate: not implemented yet")
+#[derive(Debug, clap::Args)]
+pub struct PointArgs {
+    /// Stations to survey (*.stations.csv: md_m or md_ft, inclination_deg, azimuth_deg,
+    /// optional toolface_deg = housing toolface; blank or absent: drawn from the seed).
+    #[arg(long, value_name = "FILE", required_unless_present = "md", conflicts_with = "md")]
+    pub stations: Option<PathBuf>,
+    /// One station instead of a file: its measured depth, m.
+    #[arg(long, value_name = "M", requires_all = ["inclination_deg", "azimuth_deg"], allow_hyphen_values = true)]
+    pub md: Option<f64>,
+    /// The one station's inclination, deg [0, 180].
+    #[arg(long, value_name = "I", requires = "md", value_parser = finite)]
+    pub inclination_deg: Option<f64>,
+    /// The one station's azimuth, deg clockwise from north.
+    #[arg(long, value_name = "A", requires = "md", allow_hyphen_values = true, value_parser = finite)]
+    pub azimuth_deg: Option<f64>,
+    /// The one station's housing toolface, deg (default: drawn from the seed).
+    #[arg(long, value_name = "T", requires = "md", allow_hyphen_values = true, value_parser = finite)]
+    pub toolface_deg: Option<f64>,
+    /// Latitude of the site, deg (north positive).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = finite)]
+    pub latitude: f64,
+    /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
+    #[arg(long, value_name = "MPS2", value_parser = positive)]
+    pub gravity_mps2: Option<f64>,
+    /// The raw log to write (atomically).
+    #[arg(short = 'o', long = "output", value_name = "LOG")]
+    pub output: PathBuf,
+    /// Also write the truth per station (CSV).
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// Sensor model (*.sensor.json, data-sheet units); the flags below override it.
+    #[arg(long, value_name = "FILE")]
+    pub sensor: Option<PathBuf>,
+    /// The sensor model's flags (boxed: they are many, and the command enum stays small).
+    #[command(flatten)]
+    pub sensor_flags: Box<SensorFlags>,
+    /// Rest at a station before the first position, s.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = non_negative)]
+    pub settle: f64,
+    /// Rest beyond tau at every position, s (room for a station finder's settling time).
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = non_negative)]
+    pub rest_margin: f64,
+    /// Cable speed between stations, m/s.
+    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = positive)]
+    pub speed: f64,
+    /// Seed of the random errors: the same seed gives the same log, byte for byte.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+    /// Write the factory calibration matching the simulated g-sensitivity (*.cal.json);
+    /// the log's `calibration` metadata names it.
+    #[arg(long, value_name = "FILE")]
+    pub write_calibration: Option<PathBuf>,
+    /// Write JSON Lines instead of CSV.
+    #[arg(long)]
+    pub jsonl: bool,
+    /// No progress bar or notes on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Flags that override the sensor file (`*.sensor.json` keys in data-sheet units).
+#[derive(Debug, clap::Args)]
+pub struct SensorFlags {
+    /// Gyro bias, deg/h (survey-constant; each station adds a 10 % turn-on variation).
+    #[arg(long, value_name = "X", allow_hyphen_values = true, value_parser = finite)]
+    pub gyro_bias_dph: Option<f64>,
+    /// Gyro linear drift within a station, deg/h per hour (1 sigma).
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub gyro_drift_dph_per_h: Option<f64>,
+    /// Gyro angle random walk, deg/sqrt(h).
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub gyro_arw_dprh: Option<f64>,
+    /// Gyro bias instability (Gauss-Markov sigma, 100 s correlation), deg/h.
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub gyro_bias_instability_dph: Option<f64>,
+    /// Gyro g-sensitive drift along x, y, z, deg/h per g (systematic; see
+    /// --write-calibration).
+    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',', allow_hyphen_values = true, value_parser = finite)]
+    pub gyro_g_sensitivity_dph_per_g: Option<Vec<f64>>,
+    /// Accelerometer bias per axis, g (1 sigma).
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub accel_bias_g: Option<f64>,
+    /// Accelerometer scale-factor error per axis (1 sigma).
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub accel_scale: Option<f64>,
+    /// Accelerometer white noise, g/sqrt(Hz).
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub accel_noise_g_rhz: Option<f64>,
+    /// Frame positioning error of each stop, deg (1 sigma).
+    #[arg(long, value_name = "X", value_parser = non_negative)]
+    pub frame_error_deg: Option<f64>,
+    /// Averaging time per frame position, s.
+    #[arg(long, value_name = "S", value_parser = positive)]
+    pub tau: Option<f64>,
+    /// Time of a 90-degree frame turn, s.
+    #[arg(long, value_name = "S", value_parser = non_negative)]
+    pub turn_time: Option<f64>,
+    /// Sample rate, Hz (at most 10000: t_s is written to 4 decimals).
+    #[arg(long, value_name = "HZ", value_parser = positive)]
+    pub rate: Option<f64>,
+}
+
+fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("`{s}` is not a finite number")),
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    finite(s).and_then(|x| {
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("`{s}` must be >= 0"))
+        }
+    })
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    finite(s).and_then(|x| {
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("`{s}` must be > 0"))
+        }
+    })
+}
+
+/// Runs `gyrosurvey simulate ...`.
+pub fn run(w: Which) -> Result<()> {
+    match w {
+        Which::Point(a) => run_point(a),
+    }
+}
+
+fn run_point(a: PointArgs) -> Result<()> {
+    // Validate everything the user gave before doing any work.
+    if !(-90.0..=90.0).contains(&a.latitude) {
+        bail!("--latitude {}: must be within [-90, 90] deg", a.latitude);
+    }
+    let inputs: Vec<&Path> = [a.stations.as_deref(), a.sensor.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    let outputs: Vec<&Path> = [
+        Some(a.output.as_path()),
+        a.truth.as_deref(),
+        a.write_calibration.as_deref(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    for (i, out) in outputs.iter().enumerate() {
+        ensure_not_input(out, &inputs)?;
+        ensure_not_input(out, &outputs[..i])?;
+    }
+    let plan = build_plan(&a)?;
+    if plan.acquisition.sample_rate_hz > MAX_RATE_HZ {
+        bail!(
+            "sample rate {} Hz: at most {MAX_RATE_HZ} Hz (t_s is written to 4 decimals)",
+            plan.acquisition.sample_rate_hz
+        );
+    }
+    plan.validate()?;
+    let sim = PointSimulator::new(&plan);
+
+    // All outputs are written under temporary names and renamed only when all succeeded.
+    let truth_file = match &a.truth {
+        Some(p) => {
+            let mut f = AtomicFile::create(p)?;
+            write_truth(&mut f, &plan, a.latitude, sim.truth())
+                .with_context(|| format!("cannot write {}", p.display()))?;
+            Some(f)
+        }
+        None => None,
+    };
+    let cal_file = match &a.write_calibration {
+        Some(p) => {
+            let mut f = AtomicFile::create(p)?;
+            write_calibration(&mut f, &plan).with_context(|| format!("cannot write {}", p.display()))?;
+            Some(f)
+        }
+        None => None,
+    };
+    let mut meta = Metadata {
+        kind: Some("gyrosurvey-log 1".into()),
+        ..Default::default()
+    };
+    meta.set("latitude_deg", a.latitude.to_string());
+    meta.set("gravity_mps2", plan.site.gravity_mps2.to_string());
+    meta.set("mode", "point");
+    meta.set("sample_rate_hz", plan.acquisition.sample_rate_hz.to_string());
+    meta.set("tau_s", plan.acquisition.tau_s.to_string());
+    meta.set("turn_time_s", plan.acquisition.turn_time_s.to_string());
+    meta.set("probe", "gyrosurvey simulator");
+    meta.set("seed", plan.seed.to_string());
+    if let Some(p) = &a.write_calibration {
+        meta.set("calibration", relative_to_log(p, &a.output)?);
+    }
+    let format = if a.jsonl {
+        WriteFormat::JsonLines
+    } else {
+        WriteFormat::Csv
+    };
+    let out = AtomicFile::create(&a.output)?;
+    let log_name = a.output.display().to_string();
+    let mut writer =
+        LogWriter::new(out, &meta, LogColumns::all(), format).with_context(|| format!("cannot write {log_name}"))?;
+    let count = sim.sample_count();
+    let stations = sim.truth().len();
+    let duration_s = sim.duration_s();
+    let pb = super::progress_bar(count, a.quiet, "simulate");
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} samples ({eta})") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    for (i, s) in sim.enumerate() {
+        writer.write(&s).with_context(|| format!("cannot write {log_name}"))?;
+        if i % 8192 == 0 {
+            pb.set_position(i as u64);
+        }
+    }
+    pb.finish_and_clear();
+    writer
+        .into_inner()
+        .with_context(|| format!("cannot write {log_name}"))?
+        .commit()?;
+    for f in [truth_file, cal_file].into_iter().flatten() {
+        f.commit()?;
+    }
+    super::note(
+        a.quiet,
+        format!("{log_name}: {count} samples, {stations} stations, {duration_s:.1} s"),
+    );
+    Ok(())
+}
+
+/// The plan from the arguments: stations, site, sensor file then flags.
+fn build_plan(a: &PointArgs) -> Result<PointSurveyPlan> {
+    let stations = match (&a.stations, a.md) {
+        (Some(path), _) => {
+            let name = path.display().to_string();
+            let f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
+            let table = read_stations(std::io::BufReader::new(f), &name)?;
+            table
+                .rows
+                .iter()
+                .map(|r| StationPlan {
+                    md_m: r.md_m,
+                    inclination_rad: r.inclination_rad,
+                    azimuth_rad: r.azimuth_rad,
+                    housing_toolface_rad: r.toolface_rad,
+                })
+                .collect()
+        }
+        (None, Some(md_m)) => {
+            let inclination_deg = a.inclination_deg.unwrap_or(0.0);
+            if !(0.0..=180.0).contains(&inclination_deg) {
+                bail!("--inclination-deg {inclination_deg}: must be within [0, 180]");
+            }
+            vec![StationPlan {
+                md_m,
+                inclination_rad: inclination_deg.to_radians(),
+                azimuth_rad: a.azimuth_deg.unwrap_or(0.0).to_radians(),
+                housing_toolface_rad: a.toolface_deg.map(f64::to_radians),
+            }]
+        }
+        (None, None) => bail!("give --stations FILE or --md M --inclination-deg I --azimuth-deg A"),
+    };
+    let mut sensor = match &a.sensor {
+        Some(p) => read_sensor_file(p)?,
+        None => SensorFile::default(),
+    };
+    let f = &a.sensor_flags;
+    let overrides = [
+        (&mut sensor.gyro_bias_dph, f.gyro_bias_dph),
+        (&mut sensor.gyro_drift_dph_per_h, f.gyro_drift_dph_per_h),
+        (&mut sensor.gyro_arw_dprh, f.gyro_arw_dprh),
+        (&mut sensor.gyro_bias_instability_dph, f.gyro_bias_instability_dph),
+        (&mut sensor.accel_bias_g, f.accel_bias_g),
+        (&mut sensor.accel_scale, f.accel_scale),
+        (&mut sensor.accel_noise_g_rhz, f.accel_noise_g_rhz),
+        (&mut sensor.frame_position_error_deg, f.frame_error_deg),
+        (&mut sensor.tau_s, f.tau),
+        (&mut sensor.turn_time_s, f.turn_time),
+        (&mut sensor.sample_rate_hz, f.rate),
+    ];
+    for (field, flag) in overrides {
+        if flag.is_some() {
+            *field = flag;
+        }
+    }
+    if let Some(k) = &f.gyro_g_sensitivity_dph_per_g {
+        let [x, y, z] = k[..] else {
+            bail!(
+                "--gyro-g-sensitivity-dph-per-g: give three numbers X,Y,Z, not {}",
+                k.len()
+            );
+        };
+        sensor.gyro_g_sensitivity_dph_per_g = Some([x, y, z]);
+    }
+    let latitude_rad = a.latitude.to_radians();
+    let mut site = Site::at_latitude(latitude_rad);
+    if let Some(g) = a.gravity_mps2 {
+        site.gravity_mps2 = g;
+    }
+    Ok(PointSurveyPlan {
+        spec: sensor.spec(),
+        acquisition: sensor.acquisition(),
+        travel_speed_mps: a.speed,
+        settle_s: a.settle,
+        rest_margin_s: a.rest_margin,
+        seed: a.seed,
+        ..PointSurveyPlan::new(stations, site)
+    })
+}
+
+/// The truth file: one row per station (see the module doc of `core::simulate` for what
+/// each value means).
+fn write_truth(w: &mut dyn Write, plan: &PointSurveyPlan, latitude_deg: f64, truth: &[StationTruth]) -> Result<()> {
+    writeln!(w, "# gyrosurvey-truth 1")?;
+    writeln!(w, "# latitude_deg = {latitude_deg}")?;
+    writeln!(w, "# gravity_mps2 = {}", plan.site.gravity_mps2)?;
+    writeln!(w, "# seed = {}", plan.seed)?;
+    writeln!(
+        w,
+        "station,md_m,inclination_deg,azimuth_deg,toolface_deg,heading_deg,gyro_bias_dph,gyro_drift_dph_per_h,\
+         frame1_deg,frame2_deg,frame3_deg,frame4_deg,frame5_deg,t_start_s,t_end_s,housing_toolface_deg"
+    )?;
+    for t in truth {
+        write!(
+            w,
+            "{},{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            t.station,
+            t.md_m,
+            t.inclination_rad.to_degrees(),
+            wrap_360(t.azimuth_rad.to_degrees()),
+            wrap_360(t.toolface_rad.to_degrees()),
+            wrap_360(t.heading_rad.to_degrees()),
+            rps_to_dph(t.gyro_bias_rps),
+            rps_to_dph(t.gyro_drift_rps_per_s) * 3600.0,
+        )?;
+        for f in t.frame_angles_rad {
+            write!(w, ",{:.6}", f.to_degrees())?;
+        }
+        writeln!(
+            w,
+            ",{:.4},{:.4},{:.6}",
+            t.t_start_s,
+            t.t_end_s,
+            wrap_360(t.housing_toolface_rad.to_degrees())
+        )?;
+    }
+    Ok(())
+}
+
+/// The factory calibration of the simulated probe (FORMATS.md section 4): the
+/// systematic g-sensitivity, which the processor must remove (METHOD.md section 3). The
+/// drawn residual is not in it: that is what calibration cannot know.
+fn write_calibration(w: &mut dyn Write, plan: &PointSurveyPlan) -> Result<()> {
+    let k = plan
+        .spec
+        .gyro_g_sensitivity_rps_per_mps2
+        .map(|x| rps_to_dph(x) * STANDARD_GRAVITY_MPS2);
+    let doc = serde_json::json!({ "gyro_g_sensitivity_dph_per_g": [k.x, k.y, k.z] });
+    serde_json::to_writer_pretty(&mut *w, &doc)?;
+    writeln!(w)?;
+    Ok(())
+}
+
+/// The calibration file as the log's metadata names it: relative to the log's directory
+/// when both are in the same one, else absolute.
+fn relative_to_log(cal: &Path, log: &Path) -> Result<String> {
+    let dir = |p: &Path| -> Result<PathBuf> {
+        let parent = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        std::fs::canonicalize(parent).with_context(|| format!("cannot find directory {}", parent.display()))
+    };
+    let name = cal
+        .file_name()
+        .with_context(|| format!("{}: not a file name", cal.display()))?;
+    let cal_dir = dir(cal)?;
+    Ok(if cal_dir == dir(log)? {
+        name.to_string_lossy().into_owned()
+    } else {
+        cal_dir.join(name).display().to_string()
+    })
 }
