@@ -30,26 +30,19 @@ fn stations_file(dir: &Path) -> PathBuf {
 
 /// `simulate point` on the stations file, short stations, low rate.
 fn simulate(dir: &Path, out: &str, extra: &[&str]) -> assert_cmd::assert::Assert {
-    let stations = stations_file(dir);
-    bin()
-        .current_dir(dir)
-        .args([
-            "simulate",
-            "point",
-            "--latitude",
-            "61.2",
-            "--rate",
-            "5",
-            "--tau",
-            "8",
-            "--turn-time",
-            "2",
-        ])
-        .arg("--stations")
-        .arg(&stations)
-        .args(["-o", out])
+    stations_file(dir);
+    from_stations(dir, "well.stations.csv")
+        .args(["--rate", "5", "--tau", "8", "--turn-time", "2", "-o", out])
         .args(extra)
         .assert()
+}
+
+/// `simulate point --stations FILE --latitude 61.2` in `dir`, defaults otherwise.
+fn from_stations(dir: &Path, stations: &str) -> Command {
+    let mut c = bin();
+    c.current_dir(dir)
+        .args(["simulate", "point", "--stations", stations, "--latitude", "61.2"]);
+    c
 }
 
 /// A CSV file as its metadata (`# key = value`) and rows keyed by column name.
@@ -294,16 +287,7 @@ fn bad_stations_file_is_an_error_naming_the_cell() {
         "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,abc,0\n",
     )
     .unwrap();
-    bin()
-        .current_dir(dir.path())
-        .args([
-            "simulate",
-            "point",
-            "--stations",
-            "bad.stations.csv",
-            "--latitude",
-            "61.2",
-        ])
+    from_stations(dir.path(), "bad.stations.csv")
         .args(["-o", "out.csv", "--truth", "out.truth.csv"])
         .assert()
         .code(1)
@@ -388,30 +372,12 @@ fn never_overwrites_an_input() {
     let dir = tempfile::tempdir().unwrap();
     let stations = stations_file(dir.path());
     let before = std::fs::read(&stations).unwrap();
-    bin()
-        .current_dir(dir.path())
-        .args([
-            "simulate",
-            "point",
-            "--stations",
-            "well.stations.csv",
-            "--latitude",
-            "61.2",
-        ])
+    from_stations(dir.path(), "well.stations.csv")
         .args(["-o", "well.stations.csv"])
         .assert()
         .code(1)
         .stderr(predicate::str::contains("input"));
-    bin()
-        .current_dir(dir.path())
-        .args([
-            "simulate",
-            "point",
-            "--stations",
-            "well.stations.csv",
-            "--latitude",
-            "61.2",
-        ])
+    from_stations(dir.path(), "well.stations.csv")
         .args(["-o", "log.csv", "--truth", "log.csv"])
         .assert()
         .code(1);

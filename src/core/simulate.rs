@@ -679,6 +679,12 @@ mod tests {
         EARTH_RATE_RPS * sf * st * sp - EARTH_RATE_RPS * cf * (sa * cp - ca * ct * sp)
     }
 
+    /// The truth and all samples of a plan.
+    fn run(p: &PointSurveyPlan) -> (Vec<StationTruth>, Vec<Sample>) {
+        let sim = PointSimulator::new(p);
+        (sim.truth().to_vec(), sim.collect())
+    }
+
     fn in_window(s: &Sample, w: (f64, f64)) -> bool {
         s.t_s >= w.0 && s.t_s < w.1
     }
@@ -723,9 +729,7 @@ mod tests {
     #[test]
     fn error_free_means_match_eq1_and_accelerometer_angles() {
         let p = plan(perfect_sensor(), 10.0, 5.0);
-        let sim = PointSimulator::new(&p);
-        let truth = sim.truth().to_vec();
-        let samples: Vec<Sample> = sim.collect();
+        let (truth, samples) = run(&p);
         let g = p.site.gravity_mps2;
         for (tr, means) in truth.iter().zip(position_means(&samples, &truth)) {
             for (k, (w, n)) in means.iter().enumerate() {
@@ -753,9 +757,7 @@ mod tests {
     #[test]
     fn truth_toolface_and_heading_are_consistent() {
         let p = plan(perfect_sensor(), 10.0, 5.0);
-        let sim = PointSimulator::new(&p);
-        let truth = sim.truth().to_vec();
-        let samples: Vec<Sample> = sim.collect();
+        let (truth, samples) = run(&p);
         let phi = p.site.latitude_rad;
         let g = p.site.gravity_mps2;
         for (tr, means) in truth.iter().zip(position_means(&samples, &truth)) {
