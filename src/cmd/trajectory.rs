@@ -1,11 +1,621 @@
-//! `gyrosurvey trajectory` (stub: to be written).
+//! `gyrosurvey trajectory STATIONS`: north, east, TVD, dogleg severity and vertical section
+//! from measured depth, inclination and azimuth (METHOD.md section 8), and the closure of the
+//! last station. [`write_trajectory`] prints the same table, CSV and JSON for `survey`.
+
+use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
+use crate::io::output::{emit, ensure_not_input, render_table, Format};
+use crate::io::stations_file::{read_stations, LengthUnit};
+use crate::units::wrap_360;
+use anyhow::{bail, Context, Result};
+use std::io::Write;
+use std::path::PathBuf;
+
+const AFTER_HELP: &str = "\
+Input: a stations file (FORMATS.md section 3) with md_m or md_ft, inclination_deg and
+azimuth_deg; other columns are carried through to the CSV output. Outputs answer in the
+input's length unit: dogleg severity in deg/30 m for metres, deg/100 ft for feet.
+
+Tie-in: --tie-in MD,N,E,TVD (the input's length unit, TVD positive down) is a known point of
+the well path at or above the first station; the first station is joined to it by a straight
+line along the first station's direction, so a tie-in at the first station's MD gives that
+station exactly these coordinates. Without it, MD 0 is the origin (N = E = TVD = 0), joined
+to the first station the same way.
+
+Half turns: where two stations point exactly opposite ways the arc's plane is undefined;
+minimum curvature then bends it through the direction halfway in inclination and azimuth.";
 
 #[derive(Debug, clap::Args)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
+    /// A stations file (*.stations.csv).
+    #[arg(value_name = "STATIONS")]
+    pub stations: PathBuf,
+    /// The shape of the hole between two stations.
+    #[arg(long, value_enum, default_value_t = MethodArg::MinimumCurvature)]
+    pub method: MethodArg,
+    /// Azimuth of the vertical-section plane, degrees clockwise from north.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite_f64)]
+    pub vs_azimuth: f64,
+    /// A known point MD,N,E,TVD (the input's length unit) at or above the first station.
+    #[arg(long, value_name = "MD,N,E,TVD", allow_hyphen_values = true, value_parser = parse_tie_in)]
+    pub tie_in: Option<TieInArg>,
     #[command(flatten)]
     pub common: super::Common,
 }
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("trajectory: not implemented yet")
+/// `--method`, named as on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// A circular arc tangent to both stations' directions (the industry's method).
+    MinimumCurvature,
+    /// Two straight halves along the two stations' directions.
+    BalancedTangential,
+    /// Inclination and azimuth changing evenly along the course.
+    RadiusOfCurvature,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::MinimumCurvature => Method::MinimumCurvature,
+            MethodArg::BalancedTangential => Method::BalancedTangential,
+            MethodArg::RadiusOfCurvature => Method::RadiusOfCurvature,
+        }
+    }
+}
+
+/// The name `--method` gives a method (also the JSON `method` value).
+pub fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::MinimumCurvature => "minimum-curvature",
+        Method::BalancedTangential => "balanced-tangential",
+        Method::RadiusOfCurvature => "radius-of-curvature",
+    }
+}
+
+/// `--tie-in MD,N,E,TVD` as given, in the input's length unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TieInArg {
+    pub md: f64,
+    pub north: f64,
+    pub east: f64,
+    pub tvd: f64,
+}
+
+impl TieInArg {
+    fn in_metres(self, unit: LengthUnit) -> TieIn {
+        let k = unit.metres();
+        TieIn {
+            md_m: self.md * k,
+            north_m: self.north * k,
+            east_m: self.east * k,
+            tvd_m: self.tvd * k,
+        }
+    }
+}
+
+fn finite_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("`{s}` is not a finite number")),
+    }
+}
+
+fn parse_tie_in(s: &str) -> Result<TieInArg, String> {
+    let v = s.split(',').map(finite_f64).collect::<Result<Vec<f64>, String>>()?;
+    match v[..] {
+        [md, north, east, tvd] => Ok(TieInArg { md, north, east, tvd }),
+        _ => Err(format!("expected four numbers MD,N,E,TVD, got {}", v.len())),
+    }
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let common = &args.common;
+    if let Some(out) = &common.output {
+        ensure_not_input(out, &[&args.stations])?;
+    }
+    if common.latitude.is_some() || common.calibration.is_some() {
+        super::note(
+            common.quiet,
+            "--latitude and --calibration do not apply to `trajectory`; ignored",
+        );
+    }
+    let name = args.stations.display().to_string();
+    let file = std::fs::File::open(&args.stations).with_context(|| format!("cannot open {name}"))?;
+    let table = read_stations(std::io::BufReader::with_capacity(1 << 16, file), &name)?;
+    let unit = table.unit;
+    let stations: Vec<SurveyStation> = table
+        .rows
+        .iter()
+        .map(|r| SurveyStation {
+            md_m: r.md_m,
+            inclination_rad: r.inclination_rad,
+            azimuth_rad: r.azimuth_rad,
+        })
+        .collect();
+    // The reader refuses a file without rows.
+    let first_md = table.rows.first().map_or(0.0, |r| r.md_m) / unit.metres();
+    let u = unit.suffix();
+    match args.tie_in {
+        Some(t) if t.md > first_md => bail!(
+            "--tie-in: MD {} {u} is below the first station of {name} (MD {first_md} {u}); a tie-in is at or above it",
+            t.md
+        ),
+        None if first_md != 0.0 => super::note(
+            common.quiet,
+            format!(
+                "no --tie-in: MD 0 is the origin, joined to the first station (MD {first_md} {u}) along its direction"
+            ),
+        ),
+        _ => {}
+    }
+    let method = Method::from(args.method);
+    let tie = args.tie_in.map(|t| t.in_metres(unit));
+    let vs_azimuth_rad = args.vs_azimuth.to_radians();
+    let points = trajectory::compute(&stations, method, tie.as_ref(), vs_azimuth_rad).with_context(|| name.clone())?;
+
+    // Carry the input's other columns through: its toolface (read as a number) and the rest
+    // as text.
+    let mut extra_names = Vec::new();
+    let toolface: Vec<String> = if table.rows.iter().any(|r| r.toolface_rad.is_some()) {
+        extra_names.push("toolface_deg".to_string());
+        let mut buf = Vec::new();
+        table
+            .rows
+            .iter()
+            .map(|r| {
+                buf.clear();
+                if let Some(tf) = r.toolface_rad {
+                    push_number(&mut buf, tf.to_degrees(), ANGLE_DECIMALS, Null::Empty);
+                }
+                String::from_utf8_lossy(&buf).into_owned()
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    extra_names.extend(table.extra_names.iter().cloned());
+    let report = Report {
+        unit,
+        method,
+        vs_azimuth_rad,
+        points: &points,
+        extra: Extra {
+            names: &extra_names,
+            cells: &|i, c| {
+                if toolface.is_empty() {
+                    table
+                        .rows
+                        .get(i)
+                        .and_then(|r| r.extra.get(c))
+                        .map_or("", String::as_str)
+                } else if c == 0 {
+                    toolface.get(i).map_or("", String::as_str)
+                } else {
+                    table
+                        .rows
+                        .get(i)
+                        .and_then(|r| r.extra.get(c - 1))
+                        .map_or("", String::as_str)
+                }
+            },
+        },
+    };
+    emit(common.output.as_deref(), |w| {
+        write_trajectory(w, common.format, &report)
+    })
+}
+
+/// Text columns written after the station's angles (table and CSV; not JSON, whose keys
+/// CLI.md fixes): `cells(i, c)` is column `c` of point `i`.
+pub struct Extra<'a> {
+    pub names: &'a [String],
+    pub cells: &'a (dyn Fn(usize, usize) -> &'a str + Sync),
+}
+
+impl Extra<'static> {
+    /// No extra columns.
+    pub const NONE: Extra<'static> = Extra {
+        names: &[],
+        cells: &|_, _| "",
+    };
+}
+
+/// A computed trajectory and what it was computed with, ready to print.
+pub struct Report<'a> {
+    /// The input's length unit; outputs answer in it (`_m` or `_ft` keys).
+    pub unit: LengthUnit,
+    pub method: Method,
+    /// # Units
+    /// Radians, clockwise from north.
+    pub vs_azimuth_rad: f64,
+    pub points: &'a [TrajectoryPoint],
+    pub extra: Extra<'a>,
+}
+
+/// Decimals in CSV and JSON: 0.1 mm (or 0.0001 ft) for lengths, 1e-6 deg for angles.
+const LENGTH_DECIMALS: usize = 4;
+const ANGLE_DECIMALS: usize = 6;
+const DLS_DECIMALS: usize = 4;
+/// Decimals in the table, for people.
+const TABLE_DECIMALS: usize = 2;
+
+/// One station's numbers in output units, in column order: md, inclination, azimuth, then
+/// (after the extra columns) north, east, TVD, DLS, vertical section.
+struct Row {
+    head: [f64; 3],
+    tail: [f64; 5],
+}
+
+impl Row {
+    fn new(p: &TrajectoryPoint, unit: LengthUnit) -> Row {
+        let k = 1.0 / unit.metres();
+        Row {
+            head: [
+                p.md_m * k,
+                p.inclination_rad.to_degrees(),
+                wrap_360(p.azimuth_rad.to_degrees()),
+            ],
+            tail: [
+                p.north_m * k,
+                p.east_m * k,
+                p.tvd_m * k,
+                p.dls_rad_per_m.to_degrees() * dls_course_m(unit),
+                p.vsec_m * k,
+            ],
+        }
+    }
+}
+
+const HEAD_DECIMALS: [usize; 3] = [LENGTH_DECIMALS, ANGLE_DECIMALS, ANGLE_DECIMALS];
+const TAIL_DECIMALS: [usize; 5] = [
+    LENGTH_DECIMALS,
+    LENGTH_DECIMALS,
+    LENGTH_DECIMALS,
+    DLS_DECIMALS,
+    LENGTH_DECIMALS,
+];
+
+/// The course length dogleg severity is quoted per: 30 m, or 100 ft.
+fn dls_course_m(unit: LengthUnit) -> f64 {
+    match unit {
+        LengthUnit::Metre => 30.0,
+        LengthUnit::Foot => 100.0 * crate::units::FOOT_M,
+    }
+}
+
+fn column_names(unit: LengthUnit) -> ([String; 3], [String; 5]) {
+    let u = unit.suffix();
+    let dls = match unit {
+        LengthUnit::Metre => "dls_deg_30m",
+        LengthUnit::Foot => "dls_deg_100ft",
+    };
+    (
+        [format!("md_{u}"), "inclination_deg".into(), "azimuth_deg".into()],
+        [
+            format!("north_{u}"),
+            format!("east_{u}"),
+            format!("tvd_{u}"),
+            dls.into(),
+            format!("vsec_{u}"),
+        ],
+    )
+}
+
+/// Writes `report` as a table, CSV or JSON (CLI.md): JSON
+/// `{"method", "vs_azimuth_deg", "stations": [{"md_m", "inclination_deg", "azimuth_deg",
+/// "north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"}], "closure": {"md_m", "distance_m",
+/// "direction_deg"}}`, `_ft` keys and `dls_deg_100ft` for feet; CSV the same columns with the
+/// extra columns after the azimuth; the table adds the closure below.
+///
+/// # Units
+/// The report's length unit; angles in degrees, azimuths in [0, 360).
+pub fn write_trajectory(w: &mut dyn Write, format: Format, report: &Report) -> Result<()> {
+    match format {
+        Format::Table => write_table(w, report),
+        Format::Csv => write_csv(w, report),
+        Format::Json => write_json(w, report),
+    }
+}
+
+/// Rows formatted as one piece of work, and pieces in flight at a time (bounds the memory
+/// held for output to about 16 pieces, a few MB).
+const ROWS_PER_PIECE: usize = 8192;
+const PIECES_IN_FLIGHT: usize = 16;
+
+/// Formats every point with `row` (which appends one row's bytes for point `i`) in parallel
+/// pieces and writes the pieces in order: the output is the same as a sequential loop's.
+fn write_rows(
+    w: &mut dyn Write,
+    points: &[TrajectoryPoint],
+    row: impl Fn(&mut Vec<u8>, usize, &TrajectoryPoint) + Sync,
+) -> Result<()> {
+    use rayon::prelude::*;
+    let batch_rows = ROWS_PER_PIECE * PIECES_IN_FLIGHT;
+    for (b, batch) in points.chunks(batch_rows).enumerate() {
+        let pieces: Vec<Vec<u8>> = batch
+            .par_chunks(ROWS_PER_PIECE)
+            .enumerate()
+            .map(|(c, rows)| {
+                let first = b * batch_rows + c * ROWS_PER_PIECE;
+                let mut buf = Vec::with_capacity(rows.len() * 96);
+                for (j, p) in rows.iter().enumerate() {
+                    row(&mut buf, first + j, p);
+                }
+                buf
+            })
+            .collect();
+        for piece in &pieces {
+            w.write_all(piece)?;
+        }
+    }
+    Ok(())
+}
+
+fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
+    let (head, tail) = column_names(r.unit);
+    let extra_header = r.extra.names.iter().map(|n| csv_field(n).into_owned());
+    let header: Vec<String> = head.into_iter().chain(extra_header).chain(tail).collect();
+    writeln!(w, "{}", header.join(","))?;
+    write_rows(w, r.points, |buf, i, p| {
+        let row = Row::new(p, r.unit);
+        for (x, d) in row.head.iter().zip(HEAD_DECIMALS) {
+            push_number(buf, *x, d, Null::Empty);
+            buf.push(b',');
+        }
+        for c in 0..r.extra.names.len() {
+            buf.extend_from_slice(csv_field((r.extra.cells)(i, c)).as_bytes());
+            buf.push(b',');
+        }
+        for (k, (x, d)) in row.tail.iter().zip(TAIL_DECIMALS).enumerate() {
+            if k > 0 {
+                buf.push(b',');
+            }
+            push_number(buf, *x, d, Null::Empty);
+        }
+        buf.push(b'\n');
+    })
+}
+
+/// A CSV field as text: quoted when it holds a delimiter, a quote or a line break.
+fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
+fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
+    let (head, tail) = column_names(r.unit);
+    let keys: Vec<String> = head.iter().chain(tail.iter()).map(|k| format!("\"{k}\":")).collect();
+    let decimals: Vec<usize> = HEAD_DECIMALS.iter().chain(TAIL_DECIMALS.iter()).copied().collect();
+    let mut buf = Vec::new();
+    buf.extend_from_slice(format!("{{\"method\":\"{}\",\"vs_azimuth_deg\":", method_name(r.method)).as_bytes());
+    push_number(&mut buf, r.vs_azimuth_rad.to_degrees(), ANGLE_DECIMALS, Null::Json);
+    buf.extend_from_slice(b",\"stations\":[");
+    w.write_all(&buf)?;
+    write_rows(w, r.points, |buf, i, p| {
+        let row = Row::new(p, r.unit);
+        buf.extend_from_slice(if i == 0 { b"\n{" } else { b",\n{" });
+        for (k, ((key, x), d)) in keys
+            .iter()
+            .zip(row.head.iter().chain(&row.tail))
+            .zip(&decimals)
+            .enumerate()
+        {
+            if k > 0 {
+                buf.push(b',');
+            }
+            buf.extend_from_slice(key.as_bytes());
+            push_number(buf, *x, *d, Null::Json);
+        }
+        buf.push(b'}');
+    })?;
+    buf.clear();
+    buf.extend_from_slice(b"\n],\"closure\":");
+    match r.points.last() {
+        Some(last) => {
+            let u = r.unit.suffix();
+            let k = 1.0 / r.unit.metres();
+            let (distance_m, direction_rad) = closure(last);
+            buf.extend_from_slice(format!("{{\"md_{u}\":").as_bytes());
+            push_number(&mut buf, last.md_m * k, LENGTH_DECIMALS, Null::Json);
+            buf.extend_from_slice(format!(",\"distance_{u}\":").as_bytes());
+            push_number(&mut buf, distance_m * k, LENGTH_DECIMALS, Null::Json);
+            buf.extend_from_slice(b",\"direction_deg\":");
+            push_number(
+                &mut buf,
+                wrap_360(direction_rad.to_degrees()),
+                ANGLE_DECIMALS,
+                Null::Json,
+            );
+            buf.push(b'}');
+        }
+        None => buf.extend_from_slice(b"null"),
+    }
+    buf.extend_from_slice(b"}\n");
+    w.write_all(&buf)?;
+    Ok(())
+}
+
+fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
+    let (head, tail) = column_names(r.unit);
+    let headers: Vec<&str> = head
+        .iter()
+        .map(String::as_str)
+        .chain(r.extra.names.iter().map(String::as_str))
+        .chain(tail.iter().map(String::as_str))
+        .collect();
+    let mut buf = Vec::new();
+    let mut cell = |x: f64| {
+        buf.clear();
+        push_number_fixed(&mut buf, x, TABLE_DECIMALS, Null::Dash);
+        String::from_utf8_lossy(&buf).into_owned()
+    };
+    let rows: Vec<Vec<String>> = r
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let row = Row::new(p, r.unit);
+            let mut cells: Vec<String> = row.head.iter().map(|x| cell(*x)).collect();
+            cells.extend((0..r.extra.names.len()).map(|c| (r.extra.cells)(i, c).to_string()));
+            cells.extend(row.tail.iter().map(|x| cell(*x)));
+            cells
+        })
+        .collect();
+    w.write_all(render_table(&headers, &rows).as_bytes())?;
+    if let Some(last) = r.points.last() {
+        let u = r.unit.suffix();
+        let k = 1.0 / r.unit.metres();
+        let (distance_m, direction_rad) = closure(last);
+        writeln!(
+            w,
+            "\nmethod {}, vertical section on {:.2} deg; closure at MD {:.2} {u}: {:.2} {u} towards {:.2} deg",
+            method_name(r.method),
+            wrap_360(r.vs_azimuth_rad.to_degrees()),
+            last.md_m * k,
+            distance_m * k,
+            wrap_360(direction_rad.to_degrees()),
+        )?;
+    }
+    Ok(())
+}
+
+/// What a number that is not finite becomes.
+#[derive(Clone, Copy)]
+enum Null {
+    /// An empty CSV cell.
+    Empty,
+    /// JSON `null`.
+    Json,
+    /// `-` in a table.
+    Dash,
+}
+
+const POW10: [f64; 7] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6];
+
+/// Appends `x` rounded to `decimals` places (1 to 6), trailing zeros dropped but one kept
+/// (`30.0`, `1.25`): a plain decimal that CSV and JSON readers take alike. Integer
+/// arithmetic into a stack buffer: no allocation, several times faster than `format!`
+/// (the trajectory of 10^6 stations writes 8 * 10^6 numbers); numbers beyond 9e15 units of
+/// the last place go through `ryu`.
+fn push_number(out: &mut Vec<u8>, x: f64, decimals: usize, null: Null) {
+    push_digits(out, x, decimals, true, null);
+}
+
+/// As [`push_number`], keeping all `decimals` places (tables align on them).
+fn push_number_fixed(out: &mut Vec<u8>, x: f64, decimals: usize, null: Null) {
+    push_digits(out, x, decimals, false, null);
+}
+
+fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Null) {
+    let decimals = decimals.clamp(1, POW10.len() - 1);
+    if !x.is_finite() {
+        out.extend_from_slice(match null {
+            Null::Empty => b"",
+            Null::Json => b"null",
+            Null::Dash => b"-",
+        });
+        return;
+    }
+    let scaled = x.abs() * POW10[decimals];
+    if scaled >= 9.0e15 {
+        out.extend_from_slice(ryu::Buffer::new().format_finite(x).as_bytes());
+        return;
+    }
+    // Round half away from zero (as `f64::round`, without its libm call); exact in range.
+    let mut k = (scaled + 0.5) as u64;
+    let negative = x < 0.0 && k != 0;
+    let mut frac_digits = decimals;
+    while trim && frac_digits > 1 && k % 10 == 0 {
+        k /= 10;
+        frac_digits -= 1;
+    }
+    // Written right to left, two digits a division: fraction, point, integer part, sign.
+    let mut buf = [0u8; 24];
+    let mut at = buf.len();
+    fn put_pair(buf: &mut [u8; 24], at: &mut usize, k: &mut u64) {
+        let pair = (*k % 100) as usize * 2;
+        *k /= 100;
+        *at -= 2;
+        buf[*at..*at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+    }
+    for _ in 0..frac_digits / 2 {
+        put_pair(&mut buf, &mut at, &mut k);
+    }
+    if frac_digits % 2 == 1 {
+        at -= 1;
+        buf[at] = b'0' + (k % 10) as u8;
+        k /= 10;
+    }
+    at -= 1;
+    buf[at] = b'.';
+    while k >= 10 {
+        put_pair(&mut buf, &mut at, &mut k);
+    }
+    // The last digit, if odd in number; an integer part of 0 still has its 0.
+    if k > 0 || buf[at] == b'.' {
+        at -= 1;
+        buf[at] = b'0' + k as u8;
+    }
+    if negative {
+        at -= 1;
+        buf[at] = b'-';
+    }
+    out.extend_from_slice(&buf[at..]);
+}
+
+/// "00" to "99", for writing two digits per division.
+const DIGIT_PAIRS: &[u8; 200] = b"\
+0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn num(x: f64, d: usize) -> String {
+        let mut b = Vec::new();
+        push_number(&mut b, x, d, Null::Json);
+        String::from_utf8(b).unwrap()
+    }
+
+    #[test]
+    fn numbers_are_plain_decimals() {
+        assert_eq!(num(30.0, 4), "30.0");
+        assert_eq!(num(1229.99, 4), "1229.99");
+        assert_eq!(num(-0.00001, 4), "0.0");
+        assert_eq!(num(-12.345678, 4), "-12.3457");
+        assert_eq!(num(0.000001, 6), "0.000001");
+        assert_eq!(num(0.05, 1), "0.1");
+        assert_eq!(num(1e20, 4), "1e20");
+        assert_eq!(num(f64::NAN, 4), "null");
+        for x in [0.1, 123.4567, -7.25, 99999.9999] {
+            assert_eq!(num(x, 4).parse::<f64>().unwrap(), x);
+        }
+        let mut b = Vec::new();
+        push_number_fixed(&mut b, 2.5, 2, Null::Dash);
+        assert_eq!(b, b"2.50");
+    }
+
+    #[test]
+    fn tie_in_argument() {
+        assert_eq!(
+            parse_tie_in("-5,1.5,-2,1e3").unwrap(),
+            TieInArg {
+                md: -5.0,
+                north: 1.5,
+                east: -2.0,
+                tvd: 1000.0
+            }
+        );
+        assert!(parse_tie_in("1,2,3").unwrap_err().contains("four numbers"));
+        assert!(parse_tie_in("1,2,x,4").unwrap_err().contains("`x`"));
+        assert!(parse_tie_in("1,2,nan,4").is_err());
+    }
 }

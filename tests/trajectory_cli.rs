@@ -1,0 +1,446 @@
+//! `gyrosurvey trajectory` through the real binary: the ISCWSA test wells against their
+//! published TVDs and against an independent integration of the minimum-curvature arcs, the
+//! output forms, the tie-in, and bad input.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/iscwsa")
+        .join(name)
+}
+
+fn gyrosurvey() -> Command {
+    Command::cargo_bin("gyrosurvey").unwrap()
+}
+
+/// Runs `trajectory` with `args` and returns its JSON document.
+fn json(args: &[&str]) -> Value {
+    let out = gyrosurvey()
+        .arg("trajectory")
+        .args(args)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("no number `{key}` in {v}"))
+}
+
+/// A stations file read here, independently of the crate's reader: (md, inc_deg, azi_deg)
+/// and the named extra column if asked.
+fn read_csv(path: &Path, extra: Option<&str>) -> Vec<(f64, f64, f64, Option<f64>)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let md = col("md_m").or(col("md_ft")).unwrap();
+    let (inc, azi) = (col("inclination_deg").unwrap(), col("azimuth_deg").unwrap());
+    let ex = extra.and_then(col);
+    lines
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (f[md], f[inc], f[azi], ex.map(|c| f[c]))
+        })
+        .collect()
+}
+
+fn unit_tangent(inc_deg: f64, azi_deg: f64) -> [f64; 3] {
+    let (i, a) = (inc_deg.to_radians(), azi_deg.to_radians());
+    [i.sin() * a.cos(), i.sin() * a.sin(), i.cos()]
+}
+
+/// The well integrated independently of the crate: along each course the unit tangent is
+/// slerped between the stations' tangents (the minimum-curvature arc turns at a constant
+/// rate in one plane) and the path summed in many short steps by the midpoint rule, which
+/// converges to the arc as 1/n^2. Returns (N, E, TVD, dogleg_deg) per station, in the
+/// file's length unit, starting at the origin (the wells start at MD 0).
+fn integrate(stations: &[(f64, f64, f64, Option<f64>)], steps: usize) -> Vec<[f64; 4]> {
+    let mut pos = [0.0; 3];
+    let mut out = vec![[0.0; 4]];
+    for w in stations.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let t1 = unit_tangent(a.1, a.2);
+        let t2 = unit_tangent(b.1, b.2);
+        let dot: f64 = (0..3).map(|k| t1[k] * t2[k]).sum();
+        let beta = dot.clamp(-1.0, 1.0).acos();
+        let h = (b.0 - a.0) / steps as f64;
+        for s in 0..steps {
+            let f = (s as f64 + 0.5) / steps as f64;
+            for k in 0..3 {
+                let t = if beta < 1e-12 {
+                    t1[k]
+                } else {
+                    (((1.0 - f) * beta).sin() * t1[k] + (f * beta).sin() * t2[k]) / beta.sin()
+                };
+                pos[k] += h * t;
+            }
+        }
+        out.push([pos[0], pos[1], pos[2], beta.to_degrees()]);
+    }
+    out
+}
+
+#[test]
+fn iscwsa_wells_reproduce_the_published_tvd() {
+    for (file, unit, tol) in [
+        ("iscwsa1.stations.csv", "m", 0.006),
+        ("iscwsa2.stations.csv", "ft", 0.04),
+    ] {
+        let path = data(file);
+        let published = read_csv(&path, Some(&format!("tvd_published_{unit}")));
+        let doc = json(&[path.to_str().unwrap()]);
+        let st = doc["stations"].as_array().unwrap();
+        assert_eq!(st.len(), published.len(), "{file}");
+        let worst = st
+            .iter()
+            .zip(&published)
+            .map(|(s, p)| (num(s, &format!("tvd_{unit}")) - p.3.unwrap()).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= tol, "{file}: TVD off the published value by {worst} {unit}");
+    }
+}
+
+#[test]
+fn iscwsa_wells_match_an_independent_integration_of_the_arcs() {
+    for (file, unit, dls_per) in [
+        ("iscwsa1.stations.csv", "m", 30.0),
+        ("iscwsa2.stations.csv", "ft", 100.0),
+        ("iscwsa3.stations.csv", "m", 30.0),
+    ] {
+        let path = data(file);
+        let stations = read_csv(&path, None);
+        let want = integrate(&stations, 2000);
+        let doc = json(&[path.to_str().unwrap()]);
+        let st = doc["stations"].as_array().unwrap();
+        assert_eq!(st.len(), stations.len());
+        let dls_key = if unit == "m" { "dls_deg_30m" } else { "dls_deg_100ft" };
+        for (k, (s, w)) in st.iter().zip(&want).enumerate() {
+            // The output carries 1e-4 of the unit; the integration is good to far better.
+            for (key, x) in [("north", w[0]), ("east", w[1]), ("tvd", w[2])] {
+                let got = num(s, &format!("{key}_{unit}"));
+                assert!((got - x).abs() < 2e-4, "{file} station {k}: {key} {got} vs {x}");
+            }
+            if k > 0 {
+                let dls = w[3] / (stations[k].0 - stations[k - 1].0) * dls_per;
+                assert!((num(s, dls_key) - dls).abs() < 2e-4, "{file} station {k}: {s}");
+            }
+        }
+        // Closure of the last station, and the vertical section on 0 deg is the north.
+        let last = want.last().unwrap();
+        let c = &doc["closure"];
+        assert!((num(c, &format!("distance_{unit}")) - last[0].hypot(last[1])).abs() < 2e-4);
+        let dir = last[1].atan2(last[0]).to_degrees().rem_euclid(360.0);
+        assert!((num(c, "direction_deg") - dir).abs() < 1e-4, "{c}");
+        assert_eq!(num(c, &format!("md_{unit}")), stations.last().unwrap().0);
+        assert!(st
+            .iter()
+            .all(|s| num(s, &format!("vsec_{unit}")) == num(s, &format!("north_{unit}"))));
+    }
+}
+
+#[test]
+fn vertical_section_is_the_projection_on_its_azimuth() {
+    let path = data("iscwsa3.stations.csv");
+    let doc = json(&[path.to_str().unwrap(), "--vs-azimuth", "-77"]);
+    assert_eq!(num(&doc, "vs_azimuth_deg"), -77.0);
+    let (s, c) = (-77f64).to_radians().sin_cos();
+    for st in doc["stations"].as_array().unwrap() {
+        let want = num(st, "north_m") * c + num(st, "east_m") * s;
+        assert!((num(st, "vsec_m") - want).abs() < 2e-4, "{st}");
+    }
+}
+
+#[test]
+fn csv_keeps_the_input_columns_and_feet_stay_feet() {
+    let path = data("iscwsa2.stations.csv");
+    let out = gyrosurvey()
+        .args(["trajectory", path.to_str().unwrap(), "--format", "csv"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "md_ft,inclination_deg,azimuth_deg,tvd_published_ft,north_ft,east_ft,tvd_ft,dls_deg_100ft,vsec_ft"
+    );
+    let input = std::fs::read_to_string(&path).unwrap();
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), input.lines().count() - 1);
+    // The station columns are the input's values, the extra column its text.
+    for (out_row, in_row) in rows.iter().zip(input.lines().skip(1)) {
+        let o: Vec<&str> = out_row.split(',').collect();
+        let i: Vec<&str> = in_row.split(',').collect();
+        for k in 0..3 {
+            assert_eq!(
+                o[k].parse::<f64>().unwrap(),
+                i[k].parse::<f64>().unwrap(),
+                "{out_row} / {in_row}"
+            );
+        }
+        assert_eq!(o[3], i[3]);
+    }
+}
+
+#[test]
+fn table_shows_the_closure() {
+    let path = data("iscwsa1.stations.csv");
+    let doc = json(&[path.to_str().unwrap()]);
+    let c = &doc["closure"];
+    let out = gyrosurvey()
+        .args(["trajectory", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let want = format!(
+        "closure at MD {:.2} m: {:.2} m towards {:.2} deg",
+        num(c, "md_m"),
+        num(c, "distance_m"),
+        num(c, "direction_deg")
+    );
+    assert!(text.contains(&want), "{want}\n{text}");
+    assert!(text.lines().next().unwrap().starts_with("md_m"));
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn xyz(st: &Value) -> [f64; 3] {
+    [num(st, "north_m"), num(st, "east_m"), num(st, "tvd_m")]
+}
+
+#[test]
+fn tie_in_places_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "w.stations.csv",
+        "md_m,inclination_deg,azimuth_deg\n1000,30,90\n1030,33,95\n1060,36,100\n",
+    );
+    let path = p.to_str().unwrap();
+    // At the first station: it gets the tie-in's coordinates, the rest moves with it.
+    let free = json(&[path, "--quiet"]);
+    let tied = json(&[path, "--tie-in", "1000,12.5,-3,950"]);
+    let (f, t) = (
+        free["stations"].as_array().unwrap(),
+        tied["stations"].as_array().unwrap(),
+    );
+    assert_eq!(xyz(&t[0]), [12.5, -3.0, 950.0]);
+    for (a, b) in f.iter().zip(t) {
+        let (a, b) = (xyz(a), xyz(b));
+        let shift = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let origin = [12.5, -3.0 - 1000.0 * 0.5, 950.0 - 1000.0 * 30f64.to_radians().cos()];
+        for k in 0..3 {
+            assert!((shift[k] - origin[k]).abs() < 2e-4, "{shift:?} {origin:?}");
+        }
+    }
+    // 100 m above the first station: joined along its direction (inclination 30, east).
+    let above = json(&[path, "--tie-in", "900,0,0,800"]);
+    let s0 = xyz(&above["stations"][0]);
+    let want = [0.0, 100.0 * 0.5, 800.0 + 100.0 * 30f64.to_radians().cos()];
+    for k in 0..3 {
+        assert!((s0[k] - want[k]).abs() < 2e-4, "{s0:?} {want:?}");
+    }
+    // Below the first station: refused, exit 1, nothing written.
+    let out = dir.path().join("out.csv");
+    gyrosurvey()
+        .args([
+            "trajectory",
+            path,
+            "--tie-in",
+            "1001,0,0,0",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicates::str::contains(
+            "--tie-in: MD 1001 m is below the first station",
+        ));
+    assert!(!out.exists());
+    // Not four numbers: a usage error.
+    gyrosurvey()
+        .args(["trajectory", path, "--tie-in", "1000,0,0"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("MD,N,E,TVD"));
+}
+
+/// Balanced tangential over one course, the textbook way: `L/2 (t1 + t2)`.
+fn balanced_tangential(a: (f64, f64, f64), b: (f64, f64, f64)) -> [f64; 3] {
+    let (t1, t2) = (unit_tangent(a.1, a.2), unit_tangent(b.1, b.2));
+    [0, 1, 2].map(|k| (b.0 - a.0) / 2.0 * (t1[k] + t2[k]))
+}
+
+/// Radius of curvature over one course, the textbook way (Craig and Randall): plan length
+/// `H = L (cos I1 - cos I2) / (I2 - I1)`, `V = L (sin I2 - sin I1) / (I2 - I1)`,
+/// `N = H (sin A2 - sin A1) / (A2 - A1)`, `E = H (cos A1 - cos A2) / (A2 - A1)`; with equal
+/// azimuths the plan is straight. The inclinations here always differ.
+fn radius_of_curvature(a: (f64, f64, f64), b: (f64, f64, f64)) -> [f64; 3] {
+    let l = b.0 - a.0;
+    let (i1, i2, a1, a2) = (a.1.to_radians(), b.1.to_radians(), a.2.to_radians(), b.2.to_radians());
+    let h = l * (i1.cos() - i2.cos()) / (i2 - i1);
+    let v = l * (i2.sin() - i1.sin()) / (i2 - i1);
+    if a1 == a2 {
+        [h * a1.cos(), h * a1.sin(), v]
+    } else {
+        [
+            h * (a2.sin() - a1.sin()) / (a2 - a1),
+            h * (a1.cos() - a2.cos()) / (a2 - a1),
+            v,
+        ]
+    }
+}
+
+#[test]
+fn the_other_methods_follow_their_textbook_formulas() {
+    let dir = tempfile::tempdir().unwrap();
+    // The vertical first station has no azimuth: radius of curvature takes the next one's.
+    let stations = [
+        (0.0, 0.0, 10.0),
+        (100.0, 20.0, 10.0),
+        (200.0, 50.0, 80.0),
+        (260.0, 48.0, 350.0),
+    ];
+    let text: String = std::iter::once("md_m,inclination_deg,azimuth_deg\n".to_string())
+        .chain(stations.iter().map(|s| format!("{},{},{}\n", s.0, s.1, s.2)))
+        .collect();
+    let p = write(dir.path(), "b.stations.csv", &text);
+    for (method, course) in [
+        ("balanced-tangential", balanced_tangential as fn(_, _) -> [f64; 3]),
+        ("radius-of-curvature", radius_of_curvature),
+    ] {
+        let doc = json(&[p.to_str().unwrap(), "--method", method]);
+        assert_eq!(doc["method"], method);
+        let mut want = [0.0; 3];
+        for (k, w) in stations.windows(2).enumerate() {
+            // 350 deg after 80: the shorter way round is -90 deg.
+            let b = if w[1].2 - w[0].2 > 180.0 {
+                (w[1].0, w[1].1, w[1].2 - 360.0)
+            } else {
+                w[1]
+            };
+            let d = course(w[0], b);
+            let got = xyz(&doc["stations"][k + 1]);
+            for i in 0..3 {
+                want[i] += d[i];
+                assert!(
+                    (got[i] - want[i]).abs() < 2e-4,
+                    "{method} station {}: {got:?} vs {want:?}",
+                    k + 1
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn half_turns_stay_finite() {
+    // Straight down, then straight up over 90 m: a semicircle of radius 90 / pi through the
+    // horizontal at the stations' azimuth (the documented rule), chord 180 / pi.
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "u.stations.csv",
+        "md_m,inclination_deg,azimuth_deg\n0,0,45\n90,180,45\n120,180,45\n",
+    );
+    for method in ["minimum-curvature", "balanced-tangential", "radius-of-curvature"] {
+        let doc = json(&[p.to_str().unwrap(), "--method", method]);
+        for st in doc["stations"].as_array().unwrap() {
+            for key in ["north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"] {
+                assert!(st[key].is_f64(), "{method}: {st}");
+            }
+        }
+    }
+    let doc = json(&[p.to_str().unwrap()]);
+    let e = xyz(&doc["stations"][1]);
+    let chord = 180.0 / std::f64::consts::PI;
+    let h = chord / 2f64.sqrt();
+    for (got, want) in e.iter().zip([h, h, 0.0]) {
+        assert!((got - want).abs() < 2e-4, "{e:?}");
+    }
+    assert!((num(&doc["stations"][1], "dls_deg_30m") - 60.0).abs() < 1e-4);
+    assert!((xyz(&doc["stations"][2])[2] + 30.0).abs() < 2e-4);
+}
+
+#[test]
+fn bad_input_names_file_line_column_and_value_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    let cases = [
+        (
+            "nan.csv",
+            "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,NaN,0\n",
+            "nan.csv:3:2",
+            "NaN",
+        ),
+        (
+            "text.csv",
+            "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,1,east\n",
+            "text.csv:3:3",
+            "east",
+        ),
+        (
+            "inc.csv",
+            "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,181,0\n",
+            "inc.csv:3:2",
+            "181",
+        ),
+        (
+            "up.csv",
+            "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,1,0\n20,1,0\n",
+            "up.csv:4:1",
+            "20",
+        ),
+        ("empty.csv", "", "empty.csv", "empty"),
+        (
+            "turn.csv",
+            "md_m,inclination_deg,azimuth_deg\n0,0,0\n30,2,0\n30,4,0\n",
+            "turn.csv: stations 2 and 3 share the measured depth 30 m",
+            "dogleg over no length",
+        ),
+    ];
+    for (name, text, at, value) in cases {
+        let p = write(dir.path(), name, text);
+        let assert = gyrosurvey()
+            .args([
+                "trajectory",
+                p.to_str().unwrap(),
+                "--format",
+                "csv",
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .assert()
+            .code(1);
+        let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+        assert!(err.contains(at) && err.contains(value), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(!out.exists(), "{name}: output written");
+    }
+    // An output never replaces an input.
+    let p = write(dir.path(), "in.csv", "md_m,inclination_deg,azimuth_deg\n0,0,0\n");
+    gyrosurvey()
+        .args(["trajectory", p.to_str().unwrap(), "-o", p.to_str().unwrap()])
+        .assert()
+        .code(1)
+        .stderr(predicates::str::contains("refusing to write"));
+    assert_eq!(
+        std::fs::read_to_string(&p).unwrap(),
+        "md_m,inclination_deg,azimuth_deg\n0,0,0\n"
+    );
+    gyrosurvey()
+        .args(["trajectory", p.to_str().unwrap(), "--vs-azimuth", "nan"])
+        .assert()
+        .code(2);
+}
