@@ -1,1 +1,1119 @@
-//! (to be written)
+//! The streaming point-station finder: from a stream of samples to point stations and
+//! the averages of their five frame positions (FORMATS.md section 1, METHOD.md section
+//! 4), in constant memory.
+//!
+//! # What a station is
+//!
+//! A point station is the probe standing still at one depth while the frame rests at
+//! about 0, 90, 180, 270 and back to 0 degrees relative to the frame angle of the
+//! station's first rest. Position 5 may be reached by turning back (-270) or on (+360):
+//! angles are compared modulo 360.
+//!
+//! # How it is found
+//!
+//! - **Frame angle.** From the frame-angle sensor (`frame_rad`) when the sample has one;
+//!   otherwise from the accelerometer toolface `psi = atan2(nx, ny)` (METHOD.md section
+//!   2), which turns with the frame as long as the probe is inclined by at least
+//!   [`FinderOptions::min_toolface_inclination_rad`] (3 deg). Closer to the vertical the
+//!   toolface is undefined: such a sample has no angle, the frame's turns cannot be seen,
+//!   and no station is looked for there (the samples are counted in
+//!   [`FinderStats::no_angle`]). A log of a vertical hole needs its `frame_deg` column.
+//! - **Still.** Over a trailing window of [`FinderOptions::rate_window_s`] (0.5 s) the
+//!   frame's angular rate and the depth rate are the slope between the means of the
+//!   window's older and newer halves (noise averages down; a step shows after half a
+//!   window). A sample is still when the frame turns slower than
+//!   [`FinderOptions::rate_tol_rps`] (2 deg/s; a 90-degree turn takes a few seconds,
+//!   so a turning frame is 10 times faster) and the depth moves slower than
+//!   [`FinderOptions::depth_rate_tol_mps`] (0.02 m/s).
+//! - **Rest.** A run of samples whose (half-window smoothed) angle stays within
+//!   [`FinderOptions::rest_tol_rad`] (1 deg) of the run's mean. Within it, a sample is
+//!   averaged only when it is still and the frame has been still for
+//!   [`FinderOptions::settle_s`] (0.5 s: the motor and the probe settle after a stop).
+//!   A sample is averaged only once the frame has stayed still for
+//!   [`FinderOptions::guard_s`] (0.5 s) after it: the trailing window sees the start of a
+//!   turn late, and this keeps its first samples out.
+//!   A run counts as a rest when its averaged samples span at least
+//!   [`FinderOptions::min_rest_s`] (1 s); shorter runs are turning or jitter.
+//! - **Depth.** With a depth column, a station lies within
+//!   [`FinderOptions::depth_tol_m`] (0.1 m) of its mean depth; leaving it ends the station.
+//! - **Positions.** The first rest of a station is position 1 and fixes the reference
+//!   angle; each further rest is classed by its angle from the reference, to the nearest
+//!   multiple of 90 deg if within [`FinderOptions::position_tol_rad`] (10 deg; else it is
+//!   not a position and is counted in [`FinderStats::unclassified_rests`]). A rest of
+//!   the class of the last position, starting within [`FinderOptions::merge_gap_s`]
+//!   (2 s) of its end, continues that position (the frame jittered). Otherwise it is the
+//!   next position of its class in the order 0, 90, 180, 270, 0; positions skipped are
+//!   missing. A rest that fits no later position starts a new station.
+//! - **Problems.** A missing position, or one held (from the arrival of the frame to its
+//!   departure) shorter than `tau_s * (1 - tau_slack)` (2 %), is a [`StationProblem`]:
+//!   reported, never guessed around.
+//! - **Not a station.** A single rest (the frame never turned: a pause on the way in, the
+//!   probe waiting at the surface) is not reported as a station; it is counted in
+//!   [`FinderStats::lone_rests`].
+//!
+//! Without a depth column only the frame tells stations apart: a station ends when a rest
+//! fits no later position. A probe moved between stations with its frame left at 0 then
+//! makes one long rest of the last position and the next station's first; give the log
+//! its depth.
+
+use crate::core::sample::{PositionMean, Sample, StationPositions, StationProblem};
+use crate::units::wrap_pi;
+use nalgebra::Vector3;
+use std::collections::VecDeque;
+use std::f64::consts::FRAC_PI_2;
+
+/// The tolerances of the finder (module doc for their meaning). SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinderOptions {
+    /// The averaging time asked for at each position, s: a position held shorter is a
+    /// [`StationProblem::ShortPosition`]. None: not checked.
+    pub tau_s: Option<f64>,
+    /// A rest is a frame position when within this of a multiple of 90 deg from the
+    /// station's first rest, rad (default 10 deg).
+    pub position_tol_rad: f64,
+    /// The frame angle stays within this of a rest's mean, rad (default 1 deg).
+    pub rest_tol_rad: f64,
+    /// Still: the frame turns slower than this, rad/s (default 2 deg/s).
+    pub rate_tol_rps: f64,
+    /// Still: the depth changes slower than this, m/s (default 0.02 m/s).
+    pub depth_rate_tol_mps: f64,
+    /// The trailing window the rates are measured over, s (default 0.5 s).
+    pub rate_window_s: f64,
+    /// Samples within this time after the frame became still are not averaged, s
+    /// (default 0.5 s).
+    pub settle_s: f64,
+    /// Samples within this time before the frame moves again are not averaged, s
+    /// (default 0.5 s).
+    pub guard_s: f64,
+    /// A station's depth stays within this of its mean, m (default 0.1 m).
+    pub depth_tol_m: f64,
+    /// A rest needs averaged samples spanning at least this, s (default 1 s).
+    pub min_rest_s: f64,
+    /// A rest of the same class starting within this of the last position's end
+    /// continues it, s (default 2 s).
+    pub merge_gap_s: f64,
+    /// A position is short when held less than `tau_s * (1 - tau_slack)` (default 0.02).
+    pub tau_slack: f64,
+    /// Without a frame sensor, the accelerometer toolface gives the frame angle when
+    /// the probe is inclined by at least this, rad (default 3 deg).
+    pub min_toolface_inclination_rad: f64,
+}
+
+impl Default for FinderOptions {
+    fn default() -> Self {
+        FinderOptions {
+            tau_s: None,
+            position_tol_rad: 10f64.to_radians(),
+            rest_tol_rad: 1f64.to_radians(),
+            rate_tol_rps: 2f64.to_radians(),
+            depth_rate_tol_mps: 0.02,
+            rate_window_s: 0.5,
+            settle_s: 0.5,
+            guard_s: 0.5,
+            depth_tol_m: 0.1,
+            min_rest_s: 1.0,
+            merge_gap_s: 2.0,
+            tau_slack: 0.02,
+            min_toolface_inclination_rad: 3f64.to_radians(),
+        }
+    }
+}
+
+/// What the finder saw, for the ingest summary.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FinderStats {
+    /// Samples pushed.
+    pub samples: u64,
+    /// Samples averaged into the positions of the stations reported.
+    pub averaged: u64,
+    /// Samples without a frame angle (no frame sensor and the probe near the vertical).
+    pub no_angle: u64,
+    /// Rests not near a multiple of 90 deg from their station's first rest.
+    pub unclassified_rests: u64,
+    /// Rests that made no station (the frame did not turn).
+    pub lone_rests: u64,
+}
+
+/// The streaming station finder. Push samples in time order; a station comes out when
+/// it ends (the probe moves, or a rest begins the next one), the last from
+/// [`StationFinder::finish`].
+#[derive(Debug, Clone)]
+pub struct StationFinder {
+    opts: FinderOptions,
+    window: RateWindow,
+    source: Option<AngleSource>,
+    /// The previous sample's angle, for unwrapping, rad.
+    prev_angle: f64,
+    /// The frame angle made continuous across +-pi, rad.
+    unwrapped: f64,
+    last_t: Option<f64>,
+    /// The latest sample interval, s.
+    dt: f64,
+    last_depth: Option<f64>,
+    depth: Option<Mean>,
+    dwell: Option<Dwell>,
+    /// Still samples of the dwell not yet `guard_s` old: averaged once they are.
+    pending: VecDeque<Pending>,
+    station: Option<StationAcc>,
+    reported: usize,
+    stats: FinderStats,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AngleSource {
+    FrameSensor,
+    Toolface,
+}
+
+impl StationFinder {
+    pub fn new(opts: FinderOptions) -> Self {
+        StationFinder {
+            opts,
+            window: RateWindow::default(),
+            source: None,
+            prev_angle: 0.0,
+            unwrapped: 0.0,
+            last_t: None,
+            dt: 0.0,
+            last_depth: None,
+            depth: None,
+            dwell: None,
+            pending: VecDeque::new(),
+            station: None,
+            reported: 0,
+            stats: FinderStats::default(),
+        }
+    }
+
+    pub fn stats(&self) -> &FinderStats {
+        &self.stats
+    }
+
+    /// Takes the next sample (time strictly increasing); returns a station when this
+    /// sample ended one.
+    pub fn push(&mut self, s: &Sample) -> Option<StationPositions> {
+        self.stats.samples += 1;
+        if let Some(prev) = self.last_t {
+            self.dt = s.t_s - prev;
+        }
+        self.last_t = Some(s.t_s);
+        let depth = s.depth_m.or(self.last_depth);
+        self.last_depth = depth;
+        let mut out = None;
+
+        if let Some(d) = depth {
+            let moved = self
+                .depth
+                .as_ref()
+                .map_or(true, |m| (d - m.mean()).abs() > self.opts.depth_tol_m);
+            if moved {
+                out = self.end_station();
+                self.depth = Some(Mean::default());
+            }
+            if let Some(m) = self.depth.as_mut() {
+                m.add(d);
+            }
+        }
+
+        let Some((source, angle)) = self.angle_of(s) else {
+            self.stats.no_angle += 1;
+            merge(&mut out, self.close_dwell());
+            self.window.clear();
+            return out;
+        };
+        if self.source != Some(source) {
+            // Angles from the sensor and from the toolface have different zeros: a change
+            // of source ends the station (it happens only where a frame reading is missing).
+            if self.source.is_some() {
+                merge(&mut out, self.end_station());
+            }
+            self.source = Some(source);
+            self.window.clear();
+            self.unwrapped = angle;
+        } else {
+            self.unwrapped += wrap_pi(angle - self.prev_angle);
+        }
+        self.prev_angle = angle;
+        let u = self.unwrapped;
+        self.window
+            .push(s.t_s, u, depth.unwrap_or(0.0), self.opts.rate_window_s);
+        let still = match self.window.rates(self.opts.rate_window_s) {
+            Some((rate_u, rate_d)) => {
+                rate_u.abs() < self.opts.rate_tol_rps
+                    && (depth.is_none() || rate_d.abs() < self.opts.depth_rate_tol_mps)
+            }
+            None => false,
+        };
+        let smoothed = self.window.recent_mean().unwrap_or(u);
+
+        if self
+            .dwell
+            .as_ref()
+            .is_some_and(|d| (smoothed - d.anchor.mean()).abs() > self.opts.rest_tol_rad)
+        {
+            merge(&mut out, self.close_dwell());
+        }
+        let dwell = self.dwell.get_or_insert_with(|| Dwell::new(s.t_s));
+        dwell.t_last = s.t_s;
+        dwell.anchor.add(smoothed);
+        if !still {
+            dwell.still_since = None;
+            self.pending.clear();
+            return out;
+        }
+        let since = *dwell.still_since.get_or_insert(s.t_s);
+        if s.t_s - since >= self.opts.settle_s {
+            let frame = match source {
+                AngleSource::FrameSensor => s.frame_rad,
+                AngleSource::Toolface => None,
+            };
+            if self.pending.len() >= RateWindow::MAX_LEN {
+                self.pending.pop_front();
+            }
+            self.pending.push_back(Pending {
+                s: *s,
+                angle: u,
+                frame,
+                depth,
+            });
+        }
+        while let Some(p) = self.pending.front() {
+            if s.t_s - p.s.t_s < self.opts.guard_s {
+                break;
+            }
+            dwell.average(&p.s, p.angle, p.frame, p.depth);
+            self.pending.pop_front();
+        }
+        out
+    }
+
+    /// Ends the stream: the station in progress, if it is one.
+    pub fn finish(self) -> Option<StationPositions> {
+        self.finish_with_stats().0
+    }
+
+    /// [`StationFinder::finish`] and the final statistics.
+    pub fn finish_with_stats(mut self) -> (Option<StationPositions>, FinderStats) {
+        let last = self.end_station();
+        (last, self.stats)
+    }
+
+    /// The frame angle of a sample and where it came from (module doc), rad.
+    fn angle_of(&self, s: &Sample) -> Option<(AngleSource, f64)> {
+        if let Some(f) = s.frame_rad {
+            return Some((AngleSource::FrameSensor, f));
+        }
+        let n = &s.accel_mps2;
+        let horizontal = n.x.hypot(n.y);
+        if horizontal > 0.0 && horizontal >= n.norm() * self.opts.min_toolface_inclination_rad.sin() {
+            Some((AngleSource::Toolface, n.x.atan2(n.y)))
+        } else {
+            None
+        }
+    }
+
+    /// The probe moved (or the stream ended): the rest in progress, then the station.
+    fn end_station(&mut self) -> Option<StationPositions> {
+        let mut out = self.close_dwell();
+        if let Some(st) = self.station.take() {
+            merge(&mut out, self.report(st));
+        }
+        out
+    }
+
+    /// Ends the run of samples at one angle; a rest goes to its station.
+    fn close_dwell(&mut self) -> Option<StationPositions> {
+        self.pending.clear();
+        let d = self.dwell.take()?;
+        let acc = d.acc?;
+        if acc.t_last - acc.t_first < self.opts.min_rest_s {
+            return None;
+        }
+        let rest = Rest {
+            angle: acc.mean_angle(),
+            arrival_s: d.t_first,
+            departure_s: d.t_last + self.dt,
+            acc,
+        };
+        self.add_rest(rest)
+    }
+
+    /// Places a rest in the station in progress (module doc, "Positions").
+    fn add_rest(&mut self, rest: Rest) -> Option<StationPositions> {
+        let Some(st) = self.station.as_mut() else {
+            self.station = Some(StationAcc::new(rest));
+            return None;
+        };
+        let rel = wrap_pi(rest.angle - st.reference);
+        let k = (rel / FRAC_PI_2).round();
+        if (rel - k * FRAC_PI_2).abs() > self.opts.position_tol_rad {
+            self.stats.unclassified_rests += 1;
+            return None;
+        }
+        let class = (k as i64).rem_euclid(4) as usize;
+        if class == class_of(st.last) && rest.arrival_s - st.last_departure_s <= self.opts.merge_gap_s {
+            st.put(st.last, rest);
+            return None;
+        }
+        match (st.last + 1..=5).find(|&p| class_of(p) == class) {
+            Some(p) => {
+                st.put(p, rest);
+                None
+            }
+            None => {
+                let old = std::mem::replace(st, StationAcc::new(rest));
+                self.report(old)
+            }
+        }
+    }
+
+    /// A finished station in the report form, or None for a lone rest.
+    fn report(&mut self, st: StationAcc) -> Option<StationPositions> {
+        if st.positions.iter().flatten().count() < 2 {
+            self.stats.lone_rests += 1;
+            return None;
+        }
+        self.reported += 1;
+        let mut positions = Vec::new();
+        let mut problems = Vec::new();
+        let mut depth = Mean::default();
+        for (i, p) in st.positions.iter().enumerate() {
+            let position = i as u8 + 1;
+            let Some(p) = p else {
+                problems.push(StationProblem::MissingPosition { position });
+                continue;
+            };
+            let held_s = p.departure_s - p.arrival_s;
+            if let Some(tau) = self.opts.tau_s {
+                if held_s < tau * (1.0 - self.opts.tau_slack) {
+                    problems.push(StationProblem::ShortPosition {
+                        position,
+                        duration_s: held_s,
+                        wanted_s: tau,
+                    });
+                }
+            }
+            depth.merge(&p.acc.depth);
+            self.stats.averaged += p.acc.n;
+            positions.push(p.acc.mean(position, self.dt));
+        }
+        Some(StationPositions {
+            station: self.reported,
+            md_m: if depth.n > 0 { depth.mean() } else { 0.0 },
+            positions,
+            problems,
+        })
+    }
+}
+
+/// Keeps an emitted station. The finder emits at most one per sample: a rest that
+/// breaks a station starts a new one of one rest, which is not a station if it ends at
+/// once.
+fn merge(out: &mut Option<StationPositions>, new: Option<StationPositions>) {
+    debug_assert!(out.is_none() || new.is_none(), "two stations from one sample");
+    if out.is_none() {
+        *out = new;
+    }
+}
+
+/// The angle class (multiple of 90 deg) of position 1..=5: 0, 90, 180, 270, 0.
+fn class_of(position: usize) -> usize {
+    (position - 1) % 4
+}
+
+/// A running mean.
+#[derive(Debug, Clone, Default)]
+struct Mean {
+    n: u64,
+    sum: f64,
+}
+
+impl Mean {
+    fn add(&mut self, x: f64) {
+        self.n += 1;
+        self.sum += x;
+    }
+
+    fn merge(&mut self, o: &Mean) {
+        self.n += o.n;
+        self.sum += o.sum;
+    }
+
+    fn mean(&self) -> f64 {
+        self.sum / self.n.max(1) as f64
+    }
+}
+
+/// A run of samples at one frame angle.
+#[derive(Debug, Clone)]
+struct Dwell {
+    t_first: f64,
+    t_last: f64,
+    /// The smoothed angle of every sample of the run (unwrapped), rad.
+    anchor: Mean,
+    /// Since when the frame and the probe are still, s.
+    still_since: Option<f64>,
+    /// The averaged samples.
+    acc: Option<Acc>,
+}
+
+impl Dwell {
+    fn new(t: f64) -> Self {
+        Dwell {
+            t_first: t,
+            t_last: t,
+            anchor: Mean::default(),
+            still_since: None,
+            acc: None,
+        }
+    }
+
+    /// Averages one sample; `angle` unwrapped, `frame` the sensor's reading, rad.
+    fn average(&mut self, s: &Sample, angle: f64, frame: Option<f64>, depth: Option<f64>) {
+        let a = self.acc.get_or_insert_with(|| Acc::first(s, angle, frame));
+        a.n += 1;
+        a.t_last = s.t_s;
+        a.gyro += s.gyro_rps;
+        a.accel += s.accel_mps2;
+        a.dangle += angle - a.angle0;
+        if let (Some(f0), Some(f)) = (a.frame0, frame) {
+            a.dframe.add(wrap_pi(f - f0));
+        }
+        if let Some(d) = depth {
+            a.depth.add(d);
+        }
+    }
+}
+
+/// Sums of the averaged samples of a rest (or of a position: rests merged).
+#[derive(Debug, Clone)]
+struct Acc {
+    n: u64,
+    t_first: f64,
+    t_last: f64,
+    gyro: f64,
+    accel: Vector3<f64>,
+    /// Unwrapped angle relative to `angle0`, rad (for the class of the rest).
+    angle0: f64,
+    dangle: f64,
+    /// Frame sensor reading relative to `frame0`, rad (reported); None without a sensor.
+    frame0: Option<f64>,
+    dframe: Mean,
+    depth: Mean,
+}
+
+impl Acc {
+    fn first(s: &Sample, angle: f64, frame: Option<f64>) -> Self {
+        Acc {
+            n: 0,
+            t_first: s.t_s,
+            t_last: s.t_s,
+            gyro: 0.0,
+            accel: Vector3::zeros(),
+            angle0: angle,
+            dangle: 0.0,
+            frame0: frame,
+            dframe: Mean::default(),
+            depth: Mean::default(),
+        }
+    }
+
+    fn mean_angle(&self) -> f64 {
+        self.angle0 + self.dangle / self.n as f64
+    }
+
+    fn merge(&mut self, o: &Acc) {
+        self.dangle += o.dangle + (o.angle0 - self.angle0) * o.n as f64;
+        if let (Some(f0), Some(g0)) = (self.frame0, o.frame0) {
+            self.dframe.n += o.dframe.n;
+            self.dframe.sum += o.dframe.sum + wrap_pi(g0 - f0) * o.dframe.n as f64;
+        }
+        self.n += o.n;
+        self.t_first = self.t_first.min(o.t_first);
+        self.t_last = self.t_last.max(o.t_last);
+        self.gyro += o.gyro;
+        self.accel += o.accel;
+        self.depth.merge(&o.depth);
+    }
+
+    /// The position average; `dt` is the sample interval (the window of one sample).
+    fn mean(&self, position: u8, dt: f64) -> PositionMean {
+        let n = self.n as f64;
+        let duration_s = if self.n > 1 {
+            (self.t_last - self.t_first) * n / (n - 1.0)
+        } else {
+            dt
+        };
+        PositionMean {
+            position,
+            t_s: 0.5 * (self.t_first + self.t_last),
+            frame_rad: self
+                .frame0
+                .filter(|_| self.dframe.n > 0)
+                .map(|f0| f0 + self.dframe.mean()),
+            gyro_rps: self.gyro / n,
+            accel_mps2: self.accel / n,
+            samples: Some(self.n as usize),
+            duration_s: Some(duration_s),
+        }
+    }
+}
+
+/// A still sample waiting out the guard time.
+#[derive(Debug, Clone)]
+struct Pending {
+    s: Sample,
+    angle: f64,
+    frame: Option<f64>,
+    depth: Option<f64>,
+}
+
+/// A finished rest.
+#[derive(Debug, Clone)]
+struct Rest {
+    /// Mean unwrapped angle of the averaged samples, rad.
+    angle: f64,
+    arrival_s: f64,
+    departure_s: f64,
+    acc: Acc,
+}
+
+/// One position of a station in progress: its rests merged.
+#[derive(Debug, Clone)]
+struct PositionAcc {
+    arrival_s: f64,
+    departure_s: f64,
+    acc: Acc,
+}
+
+/// A station in progress.
+#[derive(Debug, Clone)]
+struct StationAcc {
+    /// The angle of the first rest (position 1), rad, unwrapped.
+    reference: f64,
+    positions: [Option<PositionAcc>; 5],
+    /// The last position filled, 1..=5.
+    last: usize,
+    last_departure_s: f64,
+}
+
+impl StationAcc {
+    fn new(rest: Rest) -> Self {
+        let mut st = StationAcc {
+            reference: rest.angle,
+            positions: Default::default(),
+            last: 1,
+            last_departure_s: rest.departure_s,
+        };
+        st.put(1, rest);
+        st
+    }
+
+    /// Adds `rest` to position `p` (1..=5), merging with what it holds.
+    fn put(&mut self, p: usize, rest: Rest) {
+        self.last = p;
+        self.last_departure_s = rest.departure_s;
+        match &mut self.positions[p - 1] {
+            Some(pa) => {
+                pa.departure_s = rest.departure_s;
+                pa.acc.merge(&rest.acc);
+            }
+            slot @ None => {
+                *slot = Some(PositionAcc {
+                    arrival_s: rest.arrival_s,
+                    departure_s: rest.departure_s,
+                    acc: rest.acc,
+                })
+            }
+        }
+    }
+}
+
+/// The samples of the last `window` seconds (at least [`RateWindow::MIN_LEN`]), split
+/// into an older and a newer half with running sums, for O(1) rates and means.
+#[derive(Debug, Clone, Default)]
+struct RateWindow {
+    /// (t - t_base, angle, depth).
+    buf: VecDeque<[f64; 3]>,
+    /// `buf[..mid]` is the older half.
+    mid: usize,
+    old: [f64; 3],
+    new: [f64; 3],
+    t_base: f64,
+    pushes: u32,
+}
+
+impl RateWindow {
+    const MIN_LEN: usize = 4;
+    /// Bounds memory at very high sample rates (the window then covers less time).
+    const MAX_LEN: usize = 1 << 14;
+
+    fn clear(&mut self) {
+        self.buf.clear();
+        self.mid = 0;
+        self.old = [0.0; 3];
+        self.new = [0.0; 3];
+    }
+
+    fn push(&mut self, t: f64, angle: f64, depth: f64, window_s: f64) {
+        if self.buf.is_empty() {
+            self.t_base = t;
+        }
+        let e = [t - self.t_base, angle, depth];
+        self.buf.push_back(e);
+        add(&mut self.new, &e, 1.0);
+        while self.buf.len() > Self::MAX_LEN
+            || (self.buf.len() > Self::MIN_LEN && self.buf.front().is_some_and(|f| f[0] < e[0] - window_s))
+        {
+            self.pop_front();
+        }
+        self.rebalance();
+        self.pushes = self.pushes.wrapping_add(1);
+        // Running sums drift by rounding over millions of updates: recompute now and then.
+        if self.pushes % 4096 == 0 {
+            self.old = [0.0; 3];
+            self.new = [0.0; 3];
+            for (i, e) in self.buf.iter().enumerate() {
+                add(if i < self.mid { &mut self.old } else { &mut self.new }, e, 1.0);
+            }
+        }
+    }
+
+    fn pop_front(&mut self) {
+        if let Some(e) = self.buf.pop_front() {
+            if self.mid > 0 {
+                add(&mut self.old, &e, -1.0);
+                self.mid -= 1;
+            } else {
+                add(&mut self.new, &e, -1.0);
+            }
+        }
+    }
+
+    fn rebalance(&mut self) {
+        let want = self.buf.len() / 2;
+        while self.mid < want {
+            let e = self.buf[self.mid];
+            add(&mut self.new, &e, -1.0);
+            add(&mut self.old, &e, 1.0);
+            self.mid += 1;
+        }
+        while self.mid > want {
+            self.mid -= 1;
+            let e = self.buf[self.mid];
+            add(&mut self.old, &e, -1.0);
+            add(&mut self.new, &e, 1.0);
+        }
+    }
+
+    /// (angle rate, depth rate) between the halves' means, rad/s and m/s; None until the
+    /// window spans half its length.
+    fn rates(&self, window_s: f64) -> Option<(f64, f64)> {
+        let n = self.buf.len();
+        let span = self.buf.back()?[0] - self.buf.front()?[0];
+        if n < Self::MIN_LEN || span < 0.5 * window_s {
+            return None;
+        }
+        let (no, nn) = (self.mid as f64, (n - self.mid) as f64);
+        let dt = self.new[0] / nn - self.old[0] / no;
+        if dt <= 0.0 {
+            return None;
+        }
+        Some((
+            (self.new[1] / nn - self.old[1] / no) / dt,
+            (self.new[2] / nn - self.old[2] / no) / dt,
+        ))
+    }
+
+    /// The mean angle of the newer half (the smoothed current angle), rad.
+    fn recent_mean(&self) -> Option<f64> {
+        let nn = self.buf.len() - self.mid;
+        (self.buf.len() >= Self::MIN_LEN).then(|| self.new[1] / nn as f64)
+    }
+}
+
+fn add(sum: &mut [f64; 3], e: &[f64; 3], sign: f64) {
+    for (s, x) in sum.iter_mut().zip(e) {
+        *s += sign * x;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::{dph_to_rps, rps_to_dph};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    const G: f64 = 9.81;
+
+    /// A probe that holds, turns its frame and moves, sampled at `rate` Hz. The gyro
+    /// reads a known function of the frame angle, so an average polluted by turning
+    /// samples shows.
+    struct Probe {
+        t: f64,
+        dt: f64,
+        depth: Option<f64>,
+        frame_deg: f64,
+        /// Inclination and housing toolface, deg (the accelerometers see the frame turn).
+        inc_deg: f64,
+        tf_deg: f64,
+        frame_sensor: bool,
+        noise: Option<(f64, f64)>,
+        rng: rand_chacha::ChaCha8Rng,
+        out: Vec<Sample>,
+    }
+
+    /// The gyro reading at rest at a frame angle, deg/h.
+    fn gyro_dph_at(frame_deg: f64) -> f64 {
+        5.0 + 8.0 * (frame_deg.to_radians() + 0.3).sin()
+    }
+
+    impl Probe {
+        fn new(rate: f64) -> Self {
+            Probe {
+                t: 0.0,
+                dt: 1.0 / rate,
+                depth: Some(250.0),
+                frame_deg: 0.0,
+                inc_deg: 10.0,
+                tf_deg: 30.0,
+                frame_sensor: true,
+                noise: None,
+                rng: rand_chacha::ChaCha8Rng::seed_from_u64(7),
+                out: Vec::new(),
+            }
+        }
+
+        fn sample(&mut self) {
+            let (frame_noise, accel_noise) = self.noise.unwrap_or((0.0, 0.0));
+            let mut n = |s: f64| {
+                if s > 0.0 {
+                    Normal::new(0.0, s).unwrap().sample(&mut self.rng)
+                } else {
+                    0.0
+                }
+            };
+            let psi = (self.tf_deg + self.frame_deg).to_radians();
+            let th = self.inc_deg.to_radians();
+            let accel = Vector3::new(th.sin() * psi.sin(), th.sin() * psi.cos(), th.cos()) * G
+                + Vector3::new(n(accel_noise), n(accel_noise), n(accel_noise));
+            let frame = (self.frame_deg + n(frame_noise)).rem_euclid(360.0).to_radians();
+            self.out.push(Sample {
+                t_s: self.t,
+                depth_m: self.depth,
+                frame_rad: self.frame_sensor.then_some(frame),
+                gyro_rps: dph_to_rps(gyro_dph_at(self.frame_deg)),
+                accel_mps2: accel,
+                temp_c: None,
+            });
+            self.t += self.dt;
+        }
+
+        fn hold(&mut self, secs: f64) -> &mut Self {
+            for _ in 0..(secs / self.dt).round() as usize {
+                self.sample();
+            }
+            self
+        }
+
+        /// Turns the frame by `by_deg` at a constant rate over `secs`.
+        fn turn(&mut self, by_deg: f64, secs: f64) -> &mut Self {
+            let n = (secs / self.dt).round() as usize;
+            for _ in 0..n {
+                self.frame_deg += by_deg / n as f64;
+                self.sample();
+            }
+            self
+        }
+
+        fn move_by(&mut self, metres: f64, speed: f64) -> &mut Self {
+            let n = (metres.abs() / speed / self.dt).round() as usize;
+            for _ in 0..n {
+                self.depth = self.depth.map(|d| d + metres / n as f64);
+                self.tf_deg += 0.5; // the housing turns a little on the way
+                self.sample();
+            }
+            self
+        }
+
+        /// A full station: 0, 90, 180, 270 and back by `last_turn_deg` (-270 or +90).
+        fn station(&mut self, tau: f64, last_turn_deg: f64) -> &mut Self {
+            self.hold(tau);
+            for _ in 0..3 {
+                self.turn(90.0, 3.0).hold(tau);
+            }
+            self.turn(last_turn_deg, 3.0 * last_turn_deg.abs() / 90.0).hold(tau)
+        }
+    }
+
+    fn find(samples: &[Sample], opts: FinderOptions) -> (Vec<StationPositions>, FinderStats) {
+        let mut f = StationFinder::new(opts);
+        let mut found: Vec<StationPositions> = samples.iter().filter_map(|s| f.push(s)).collect();
+        let (last, stats) = f.finish_with_stats();
+        found.extend(last);
+        (found, stats)
+    }
+
+    fn tau(t: f64) -> FinderOptions {
+        FinderOptions {
+            tau_s: Some(t),
+            ..Default::default()
+        }
+    }
+
+    /// The averages are the rest values exactly: no sample of a turn got in.
+    fn assert_clean(st: &StationPositions, start_deg: f64) {
+        for p in &st.positions {
+            let nominal = start_deg + 90.0 * ((p.position as f64 - 1.0) % 4.0);
+            let frame = p.frame_rad.map(|f| wrap_pi(f - nominal.to_radians()).to_degrees());
+            assert!(frame.map_or(true, |f| f.abs() < 1e-9), "{p:?}");
+            let want = gyro_dph_at(nominal);
+            assert!(
+                (rps_to_dph(p.gyro_rps) - want).abs() < 1e-9,
+                "position {}: {p:?}",
+                p.position
+            );
+        }
+    }
+
+    #[test]
+    fn finds_two_stations_separated_by_a_move() {
+        let mut p = Probe::new(20.0);
+        p.hold(5.0)
+            .station(10.0, -270.0)
+            .move_by(30.0, 1.0)
+            .hold(2.0)
+            .station(10.0, 90.0)
+            .hold(1.0);
+        let (found, stats) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 2, "{found:#?}");
+        for (st, md) in found.iter().zip([250.0, 280.0]) {
+            assert!(st.is_complete() && st.problems.is_empty(), "{st:#?}");
+            assert!((st.md_m - md).abs() < 1e-9);
+            assert_clean(st, 0.0);
+            for w in st.positions[1..].windows(2) {
+                // Mid-times 13 s apart (10 s held + 3 s turn; the turn back is longer).
+                if w[1].position == 5 {
+                    continue;
+                }
+                assert!((w[1].t_s - w[0].t_s - 13.0).abs() < 0.6, "{w:?}");
+            }
+            // Settle and guard (0.5 s each) and the still detector's lag (<= half a
+            // window) are not averaged.
+            let d = st.positions[1].duration_s.unwrap();
+            assert!((8.4..=9.1).contains(&d), "{d}");
+        }
+        assert_eq!(found[0].station, 1);
+        assert_eq!(found[1].station, 2);
+        // The first station's position 1 is preceded by 5 s at rest: part of it.
+        assert!(found[0].positions[0].duration_s.unwrap() > 13.0);
+        assert_eq!(stats.lone_rests, 0);
+        assert_eq!(
+            stats.averaged,
+            found
+                .iter()
+                .flat_map(|s| &s.positions)
+                .map(|p| p.samples.unwrap() as u64)
+                .sum::<u64>()
+        );
+    }
+
+    #[test]
+    fn position_five_by_turning_on_to_360() {
+        let mut p = Probe::new(20.0);
+        p.frame_deg = 350.0; // the reference is the first rest, whatever its angle
+        p.station(10.0, 90.0);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 1);
+        assert!(
+            found[0].is_complete() && found[0].problems.is_empty(),
+            "{:#?}",
+            found[0]
+        );
+        assert_clean(&found[0], 350.0);
+    }
+
+    #[test]
+    fn missing_position_is_reported() {
+        let mut p = Probe::new(20.0);
+        p.hold(10.0)
+            .turn(90.0, 3.0)
+            .hold(10.0)
+            .turn(180.0, 6.0)
+            .hold(10.0)
+            .turn(-270.0, 9.0)
+            .hold(10.0);
+        p.move_by(10.0, 1.0);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 1);
+        let st = &found[0];
+        let got: Vec<u8> = st.positions.iter().map(|p| p.position).collect();
+        assert_eq!(got, vec![1, 2, 4, 5]);
+        assert_eq!(st.problems, vec![StationProblem::MissingPosition { position: 3 }]);
+        assert_clean(st, 0.0);
+    }
+
+    #[test]
+    fn short_position_is_reported() {
+        let mut p = Probe::new(20.0);
+        p.hold(10.0).turn(90.0, 3.0).hold(10.0).turn(90.0, 3.0).hold(4.0);
+        p.turn(90.0, 3.0).hold(10.0).turn(-270.0, 9.0).hold(10.0);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 1);
+        let st = &found[0];
+        assert_eq!(st.positions.len(), 5);
+        match st.problems.as_slice() {
+            [StationProblem::ShortPosition {
+                position: 3,
+                duration_s,
+                wanted_s,
+            }] => {
+                assert!((duration_s - 4.0).abs() < 0.2, "{duration_s}");
+                assert_eq!(*wanted_s, 10.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        // Without a tau nothing is short.
+        let (found, _) = find(&p.out, FinderOptions::default());
+        assert!(found[0].problems.is_empty());
+    }
+
+    #[test]
+    fn rest_jitter_neither_splits_nor_pollutes_a_position() {
+        let mut p = Probe::new(50.0);
+        p.hold(10.0).turn(90.0, 3.0).hold(4.0);
+        // The frame kicks 3 deg for 0.3 s and comes back.
+        p.frame_deg += 3.0;
+        p.hold(0.3);
+        p.frame_deg -= 3.0;
+        p.hold(6.0)
+            .turn(90.0, 3.0)
+            .hold(10.0)
+            .turn(90.0, 3.0)
+            .hold(10.0)
+            .turn(-270.0, 9.0)
+            .hold(10.0);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 1, "{found:#?}");
+        let st = &found[0];
+        assert!(st.is_complete() && st.problems.is_empty(), "{st:#?}");
+        assert_clean(st, 0.0);
+        // Position 2 lost the kick and a settle after it.
+        let (n2, n3) = (st.positions[1].samples.unwrap(), st.positions[2].samples.unwrap());
+        assert!(n2 < n3 && n2 + 100 > n3, "{n2} {n3}");
+    }
+
+    #[test]
+    fn a_log_ending_mid_station_reports_what_it_has() {
+        let mut p = Probe::new(20.0);
+        p.hold(10.0)
+            .turn(90.0, 3.0)
+            .hold(10.0)
+            .turn(90.0, 3.0)
+            .hold(10.0)
+            .turn(45.0, 1.5);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 1);
+        assert_eq!(
+            found[0].problems,
+            vec![
+                StationProblem::MissingPosition { position: 4 },
+                StationProblem::MissingPosition { position: 5 }
+            ]
+        );
+        assert_clean(&found[0], 0.0);
+    }
+
+    #[test]
+    fn noisy_sensors_still_give_clean_positions() {
+        let mut p = Probe::new(100.0);
+        p.noise = Some((0.02, 2e-4 * G));
+        p.station(10.0, -270.0).move_by(5.0, 0.5).station(10.0, -270.0);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 2, "{found:#?}");
+        for st in &found {
+            assert!(st.is_complete() && st.problems.is_empty(), "{st:#?}");
+            for q in &st.positions {
+                let nominal = 90.0 * ((q.position as f64 - 1.0) % 4.0);
+                assert!((rps_to_dph(q.gyro_rps) - gyro_dph_at(nominal)).abs() < 1e-9);
+                assert!(wrap_pi(q.frame_rad.unwrap() - nominal.to_radians()).abs() < 0.01f64.to_radians());
+            }
+        }
+    }
+
+    #[test]
+    fn without_frame_sensor_the_toolface_finds_rests() {
+        let mut p = Probe::new(100.0);
+        p.frame_sensor = false;
+        p.noise = Some((0.0, 2e-4 * G));
+        p.inc_deg = 5.0;
+        p.station(10.0, -270.0).move_by(5.0, 0.5).station(10.0, 90.0);
+        let (found, stats) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 2, "{found:#?}");
+        for st in &found {
+            assert!(st.is_complete() && st.problems.is_empty(), "{st:#?}");
+            assert!(st.positions.iter().all(|q| q.frame_rad.is_none()));
+            assert_clean(st, 0.0);
+        }
+        assert_eq!(stats.no_angle, 0);
+    }
+
+    #[test]
+    fn vertical_without_frame_sensor_finds_nothing_and_says_so() {
+        let mut p = Probe::new(20.0);
+        p.frame_sensor = false;
+        p.inc_deg = 0.5;
+        p.station(10.0, -270.0);
+        let (found, stats) = find(&p.out, tau(10.0));
+        assert!(found.is_empty());
+        assert_eq!(stats.no_angle, p.out.len() as u64);
+    }
+
+    #[test]
+    fn a_pause_is_not_a_station_and_odd_angles_are_not_positions() {
+        let mut p = Probe::new(20.0);
+        p.hold(10.0).move_by(5.0, 1.0).hold(8.0).move_by(5.0, 1.0);
+        p.hold(10.0)
+            .turn(90.0, 3.0)
+            .hold(10.0)
+            .turn(45.0, 1.5)
+            .hold(5.0)
+            .turn(45.0, 1.5)
+            .hold(10.0);
+        let (found, stats) = find(&p.out, FinderOptions::default());
+        assert_eq!(stats.lone_rests, 2);
+        assert_eq!(stats.unclassified_rests, 1);
+        assert_eq!(found.len(), 1);
+        let got: Vec<u8> = found[0].positions.iter().map(|p| p.position).collect();
+        assert_eq!(got, vec![1, 2, 3]);
+        assert!((found[0].md_m - 260.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_rest_that_fits_no_later_position_starts_the_next_station() {
+        // No depth: two stations back to back, the second starting at 90 deg.
+        let mut p = Probe::new(20.0);
+        p.depth = None;
+        p.station(10.0, -270.0).turn(90.0, 3.0).station(10.0, -270.0);
+        let (found, _) = find(&p.out, tau(10.0));
+        assert_eq!(found.len(), 2, "{found:#?}");
+        assert!(found.iter().all(|s| s.is_complete() && s.problems.is_empty()));
+        assert_eq!(found[0].md_m, 0.0);
+        assert_clean(&found[1], 90.0);
+    }
+
+    #[test]
+    fn rate_window_tracks_slope_and_mean() {
+        let mut w = RateWindow::default();
+        for i in 0..10_000 {
+            let t = i as f64 * 0.01;
+            w.push(t, 0.3 * t, 2.0 - 0.1 * t, 0.5);
+        }
+        let (ru, rd) = w.rates(0.5).unwrap();
+        assert!((ru - 0.3).abs() < 1e-9 && (rd + 0.1).abs() < 1e-9, "{ru} {rd}");
+        assert!(w.buf.len() <= 52);
+        // The newer half's mean lags the newest sample by a quarter window.
+        assert!((w.recent_mean().unwrap() - 0.3 * (99.99 - 0.125)).abs() < 0.01);
+    }
+}
