@@ -6,15 +6,17 @@
 //!
 //! Per station k (stations visited in the plan's order):
 //!
-//! 1. **travel** from the previous station's depth at `travel_speed_mps` (none before the
-//!    first station: the log starts with the probe at rest there). Depth, inclination,
-//!    azimuth, housing toolface and frame angle move linearly in time (azimuth and
-//!    toolface the short way round); the gyro sees the kinematic rate
-//!    `theta' cos psi - A' sin theta sin psi` of METHOD.md eq. 16. That rate is exact for
-//!    this interpolated attitude; the real probe's path between stations is not known, so
-//!    travel samples are approximate by nature (the finder excludes them anyway). The
-//!    centripetal acceleration of the curved path (`v^2 * curvature`, about 1e-3 m/s^2 at
-//!    1 m/s and 3 deg/30 m) is left out of the accelerometers.
+//! 1. **travel** from the previous station's depth (none before the first station: the
+//!    log starts with the probe at rest there). The winch accelerates at
+//!    [`TRAVEL_ACCEL_MPS2`] to `travel_speed_mps`, runs, and brakes as hard (a triangular
+//!    profile for short moves). Inclination, azimuth, housing toolface and frame angle
+//!    move linearly with depth (azimuth and toolface the short way round); the gyro sees
+//!    the kinematic rate `theta' cos psi - A' sin theta sin psi` of METHOD.md eq. 16 and
+//!    the accelerometers the axial acceleration. That is exact for this interpolated
+//!    path; the real path between stations is not known, so travel samples are
+//!    approximate by nature (a station finder excludes them anyway). The centripetal
+//!    acceleration of the curved path (`v^2 * curvature`, about 1e-3 m/s^2 at 1 m/s and
+//!    3 deg/30 m) is left out.
 //! 2. **settle** for `settle_s` at rest, the frame at its position-1 angle.
 //! 3. **five positions**: the frame rests at nominal 0, 90, 180, 270 deg, then goes back
 //!    to 0 by turning -270 deg (the frame angle is continuous, never wrapped). Each rest
@@ -72,6 +74,9 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Correlation time of the Gauss-Markov bias-instability process, s.
 pub const BIAS_INSTABILITY_CORRELATION_S: f64 = 100.0;
+
+/// Acceleration and braking of the winch between stations, m/s^2.
+pub const TRAVEL_ACCEL_MPS2: f64 = 0.5;
 
 /// Per-station turn-on variation of the gyro bias, as a fraction of `|gyro_bias|` (1 sigma).
 pub const BIAS_STATION_VARIATION: f64 = 0.1;
@@ -289,14 +294,78 @@ struct Pose {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Motion {
     Rest,
-    /// Every coordinate moves linearly by `delta` over the segment.
+    /// Every coordinate moves by `delta` in proportion to the distance covered.
     Travel {
         delta: Pose,
+        profile: TravelProfile,
     },
     /// The frame turns by `delta_rad` with a raised-cosine profile.
     Turn {
         delta_rad: f64,
     },
+}
+
+/// The winch's speed profile over one move: constant acceleration to the cruise speed,
+/// cruise, constant braking; triangular when the move is too short to reach the speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TravelProfile {
+    distance_m: f64,
+    /// Peak speed reached, m/s.
+    speed_mps: f64,
+    accel_mps2: f64,
+    ramp_s: f64,
+    duration_s: f64,
+}
+
+impl TravelProfile {
+    /// `distance_m >= 0`, `speed_mps > 0`, `accel_mps2 > 0`.
+    fn new(distance_m: f64, speed_mps: f64, accel_mps2: f64) -> Self {
+        let full_ramp_s = speed_mps / accel_mps2;
+        // Two full ramps cover v^2 / a.
+        if distance_m <= speed_mps * full_ramp_s {
+            let ramp_s = (distance_m / accel_mps2).sqrt();
+            TravelProfile {
+                distance_m,
+                speed_mps: accel_mps2 * ramp_s,
+                accel_mps2,
+                ramp_s,
+                duration_s: 2.0 * ramp_s,
+            }
+        } else {
+            TravelProfile {
+                distance_m,
+                speed_mps,
+                accel_mps2,
+                ramp_s: full_ramp_s,
+                duration_s: 2.0 * full_ramp_s + (distance_m - speed_mps * full_ramp_s) / speed_mps,
+            }
+        }
+    }
+
+    /// Distance covered (m), speed (m/s) and acceleration (m/s^2) `tau_s` after the start.
+    fn at(&self, tau_s: f64) -> (f64, f64, f64) {
+        let (v, a, r, total) = (self.speed_mps, self.accel_mps2, self.ramp_s, self.duration_s);
+        let tau = tau_s.clamp(0.0, total);
+        if tau < r {
+            (0.5 * a * tau * tau, a * tau, a)
+        } else if tau <= total - r {
+            (0.5 * a * r * r + v * (tau - r), v, 0.0)
+        } else {
+            let q = total - tau;
+            (self.distance_m - 0.5 * a * q * q, a * q, -a)
+        }
+    }
+}
+
+/// Where the probe is and how it moves at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Kinematics {
+    pose: Pose,
+    /// A' and theta', rad/s: the rates that project on the gyro's x axis (eq. 16).
+    azimuth_rate_rps: f64,
+    inclination_rate_rps: f64,
+    /// d^2(md)/dt^2, m/s^2 (positive: speeding up down-hole).
+    md_accel_mps2: f64,
 }
 
 /// One piece of the timeline, `[t0_s, t1_s)`.
@@ -321,15 +390,23 @@ impl Segment {
         }
     }
 
-    /// The pose at `t_s` and the rates `(A', theta')` in rad/s (the only ones that project
-    /// on the gyro's x axis, METHOD.md eq. 16).
-    fn pose_at(&self, t_s: f64) -> (Pose, f64, f64) {
+    /// The pose and its rates at `t_s`.
+    fn at(&self, t_s: f64) -> Kinematics {
         let u = self.fraction(t_s);
         let p = self.from;
+        let still = |pose| Kinematics {
+            pose,
+            azimuth_rate_rps: 0.0,
+            inclination_rate_rps: 0.0,
+            md_accel_mps2: 0.0,
+        };
         match self.motion {
-            Motion::Rest => (p, 0.0, 0.0),
-            Motion::Travel { delta: d } => {
-                let dt = self.t1_s - self.t0_s;
+            Motion::Rest => still(p),
+            Motion::Travel { delta: d, profile } => {
+                // A segment exists only for a move of nonzero length (`push`).
+                let (s, v, a) = profile.at(t_s - self.t0_s);
+                let u = s / profile.distance_m;
+                let du = v / profile.distance_m;
                 let pose = Pose {
                     md_m: p.md_m + u * d.md_m,
                     inclination_rad: p.inclination_rad + u * d.inclination_rad,
@@ -337,15 +414,17 @@ impl Segment {
                     housing_toolface_rad: p.housing_toolface_rad + u * d.housing_toolface_rad,
                     frame_rad: p.frame_rad + u * d.frame_rad,
                 };
-                (pose, d.azimuth_rad / dt, d.inclination_rad / dt)
+                Kinematics {
+                    pose,
+                    azimuth_rate_rps: d.azimuth_rad * du,
+                    inclination_rate_rps: d.inclination_rad * du,
+                    md_accel_mps2: a * d.md_m.signum(),
+                }
             }
-            Motion::Turn { delta_rad } => {
-                let pose = Pose {
-                    frame_rad: p.frame_rad + delta_rad * 0.5 * (1.0 - (PI * u).cos()),
-                    ..p
-                };
-                (pose, 0.0, 0.0)
-            }
+            Motion::Turn { delta_rad } => still(Pose {
+                frame_rad: p.frame_rad + delta_rad * 0.5 * (1.0 - (PI * u).cos()),
+                ..p
+            }),
         }
     }
 }
@@ -452,10 +531,10 @@ impl PointSimulator {
                 frame_rad: frames[0],
             };
             // The timeline of the station, then its bias model dw0 + dw1 (t - t_mid1).
-            let t_arrive = match last {
-                Some((from, _)) => t + (st.md_m - from.md_m).abs() / plan.travel_speed_mps,
-                None => t,
-            };
+            let profile = last.map(|(from, _)| {
+                TravelProfile::new((st.md_m - from.md_m).abs(), plan.travel_speed_mps, TRAVEL_ACCEL_MPS2)
+            });
+            let t_arrive = t + profile.map_or(0.0, |p| p.duration_s);
             let mut windows = [(0.0, 0.0); 5];
             let mut turns = [(0.0, 0.0); 4];
             let mut tw = t_arrive + plan.settle_s;
@@ -472,7 +551,7 @@ impl PointSimulator {
             let t_mid1 = 0.5 * (windows[0].0 + windows[0].1);
             let bias_at = |time: f64| dw0 + dw1 * (time - t_mid1);
 
-            if let Some((from, bias_from)) = last {
+            if let (Some((from, bias_from)), Some(profile)) = (last, profile) {
                 let delta = Pose {
                     md_m: at_station.md_m - from.md_m,
                     inclination_rad: at_station.inclination_rad - from.inclination_rad,
@@ -486,7 +565,7 @@ impl PointSimulator {
                 } else {
                     0.0
                 };
-                self.push(t, t_arrive, from, Motion::Travel { delta }, bias_from, slope);
+                self.push(t, t_arrive, from, Motion::Travel { delta, profile }, bias_from, slope);
             }
             let rest = |sim: &mut Self, t0: f64, t1: f64, frame_rad: f64| {
                 let pose = Pose {
@@ -576,13 +655,18 @@ impl PointSimulator {
     /// The error-free signals at `t_s` in segment `seg`: true gyro rate along x (earth
     /// rate and kinematic rate, rad/s), true specific force in F (m/s^2), and the pose.
     fn signals(&self, seg: &Segment, t_s: f64) -> (f64, Vector3<f64>, Pose) {
-        let (pose, a_dot, theta_dot) = seg.pose_at(t_s);
+        let k = seg.at(t_s);
+        let pose = k.pose;
         let psi = pose.housing_toolface_rad + pose.frame_rad;
         let m = f_from_g(pose.azimuth_rad, pose.inclination_rad, psi);
         let earth_x = m.row(0).transpose().dot(&self.site.earth_rate_enu_rps());
         // METHOD.md eq. 16, x row: theta' cos psi - A' sin theta sin psi.
-        let kinematic_x = theta_dot * psi.cos() - a_dot * pose.inclination_rad.sin() * psi.sin();
-        let n = m.column(2) * self.site.gravity_mps2;
+        let kinematic_x =
+            k.inclination_rate_rps * psi.cos() - k.azimuth_rate_rps * pose.inclination_rad.sin() * psi.sin();
+        // Specific force: gravity's reaction plus the probe's acceleration along the hole;
+        // down-hole is -z in F.
+        let mut n = m.column(2) * self.site.gravity_mps2;
+        n.z -= k.md_accel_mps2;
         (earth_x + kinematic_x, n, pose)
     }
 }
@@ -817,8 +901,22 @@ mod tests {
             }
             assert_eq!(tr.t_end_s, tr.position_windows_s[4].1);
             if i > 0 {
-                let travel = (tr.md_m - truth[i - 1].md_m).abs() / p.travel_speed_mps;
-                assert!((tr.t_start_s - truth[i - 1].t_end_s - travel).abs() < 1e-9);
+                // Accelerate at a to v, cruise, brake: d / v + v / a (or 2 sqrt(d / a) when short).
+                let (d, v, a) = (
+                    (tr.md_m - truth[i - 1].md_m).abs(),
+                    p.travel_speed_mps,
+                    TRAVEL_ACCEL_MPS2,
+                );
+                let travel = if d >= v * v / a {
+                    d / v + v / a
+                } else {
+                    2.0 * (d / a).sqrt()
+                };
+                assert!(
+                    (tr.t_start_s - truth[i - 1].t_end_s - travel).abs() < 1e-9,
+                    "station {}",
+                    i + 1
+                );
             }
         }
         // The frame angle is continuous (never wrapped) and moves monotonically in each turn.
@@ -957,38 +1055,66 @@ mod tests {
     }
 
     #[test]
-    fn travel_rate_is_the_attitude_derivative() {
-        // omega x = -dM/dt M^T (F relative to G, components in F), checked against eq. 16.
+    fn travel_rates_are_the_derivatives_of_the_path() {
+        // omega x = -dM/dt M^T (F relative to G, components in F), checked against eq. 16;
+        // the axial specific force against d^2(md)/dt^2. In the ramps and the cruise.
         let sim = PointSimulator::new(&plan(perfect_sensor(), 5.0, 5.0));
+        let g = sim.site.gravity_mps2;
         let mut checked = 0;
         for seg in sim
             .segments
             .iter()
             .filter(|s| matches!(s.motion, Motion::Travel { .. }))
         {
-            let t = 0.5 * (seg.t0_s + seg.t1_s);
-            let m_at = |t: f64| {
-                let (p, _, _) = seg.pose_at(t);
-                f_from_g(p.azimuth_rad, p.inclination_rad, p.housing_toolface_rad + p.frame_rad)
-            };
-            let h = 1e-3;
-            let dm = (m_at(t + h) - m_at(t - h)) / (2.0 * h);
-            let omega = -dm * m_at(t).transpose();
-            let (w, _, pose) = sim.signals(seg, t);
-            let m = m_at(t);
-            let earth = (m * sim.site.earth_rate_enu_rps()).x;
-            assert!(
-                (w - earth - omega[(2, 1)]).abs() < 1e-9,
-                "{} vs {}",
-                w - earth,
-                omega[(2, 1)]
-            );
-            if let Motion::Travel { delta } = seg.motion {
-                assert!((pose.md_m - seg.from.md_m - 0.5 * delta.md_m).abs() < 1e-9);
+            for u in [0.02, 0.5, 0.97] {
+                let t = seg.t0_s + u * (seg.t1_s - seg.t0_s);
+                let m_at = |t: f64| {
+                    let p = seg.at(t).pose;
+                    f_from_g(p.azimuth_rad, p.inclination_rad, p.housing_toolface_rad + p.frame_rad)
+                };
+                let h = 1e-3;
+                let omega = -(m_at(t + h) - m_at(t - h)) / (2.0 * h) * m_at(t).transpose();
+                let (w, n, pose) = sim.signals(seg, t);
+                let m = m_at(t);
+                let earth = (m * sim.site.earth_rate_enu_rps()).x;
+                assert!(
+                    (w - earth - omega[(2, 1)]).abs() < 1e-9,
+                    "{} vs {}",
+                    w - earth,
+                    omega[(2, 1)]
+                );
+                let md = |t: f64| seg.at(t).pose.md_m;
+                let md_acc = (md(t + h) - 2.0 * pose.md_m + md(t - h)) / (h * h);
+                assert!(
+                    (n.z - g * m[(2, 2)] + md_acc).abs() < 1e-3,
+                    "{} vs {md_acc}",
+                    g * m[(2, 2)] - n.z
+                );
+                checked += 1;
             }
-            checked += 1;
         }
-        assert!(checked >= 3);
+        assert!(checked >= 9);
+    }
+
+    #[test]
+    fn travel_profile_reaches_the_depth_within_the_limits() {
+        for (d, v, a) in [(60.0, 1.0, 0.5), (0.3, 1.0, 0.5), (2.0, 1.0, 0.5), (500.0, 3.0, 0.2)] {
+            let p = TravelProfile::new(d, v, a);
+            assert!((p.at(p.duration_s).0 - d).abs() < 1e-9);
+            assert_eq!(p.at(0.0), (0.0, 0.0, a));
+            let mut last = 0.0;
+            for i in 1..=1000 {
+                let (s, speed, acc) = p.at(p.duration_s * i as f64 / 1000.0);
+                assert!(s >= last - 1e-12 && speed <= v + 1e-12 && acc.abs() <= a);
+                last = s;
+            }
+            let want = if d >= v * v / a {
+                d / v + v / a
+            } else {
+                2.0 * (d / a).sqrt()
+            };
+            assert!((p.duration_s - want).abs() < 1e-9);
+        }
     }
 
     #[test]
