@@ -235,7 +235,6 @@ fn one_station_from_flags_jsonl_and_calibration() {
             "5",
             "-o",
             "one.jsonl",
-            "--jsonl",
             "-q",
         ])
         .args([

@@ -10,7 +10,7 @@
 
 use crate::core::earth::Site;
 use crate::core::simulate::{PointSimulator, PointSurveyPlan, StationPlan, StationTruth};
-use crate::io::log_writer::{LogColumns, LogWriter, WriteFormat};
+use crate::io::log_writer::{LogColumns, LogFormat, LogWriter};
 use crate::io::meta::Metadata;
 use crate::io::output::{ensure_not_input, AtomicFile};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
@@ -82,7 +82,7 @@ pub struct PointArgs {
     /// the log's `calibration` metadata names it.
     #[arg(long, value_name = "FILE")]
     pub write_calibration: Option<PathBuf>,
-    /// Write JSON Lines instead of CSV.
+    /// Write JSON Lines instead of CSV (also when the output ends in .jsonl or .ndjson).
     #[arg(long)]
     pub jsonl: bool,
     /// No progress bar or notes on stderr.
@@ -230,11 +230,8 @@ fn run_point(a: PointArgs) -> Result<()> {
     if let Some(p) = &a.write_calibration {
         meta.set("calibration", relative_to_log(p, &a.output)?);
     }
-    let format = if a.jsonl {
-        WriteFormat::JsonLines
-    } else {
-        WriteFormat::Csv
-    };
+    let jsonl = a.jsonl || LogFormat::from_path(&a.output) == Some(LogFormat::JsonLines);
+    let format = if jsonl { LogFormat::JsonLines } else { LogFormat::Csv };
     let out = AtomicFile::create(&a.output)?;
     let log_name = a.output.display().to_string();
     let mut writer =

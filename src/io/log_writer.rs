@@ -16,17 +16,11 @@ use crate::io::meta::Metadata;
 use crate::units::{mps2_to_g, rps_to_dph};
 use std::io::{self, Write};
 
-/// The form of a written log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum WriteFormat {
-    /// `#` metadata lines, a header line, one comma-separated row per sample.
-    #[default]
-    Csv,
-    /// One JSON object per line: first `{"meta": {...}}` with the metadata (values as
-    /// strings, the `# gyrosurvey-log 1` kind line under `"kind"`), then one object per
-    /// sample with the CSV column names as keys.
-    JsonLines,
-}
+/// The form of a log, shared with the reader. Written as: CSV, `#` metadata lines, a
+/// header line, one comma-separated row per sample; JSON Lines, first `{"meta": {...}}`
+/// with the metadata (values as strings, the `# gyrosurvey-log 1` kind line under
+/// `"kind"`), then one object per sample with the CSV column names as keys.
+pub use crate::io::log_reader::LogFormat;
 
 /// Which optional columns a log carries (the required `t_s, gyro_dph, ax_g, ay_g, az_g`
 /// always are).
@@ -76,7 +70,7 @@ const TEMP_DECIMALS: u32 = 2;
 /// Streams samples into `W` as a raw log.
 pub struct LogWriter<W: Write> {
     out: W,
-    format: WriteFormat,
+    format: LogFormat,
     columns: LogColumns,
     names: Vec<&'static str>,
     buf: Vec<u8>,
@@ -85,14 +79,14 @@ pub struct LogWriter<W: Write> {
 
 impl<W: Write> LogWriter<W> {
     /// Writes the metadata block and the header (CSV) or the `meta` object (JSON Lines).
-    pub fn new(mut out: W, meta: &Metadata, columns: LogColumns, format: WriteFormat) -> io::Result<Self> {
+    pub fn new(mut out: W, meta: &Metadata, columns: LogColumns, format: LogFormat) -> io::Result<Self> {
         let names = columns.names();
         match format {
-            WriteFormat::Csv => {
+            LogFormat::Csv => {
                 meta.write_to(&mut out)?;
                 writeln!(out, "{}", names.join(","))?;
             }
-            WriteFormat::JsonLines => {
+            LogFormat::JsonLines => {
                 let mut m = serde_json::Map::new();
                 if let Some(k) = &meta.kind {
                     m.insert("kind".into(), k.clone().into());
@@ -148,7 +142,7 @@ impl<W: Write> LogWriter<W> {
             )));
         }
         self.buf.clear();
-        let json = self.format == WriteFormat::JsonLines;
+        let json = self.format == LogFormat::JsonLines;
         if json {
             self.buf.push(b'{');
         }
@@ -252,7 +246,7 @@ mod tests {
 
     #[test]
     fn csv_rows_have_fixed_decimals() {
-        let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), WriteFormat::Csv).unwrap();
+        let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), LogFormat::Csv).unwrap();
         w.write(&sample(0.0)).unwrap();
         w.write(&sample(0.01)).unwrap();
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
@@ -270,7 +264,7 @@ mod tests {
             frame: true,
             temp: false,
         };
-        let mut w = LogWriter::new(Vec::new(), &meta(), cols, WriteFormat::JsonLines).unwrap();
+        let mut w = LogWriter::new(Vec::new(), &meta(), cols, LogFormat::JsonLines).unwrap();
         w.write(&sample(1.5)).unwrap();
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
@@ -286,7 +280,7 @@ mod tests {
 
     #[test]
     fn refuses_what_a_reader_would_reject() {
-        let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), WriteFormat::Csv).unwrap();
+        let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), LogFormat::Csv).unwrap();
         w.write(&sample(1.0)).unwrap();
         let kind = |r: io::Result<()>| r.unwrap_err().kind();
         assert_eq!(kind(w.write(&sample(1.0))), io::ErrorKind::InvalidInput);
@@ -305,6 +299,48 @@ mod tests {
         w.write(&sample(2.0)).unwrap();
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         assert_eq!(text.lines().count(), 5);
+    }
+
+    #[test]
+    fn the_reader_reads_back_what_was_written() {
+        use crate::core::simulate::{PointSimulator, PointSurveyPlan, StationPlan};
+        use crate::io::log_reader::{LogReader, ReadOptions};
+        let stations = [(100.0, 0.0, 0.0), (130.0, 20.0, 200.0)]
+            .map(|(md_m, inc, azi): (f64, f64, f64)| StationPlan {
+                md_m,
+                inclination_rad: inc.to_radians(),
+                azimuth_rad: azi.to_radians(),
+                housing_toolface_rad: None,
+            })
+            .to_vec();
+        let mut plan = PointSurveyPlan::new(stations, crate::core::earth::Site::at_latitude(1.0));
+        plan.acquisition.sample_rate_hz = 10.0;
+        plan.acquisition.tau_s = 3.0;
+        for format in [LogFormat::Csv, LogFormat::JsonLines] {
+            let mut w = LogWriter::new(Vec::new(), &meta(), LogColumns::all(), format).unwrap();
+            let written: Vec<Sample> = PointSimulator::new(&plan).collect();
+            for s in &written {
+                w.write(s).unwrap();
+            }
+            let bytes = w.into_inner().unwrap();
+            let mut r = LogReader::new(bytes.as_slice(), "mem", format, ReadOptions::default()).unwrap();
+            assert_eq!(r.header().metadata.get("latitude_deg"), Some("61.2"), "{format:?}");
+            let mut n = 0;
+            while let Some(back) = r.next_sample().unwrap() {
+                let s = &written[n];
+                // Within half the last written digit of each column.
+                assert!((back.t_s - s.t_s).abs() <= 0.5e-4 + 1e-12);
+                assert!((back.depth_m.unwrap() - s.depth_m.unwrap()).abs() <= 0.5e-3 + 1e-9);
+                let frame_deg = back.frame_rad.unwrap().to_degrees() - s.frame_rad.unwrap().to_degrees();
+                assert!(frame_deg.abs() <= 0.5e-4 + 1e-9);
+                assert!((rps_to_dph(back.gyro_rps) - rps_to_dph(s.gyro_rps)).abs() <= 0.5e-4 + 1e-9);
+                let accel_g = (back.accel_mps2 - s.accel_mps2).map(mps2_to_g);
+                assert!(accel_g.amax() <= 0.5e-7 + 1e-12);
+                assert!((back.temp_c.unwrap() - s.temp_c.unwrap()).abs() <= 0.5e-2 + 1e-9);
+                n += 1;
+            }
+            assert_eq!(n, written.len(), "{format:?}");
+        }
     }
 
     #[test]
