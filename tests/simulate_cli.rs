@@ -302,7 +302,8 @@ fn bad_stations_file_is_an_error_naming_the_cell() {
 fn bad_sensor_file_and_bad_flags() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("s.sensor.json"), r#"{"gyro_bais_dph": 3}"#).unwrap();
-    let base = [
+    // One station, no latitude yet; `run` adds the rest of the arguments.
+    let station = [
         "simulate",
         "point",
         "--md",
@@ -311,58 +312,32 @@ fn bad_sensor_file_and_bad_flags() {
         "3",
         "--azimuth-deg",
         "0",
-        "--latitude",
-        "61.2",
     ];
-    bin()
-        .current_dir(dir.path())
-        .args(base)
-        .args(["--sensor", "s.sensor.json", "-o", "x.csv"])
-        .assert()
+    let run = |more: &[&str]| {
+        bin()
+            .current_dir(dir.path())
+            .args(station)
+            .args(more)
+            .args(["-o", "x.csv"])
+            .assert()
+    };
+    run(&["--latitude", "61.2", "--sensor", "s.sensor.json"])
         .code(1)
         .stderr(predicate::str::contains("s.sensor.json").and(predicate::str::contains("gyro_bais_dph")));
-    // Usage errors exit 2: a negative noise, a missing latitude, no station at all.
-    bin()
-        .current_dir(dir.path())
-        .args(base)
-        .args(["--gyro-g-sensitivity-dph-per-g", "1,2", "-o", "x.csv"])
-        .assert()
+    run(&["--latitude", "61.2", "--gyro-g-sensitivity-dph-per-g", "1,2"])
         .code(1)
         .stderr(predicate::str::contains("three numbers"));
-    bin()
-        .current_dir(dir.path())
-        .args(base)
-        .args(["--gyro-arw-dprh", "-1", "-o", "x.csv"])
-        .assert()
-        .code(2);
-    bin()
-        .current_dir(dir.path())
-        .args([
-            "simulate",
-            "point",
-            "--md",
-            "10",
-            "--inclination-deg",
-            "3",
-            "--azimuth-deg",
-            "0",
-            "-o",
-            "x.csv",
-        ])
-        .assert()
-        .code(2);
+    run(&["--latitude", "95"])
+        .code(1)
+        .stderr(predicate::str::contains("latitude"));
+    // Usage errors exit 2: a negative noise, a missing latitude, no station at all.
+    run(&["--latitude", "61.2", "--gyro-arw-dprh", "-1"]).code(2);
+    run(&[]).code(2);
     bin()
         .current_dir(dir.path())
         .args(["simulate", "point", "--latitude", "61.2", "-o", "x.csv"])
         .assert()
         .code(2);
-    bin()
-        .current_dir(dir.path())
-        .args(&base[..8])
-        .args(["--latitude", "95", "-o", "x.csv"])
-        .assert()
-        .code(1)
-        .stderr(predicate::str::contains("latitude"));
     only_inputs_left(dir.path(), &["s.sensor.json"]);
 }
 
