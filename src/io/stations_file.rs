@@ -163,6 +163,9 @@ fn cell_text(rec: &csv::ByteRecord, c: usize) -> String {
 /// Parses one numeric cell: finite numbers only, the error names line, column and value.
 pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
     let raw = rec.get(c).unwrap_or(b"");
+    if let Some(x) = parse_plain_decimal(raw) {
+        return Ok(x);
+    }
     let text = std::str::from_utf8(raw).map(str::trim).unwrap_or("");
     match text.parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
@@ -177,6 +180,50 @@ pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str
             "not a number",
         )),
     }
+}
+
+/// The common case of [`parse_cell`] without `str::parse`: `[+-]digits[.digits]` (ASCII
+/// blanks around it) with at most 19 significant digits. When the digits as an integer are exact in an
+/// f64 (at most 2^53) and there are at most 22 decimals, one correctly rounded division by
+/// an exact power of ten gives the correctly rounded value (Clinger's fast path), so the
+/// result is the one `str::parse` gives, several times faster. Anything else is `None`
+/// and goes the long way.
+fn parse_plain_decimal(raw: &[u8]) -> Option<f64> {
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19,
+        1e20, 1e21, 1e22,
+    ];
+    let s = raw.trim_ascii();
+    let (negative, s) = match s.first() {
+        Some(b'-') => (true, &s[1..]),
+        Some(b'+') => (false, &s[1..]),
+        _ => (false, s),
+    };
+    let (mut any_digit, mut significant, mut decimals, mut point) = (false, 0u32, 0usize, false);
+    let mut w: u64 = 0;
+    for &b in s {
+        match b {
+            b'0'..=b'9' => {
+                any_digit = true;
+                // Leading zeros add nothing to w; at most 19 digits after them fit in a u64.
+                if w > 0 || b != b'0' {
+                    significant += 1;
+                    if significant > 19 {
+                        return None;
+                    }
+                }
+                w = w * 10 + u64::from(b - b'0');
+                decimals += usize::from(point);
+            }
+            b'.' if !point => point = true,
+            _ => return None,
+        }
+    }
+    if !any_digit || w > 1 << 53 || decimals >= POW10.len() {
+        return None;
+    }
+    let x = w as f64 / POW10[decimals];
+    Some(if negative { -x } else { x })
 }
 
 /// Turns a csv-crate error into a located [`DataError`].
@@ -212,6 +259,65 @@ mod tests {
         assert_eq!(s.extra_names, vec!["tvd_published_ft".to_string()]);
         assert_eq!(s.rows[1].extra, vec!["99.9".to_string()]);
         assert_eq!(s.metadata.get("well"), Some("2"));
+    }
+
+    #[test]
+    fn plain_decimals_parse_as_str_parse_does() {
+        // The fast path takes these and agrees with `str::parse` to the bit...
+        for case in [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "30",
+            "86.46",
+            "-12.345",
+            " 7.5 ",
+            "5.",
+            ".5",
+            "-.5",
+            "0.1",
+            "0.3",
+            "9007199254740992",
+            "0.0000000000000000000001",
+        ] {
+            let want = case.trim().parse::<f64>().unwrap();
+            assert_eq!(
+                parse_plain_decimal(case.as_bytes()).map(f64::to_bits),
+                Some(want.to_bits()),
+                "{case:?}"
+            );
+        }
+        // ...and leaves the rest to it: exponents, too many digits, not numbers at all.
+        for case in [
+            "1e5",
+            "9007199254740993",
+            "1234567890.123456789",
+            "99999999999999999999",
+            "1.2.3",
+            ".",
+            "-",
+            "+",
+            "",
+            "--1",
+            "1-",
+            "nan",
+            "inf",
+            "12a",
+            "\u{a0}5",
+        ] {
+            assert_eq!(parse_plain_decimal(case.as_bytes()), None, "{case:?}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn plain_decimals_are_correctly_rounded(int in 0u64..100_000_000, frac in 0u64..10_000_000_000, width in 1usize..11, neg: bool) {
+            let text = format!("{}{int}.{frac:0width$}", if neg { "-" } else { "" });
+            let got = parse_plain_decimal(text.as_bytes());
+            let want = text.parse::<f64>().unwrap();
+            proptest::prop_assert!(got.is_none() || got.map(f64::to_bits) == Some(want.to_bits()), "{}", text);
+        }
     }
 
     #[test]
