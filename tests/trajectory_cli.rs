@@ -215,18 +215,24 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// A stations file in metres with `rows` below the header, in a new temporary folder.
+fn stations_file(rows: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "w.stations.csv",
+        &format!("md_m,inclination_deg,azimuth_deg\n{rows}"),
+    );
+    (dir, p)
+}
+
 fn xyz(st: &Value) -> [f64; 3] {
     [num(st, "north_m"), num(st, "east_m"), num(st, "tvd_m")]
 }
 
 #[test]
 fn tie_in_places_the_path() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "w.stations.csv",
-        "md_m,inclination_deg,azimuth_deg\n1000,30,90\n1030,33,95\n1060,36,100\n",
-    );
+    let (dir, p) = stations_file("1000,30,90\n1030,33,95\n1060,36,100\n");
     let path = p.to_str().unwrap();
     // At the first station: it gets the tie-in's coordinates, the rest moves with it.
     let free = json(&[path, "--quiet"]);
@@ -348,12 +354,7 @@ fn the_other_methods_follow_their_textbook_formulas() {
 fn half_turns_stay_finite() {
     // Straight down, then straight up over 90 m: a semicircle of radius 90 / pi through the
     // horizontal at the stations' azimuth (the documented rule), chord 180 / pi.
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "u.stations.csv",
-        "md_m,inclination_deg,azimuth_deg\n0,0,45\n90,180,45\n120,180,45\n",
-    );
+    let (_dir, p) = stations_file("0,0,45\n90,180,45\n120,180,45\n");
     for method in ["minimum-curvature", "balanced-tangential", "radius-of-curvature"] {
         let doc = json(&[p.to_str().unwrap(), "--method", method]);
         for st in doc["stations"].as_array().unwrap() {
