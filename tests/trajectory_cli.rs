@@ -186,6 +186,27 @@ fn csv_keeps_the_input_columns_and_feet_stay_feet() {
         }
         assert_eq!(o[3], i[3]);
     }
+    // A toolface column and text with a comma come through too.
+    let (_dir, p) = stations_file("0,0,0\n30,1,20\n");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("azimuth_deg", "azimuth_deg,toolface_deg,note");
+    let text = text
+        .replace("0,0,0\n", "0,0,0,-45,\"a,b\"\n")
+        .replace("30,1,20\n", "30,1,20,,x\n");
+    std::fs::write(&p, text).unwrap();
+    let out = gyrosurvey()
+        .args(["trajectory", p.to_str().unwrap(), "--format", "csv"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("md_m,inclination_deg,azimuth_deg,toolface_deg,note,north_m,"),
+        "{text}"
+    );
+    assert!(lines[1].starts_with("0.0,0.0,0.0,-45.0,\"a,b\",0.0,"), "{text}");
+    assert!(lines[2].starts_with("30.0,1.0,20.0,,x,"), "{text}");
 }
 
 #[test]

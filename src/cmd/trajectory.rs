@@ -154,11 +154,9 @@ pub fn run(args: Args) -> Result<()> {
     let vs_azimuth_rad = args.vs_azimuth.to_radians();
     let points = trajectory::compute(&stations, method, tie.as_ref(), vs_azimuth_rad).with_context(|| name.clone())?;
 
-    // Carry the input's other columns through: its toolface (read as a number) and the rest
-    // as text.
-    let mut extra_names = Vec::new();
-    let toolface: Vec<String> = if table.rows.iter().any(|r| r.toolface_rad.is_some()) {
-        extra_names.push("toolface_deg".to_string());
+    // Carry the input's other columns through: its toolface (a number the reader parsed)
+    // first, then the rest as the text they were.
+    let toolface: Option<Vec<String>> = table.rows.iter().any(|r| r.toolface_rad.is_some()).then(|| {
         let mut buf = Vec::new();
         table
             .rows
@@ -171,10 +169,20 @@ pub fn run(args: Args) -> Result<()> {
                 String::from_utf8_lossy(&buf).into_owned()
             })
             .collect()
-    } else {
-        Vec::new()
+    });
+    let extra_names: Vec<String> = toolface
+        .iter()
+        .map(|_| "toolface_deg".to_string())
+        .chain(table.extra_names.iter().cloned())
+        .collect();
+    let text = |i: usize, c: usize| -> Option<&str> {
+        let row = table.rows.get(i)?;
+        match &toolface {
+            Some(tf) if c == 0 => tf.get(i).map(String::as_str),
+            Some(_) => row.extra.get(c - 1).map(String::as_str),
+            None => row.extra.get(c).map(String::as_str),
+        }
     };
-    extra_names.extend(table.extra_names.iter().cloned());
     let report = Report {
         unit,
         method,
@@ -182,23 +190,7 @@ pub fn run(args: Args) -> Result<()> {
         points: &points,
         extra: Extra {
             names: &extra_names,
-            cells: &|i, c| {
-                if toolface.is_empty() {
-                    table
-                        .rows
-                        .get(i)
-                        .and_then(|r| r.extra.get(c))
-                        .map_or("", String::as_str)
-                } else if c == 0 {
-                    toolface.get(i).map_or("", String::as_str)
-                } else {
-                    table
-                        .rows
-                        .get(i)
-                        .and_then(|r| r.extra.get(c - 1))
-                        .map_or("", String::as_str)
-                }
-            },
+            cells: &|i, c| text(i, c).unwrap_or(""),
         },
     };
     emit(common.output.as_deref(), |w| {
