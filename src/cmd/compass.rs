@@ -1,11 +1,422 @@
-//! `gyrosurvey compass` (stub: to be written).
+//! `gyrosurvey compass INPUT`: point compassing from a raw log or a position summary.
+//!
+//! A raw log is ingested first (calibration, station finding: `ingest`); a position
+//! summary (`*.positions.csv`, FORMATS.md section 2) is used as it is, calibrated
+//! unless its metadata says `calibrated = yes`. Output per CLI.md: one row (CSV), table
+//! line or JSON object per station, units in the names.
+
+use super::ingest::{ingest_path, IngestOptions};
+use super::Common;
+use crate::core::compass::{solve_station, CompassOptions, Method, StationSolution};
+use crate::core::earth::{normal_gravity_mps2, Site};
+use crate::core::sample::{Sample, StationPositions};
+use crate::core::sensor::Calibration;
+use crate::core::stations::FinderOptions;
+use crate::io::meta::Metadata;
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// A raw probe log (*.csv, *.jsonl) or a position summary (*.positions.csv).
+    pub input: PathBuf,
     #[command(flatten)]
-    pub common: super::Common,
+    pub solve: SolveArgs,
+    #[command(flatten)]
+    pub common: Common,
 }
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("compass: not implemented yet")
+/// The options of compassing, shared by `compass` and `survey`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SolveArgs {
+    /// paper: the paper's formulas (reproduces its table); closed: corrected closed form;
+    /// lsq: least squares over all positions.
+    #[arg(long, value_enum, default_value_t = Method::Lsq)]
+    pub method: Method,
+    /// Sensor specification (*.sensor.json) for the predicted sigmas and QC tolerances.
+    #[arg(long, value_name = "FILE")]
+    pub sensor: Option<PathBuf>,
+    /// Averaging time per position, s: what a station must hold (shorter positions are
+    /// reported) and the tau of positions whose duration a summary does not give.
+    /// Default: the log's `tau_s`, else 40.
+    #[arg(long, value_name = "S")]
+    pub tau: Option<f64>,
+    /// Below this inclination a station is vertical: no azimuth, the frame heading instead.
+    #[arg(long, value_name = "DEG", default_value_t = 0.3)]
+    pub vertical_deg: f64,
+    /// QC fails beyond this many predicted sigmas.
+    #[arg(long, value_name = "N", default_value_t = 3.0)]
+    pub qc_sigmas: f64,
+    /// Skip (and count) rows that do not parse instead of stopping.
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    if let Some(out) = &args.common.output {
+        ensure_not_input(out, &[&args.input])?;
+    }
+    let survey = compass_file(&args.input, &args.solve, &args.common)?;
+    emit(args.common.output.as_deref(), |w| {
+        write_solutions(w, args.common.format, &survey)
+    })
+}
+
+/// One input's compassing: where, how, and the stations' answers.
+#[derive(Debug, Clone)]
+pub struct Compassed {
+    pub file: String,
+    pub metadata: Metadata,
+    pub site: Site,
+    pub method: Method,
+    pub solutions: Vec<StationSolution>,
+    /// Raw-log facts when the input was a log (records, rejected rows).
+    pub records: Option<u64>,
+    pub rejected_rows: u64,
+}
+
+/// Reads `path` (log or position summary), finds and solves its stations.
+pub fn compass_file(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Compassed> {
+    let file = path.display().to_string();
+    let cli_cal = match &common.calibration {
+        Some(p) => Some(crate::io::calibration::read_calibration(p)?),
+        None => None,
+    };
+    let (metadata, stations, records, rejected, applied_cal) = if is_position_summary(path)? {
+        let f = std::fs::File::open(path).with_context(|| format!("cannot open {file}"))?;
+        let (meta, mut stations) = crate::io::positions::read_positions(std::io::BufReader::new(f), &file)?;
+        let already = meta.get("calibrated").is_some_and(|v| v.eq_ignore_ascii_case("yes"));
+        let cal = match (&cli_cal, meta.get("calibration")) {
+            (Some(c), _) => Some(c.clone()),
+            (None, Some(rel)) if !already => Some(crate::io::calibration::read_calibration(&sibling(path, rel))?),
+            _ => None,
+        };
+        if let (Some(c), false) = (&cal, already) {
+            calibrate_positions(&mut stations, c);
+        }
+        (meta, stations, None, 0, cal)
+    } else {
+        let finder = FinderOptions {
+            tau_s: solve.tau,
+            ..FinderOptions::default()
+        };
+        let opts = IngestOptions {
+            calibration: cli_cal.clone(),
+            skip_bad_rows: solve.skip_bad_rows,
+            quiet: common.quiet,
+            finder,
+        };
+        let ing = ingest_path(path, &opts)?;
+        let cal = ing.calibration.clone();
+        (ing.metadata, ing.stations, Some(ing.records), ing.rejected_rows, cal)
+    };
+    let site = site_of(&metadata, common.latitude, &file)?;
+    let spec = match &solve.sensor {
+        Some(p) => crate::io::sensor_file::read_sensor_file(p)?.spec(),
+        None => Default::default(),
+    };
+    let default_tau_s = match solve.tau {
+        Some(t) => t,
+        None => metadata.get_f64("tau_s", &file)?.unwrap_or(40.0),
+    };
+    let opts = CompassOptions {
+        method: solve.method,
+        spec,
+        default_tau_s,
+        vertical_rad: solve.vertical_deg.to_radians(),
+        gyro_axis: applied_cal
+            .as_ref()
+            .map(Calibration::gyro_axis)
+            .unwrap_or_else(nalgebra::Vector3::x),
+        qc_sigmas: solve.qc_sigmas,
+    };
+    let solutions = stations.iter().map(|st| solve_station(st, &site, &opts)).collect();
+    Ok(Compassed {
+        file,
+        metadata,
+        site,
+        method: solve.method,
+        solutions,
+        records,
+        rejected_rows: rejected,
+    })
+}
+
+/// The site of a survey: latitude from the command line or the file's `latitude_deg`,
+/// gravity from `gravity_mps2` or WGS-84 normal gravity.
+pub fn site_of(meta: &Metadata, latitude_deg: Option<f64>, file: &str) -> Result<Site> {
+    let lat = match latitude_deg.or(meta.get_f64("latitude_deg", file)?) {
+        Some(l) if (-90.0..=90.0).contains(&l) => l,
+        Some(l) => bail!("{file}: latitude {l} deg is outside [-90, 90]"),
+        None => bail!("{file}: no latitude: the file has no `latitude_deg` and --latitude was not given"),
+    };
+    let lat_rad = lat.to_radians();
+    let g = meta
+        .get_f64("gravity_mps2", file)?
+        .unwrap_or_else(|| normal_gravity_mps2(lat_rad));
+    Ok(Site {
+        latitude_rad: lat_rad,
+        gravity_mps2: g,
+    })
+}
+
+/// A path named in a file's metadata, relative to that file's folder.
+pub fn sibling(path: &Path, rel: &str) -> PathBuf {
+    let p = Path::new(rel);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        path.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+/// True when `path` is a position summary: its first line says `# gyrosurvey-positions`,
+/// or its header has `station` and `position` columns.
+fn is_position_summary(path: &Path) -> Result<bool> {
+    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut r = std::io::BufReader::new(f);
+    let mut line = String::new();
+    for _ in 0..64 {
+        line.clear();
+        // A binary file is not a summary; the log reader will say what is wrong with it.
+        if r.read_line(&mut line).unwrap_or(0) == 0 {
+            return Ok(false);
+        }
+        let l = line.trim();
+        if l.starts_with("# gyrosurvey-positions") {
+            return Ok(true);
+        }
+        if !l.starts_with('#') {
+            let cols: Vec<&str> = l.split(',').map(str::trim).collect();
+            return Ok(cols.contains(&"station") && cols.contains(&"position"));
+        }
+    }
+    Ok(false)
+}
+
+/// Applies a calibration to averaged positions (the corrections are linear, so the
+/// calibrated average is the average of calibrated samples).
+fn calibrate_positions(stations: &mut [StationPositions], cal: &Calibration) {
+    for st in stations {
+        for p in &mut st.positions {
+            let mut s = Sample {
+                t_s: p.t_s,
+                depth_m: None,
+                frame_rad: p.frame_rad,
+                gyro_rps: p.gyro_rps,
+                accel_mps2: p.accel_mps2,
+                temp_c: None,
+            };
+            cal.apply(&mut s);
+            p.gyro_rps = s.gyro_rps;
+            p.accel_mps2 = s.accel_mps2;
+            p.frame_rad = s.frame_rad;
+        }
+    }
+}
+
+/// One station in edge units, the shape of CLI.md's `compass --format json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolutionRow {
+    pub station: usize,
+    pub md_m: f64,
+    pub inclination_deg: Option<f64>,
+    pub azimuth_deg: Option<f64>,
+    pub toolface_deg: Option<f64>,
+    pub heading_deg: Option<f64>,
+    pub wx1_dph: Option<f64>,
+    pub wx2_dph: Option<f64>,
+    pub bias_dph: Option<f64>,
+    pub drift_dph_per_h: Option<f64>,
+    pub earth_rate_dph: Option<f64>,
+    pub earth_rate_expected_dph: f64,
+    pub gravity_g: Option<f64>,
+    pub gravity_expected_g: f64,
+    pub sigma_azimuth_deg: Option<f64>,
+    pub sigma_inclination_deg: Option<f64>,
+    pub sigma_heading_deg: Option<f64>,
+    pub formula: Option<&'static str>,
+    pub qc: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+impl From<&StationSolution> for SolutionRow {
+    fn from(s: &StationSolution) -> Self {
+        let deg = |x: Option<f64>| x.map(f64::to_degrees);
+        let wrap = |x: Option<f64>| x.map(|r| wrap_360(r.to_degrees()));
+        SolutionRow {
+            station: s.station,
+            md_m: s.md_m,
+            inclination_deg: deg(s.inclination_rad),
+            azimuth_deg: wrap(s.azimuth_rad),
+            toolface_deg: wrap(s.toolface_rad),
+            heading_deg: wrap(s.heading_rad),
+            wx1_dph: s.wx1_rps.map(rps_to_dph),
+            wx2_dph: s.wx2_rps.map(rps_to_dph),
+            bias_dph: s.bias_rps.map(rps_to_dph),
+            drift_dph_per_h: s.drift_rps_per_s.map(|d| rps_to_dph(d) * 3600.0),
+            earth_rate_dph: s.earth_rate_rps.map(rps_to_dph),
+            earth_rate_expected_dph: rps_to_dph(s.earth_rate_expected_rps),
+            gravity_g: s.gravity_mps2.map(|g| g / STANDARD_GRAVITY_MPS2),
+            gravity_expected_g: s.gravity_expected_mps2 / STANDARD_GRAVITY_MPS2,
+            sigma_azimuth_deg: deg(s.sigma_azimuth_rad),
+            sigma_inclination_deg: deg(s.sigma_inclination_rad),
+            sigma_heading_deg: deg(s.sigma_heading_rad),
+            formula: s.formula.map(|f| f.name()),
+            qc: s.qc.clone(),
+            note: s.note.clone(),
+        }
+    }
+}
+
+/// The CSV columns of a [`SolutionRow`], in order.
+pub const SOLUTION_COLUMNS: [&str; 19] = [
+    "station",
+    "md_m",
+    "inclination_deg",
+    "azimuth_deg",
+    "toolface_deg",
+    "heading_deg",
+    "wx1_dph",
+    "wx2_dph",
+    "bias_dph",
+    "drift_dph_per_h",
+    "earth_rate_dph",
+    "earth_rate_expected_dph",
+    "gravity_g",
+    "gravity_expected_g",
+    "sigma_azimuth_deg",
+    "sigma_inclination_deg",
+    "sigma_heading_deg",
+    "formula",
+    "qc",
+];
+
+impl SolutionRow {
+    /// The CSV cells in [`SOLUTION_COLUMNS`] order: full precision, empty where absent,
+    /// QC names joined by `;`.
+    pub fn csv_cells(&self) -> Vec<String> {
+        let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+        vec![
+            self.station.to_string(),
+            self.md_m.to_string(),
+            o(self.inclination_deg),
+            o(self.azimuth_deg),
+            o(self.toolface_deg),
+            o(self.heading_deg),
+            o(self.wx1_dph),
+            o(self.wx2_dph),
+            o(self.bias_dph),
+            o(self.drift_dph_per_h),
+            o(self.earth_rate_dph),
+            self.earth_rate_expected_dph.to_string(),
+            o(self.gravity_g),
+            self.gravity_expected_g.to_string(),
+            o(self.sigma_azimuth_deg),
+            o(self.sigma_inclination_deg),
+            o(self.sigma_heading_deg),
+            self.formula.unwrap_or("").to_string(),
+            self.qc.join(";"),
+        ]
+    }
+
+    /// The table cells: rounded for people; a vertical station shows its heading as `H123.45`.
+    pub fn table_cells(&self) -> Vec<String> {
+        let azi = match (self.azimuth_deg, self.heading_deg) {
+            (Some(a), _) => format!("{a:.2}"),
+            (None, Some(h)) => format!("H{h:.2}"),
+            _ => "-".into(),
+        };
+        let sig = self.sigma_azimuth_deg.or(self.sigma_heading_deg);
+        vec![
+            self.station.to_string(),
+            format!("{:.2}", self.md_m),
+            fmt_opt(self.inclination_deg, 3),
+            azi,
+            fmt_opt(self.toolface_deg, 1),
+            fmt_opt(sig, 3),
+            fmt_opt(self.sigma_inclination_deg, 4),
+            fmt_opt(self.earth_rate_dph, 3),
+            fmt_opt(self.gravity_g, 5),
+            fmt_opt(self.bias_dph, 3),
+            if self.qc.is_empty() {
+                "ok".into()
+            } else {
+                self.qc.join(",")
+            },
+        ]
+    }
+}
+
+pub const TABLE_COLUMNS: [&str; 11] = [
+    "stn",
+    "md_m",
+    "inc_deg",
+    "azi_deg",
+    "tf_deg",
+    "s_azi_deg",
+    "s_inc_deg",
+    "er_dph",
+    "g_g",
+    "bias_dph",
+    "qc",
+];
+
+/// Writes the stations of one compassing in `format`.
+pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Result<()> {
+    let rows: Vec<SolutionRow> = c.solutions.iter().map(SolutionRow::from).collect();
+    match format {
+        Format::Json => {
+            #[derive(Serialize)]
+            struct Doc<'a> {
+                file: &'a str,
+                latitude_deg: f64,
+                method: &'static str,
+                stations: &'a [SolutionRow],
+            }
+            let doc = Doc {
+                file: &c.file,
+                latitude_deg: c.site.latitude_rad.to_degrees(),
+                method: c.method.name(),
+                stations: &rows,
+            };
+            serde_json::to_writer_pretty(&mut *w, &doc)?;
+            writeln!(w)?;
+        }
+        Format::Csv => {
+            let mut out = csv::Writer::from_writer(w);
+            out.write_record(SOLUTION_COLUMNS)?;
+            for r in &rows {
+                out.write_record(r.csv_cells())?;
+            }
+            out.flush()?;
+        }
+        Format::Table => {
+            writeln!(
+                w,
+                "{}: {} stations, method {}, latitude {:.4} deg (earth rate {:.3} deg/h horizontal, g {:.5} g)",
+                c.file,
+                rows.len(),
+                c.method.name(),
+                c.site.latitude_rad.to_degrees(),
+                rps_to_dph(c.site.horizontal_earth_rate_rps()),
+                c.site.gravity_mps2 / STANDARD_GRAVITY_MPS2
+            )?;
+            let cells: Vec<Vec<String>> = rows.iter().map(SolutionRow::table_cells).collect();
+            write!(w, "{}", render_table(&TABLE_COLUMNS, &cells))?;
+            writeln!(
+                w,
+                "(azi_deg H...: vertical station, frame heading of eq. 13; sigmas 1-sigma predicted)"
+            )?;
+            for r in rows.iter().filter(|r| r.note.is_some()) {
+                writeln!(w, "station {}: {}", r.station, r.note.as_deref().unwrap_or(""))?;
+            }
+        }
+    }
+    Ok(())
 }

@@ -1,11 +1,352 @@
-//! `gyrosurvey survey` (stub: to be written).
+//! `gyrosurvey survey LOG...`: the main job. Each log is ingested, compassed and turned
+//! into a trajectory with its QC; several logs are processed in parallel. Prints the
+//! station and trajectory table and a QC summary (or CSV / JSON).
+
+use super::compass::{compass_file, Compassed, SolutionRow, SolveArgs, SOLUTION_COLUMNS};
+use super::Common;
+use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryPoint};
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// Raw probe logs (*.csv, *.jsonl) or position summaries; each is one survey.
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
     #[command(flatten)]
-    pub common: super::Common,
+    pub solve: SolveArgs,
+    /// A known point of the well, `MD,N,E,TVD` in metres; default: the hole is vertical
+    /// from MD 0 at the origin down to the first station.
+    #[arg(long, value_name = "MD,N,E,TVD", value_parser = parse_tie_in, allow_hyphen_values = true)]
+    pub tie_in: Option<TieIn>,
+    /// Azimuth of the vertical section, deg.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true)]
+    pub vs_azimuth: f64,
+    #[command(flatten)]
+    pub common: Common,
 }
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("survey: not implemented yet")
+/// Parses `MD,N,E,TVD` (metres).
+pub fn parse_tie_in(s: &str) -> Result<TieIn, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [md_m, north_m, east_m, tvd_m] if v.iter().all(|x| x.is_finite()) => Ok(TieIn {
+            md_m,
+            north_m,
+            east_m,
+            tvd_m,
+        }),
+        _ => Err(format!("expected four finite numbers MD,N,E,TVD, got `{s}`")),
+    }
+}
+
+/// One log's survey: its compassing and the trajectory through its solved stations.
+pub struct Survey {
+    pub compassed: Compassed,
+    /// Per solution, its trajectory point (None for unsolved stations, left out of the path).
+    pub points: Vec<Option<TrajectoryPoint>>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    if let Some(out) = &args.common.output {
+        let inputs: Vec<&Path> = args.logs.iter().map(PathBuf::as_path).collect();
+        ensure_not_input(out, &inputs)?;
+    }
+    let results: Vec<Result<Survey>> = args.logs.par_iter().map(|log| survey_one(log, &args)).collect();
+    let mut surveys = Vec::new();
+    let mut errors = Vec::new();
+    for r in results {
+        match r {
+            Ok(s) => surveys.push(s),
+            Err(e) => errors.push(format!("{e:#}")),
+        }
+    }
+    if !errors.is_empty() {
+        // No output at all when any log failed: a batch is whole or not written.
+        bail!(
+            "{} of {} logs failed:\n  {}",
+            errors.len(),
+            args.logs.len(),
+            errors.join("\n  ")
+        );
+    }
+    emit(args.common.output.as_deref(), |w| {
+        write_surveys(w, args.common.format, &surveys)
+    })
+}
+
+fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
+    let compassed = compass_file(log, &args.solve, &args.common)?;
+    let points = trajectory_of(&compassed, args.tie_in.as_ref(), args.vs_azimuth.to_radians())?;
+    Ok(Survey { compassed, points })
+}
+
+/// The trajectory through the solved stations. A vertical station has no azimuth; it
+/// takes the nearest solved azimuth above it (below it at the top of the well), which
+/// changes nothing at an inclination of a fraction of a degree but keeps the courses
+/// from swinging. Without a tie-in the hole is vertical from MD 0 to the first station.
+fn trajectory_of(c: &Compassed, tie_in: Option<&TieIn>, vs_azimuth_rad: f64) -> Result<Vec<Option<TrajectoryPoint>>> {
+    let solved: Vec<(usize, f64, Option<f64>)> = c
+        .solutions
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.inclination_rad.map(|inc| (i, inc, s.azimuth_rad)))
+        .collect();
+    let mut out = vec![None; c.solutions.len()];
+    if solved.is_empty() {
+        return Ok(out);
+    }
+    let first_az = solved.iter().find_map(|s| s.2).unwrap_or(0.0);
+    let mut last_az = first_az;
+    let mut stations = Vec::with_capacity(solved.len() + 1);
+    let surface = tie_in.is_none() && c.solutions[solved[0].0].md_m > 0.0;
+    if surface {
+        stations.push(SurveyStation {
+            md_m: 0.0,
+            inclination_rad: 0.0,
+            azimuth_rad: first_az,
+        });
+    }
+    for &(i, inc, az) in &solved {
+        let az = az.unwrap_or(last_az);
+        last_az = az;
+        stations.push(SurveyStation {
+            md_m: c.solutions[i].md_m,
+            inclination_rad: inc,
+            azimuth_rad: az,
+        });
+    }
+    let pts = trajectory::compute(&stations, trajectory::Method::MinimumCurvature, tie_in, vs_azimuth_rad)
+        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", c.file))?;
+    let skip = surface as usize;
+    for (&(i, _, _), p) in solved.iter().zip(pts.into_iter().skip(skip)) {
+        out[i] = Some(p);
+    }
+    Ok(out)
+}
+
+/// QC counts of one survey.
+#[derive(Debug, Clone, Serialize)]
+pub struct QcSummary {
+    pub stations: usize,
+    pub solved: usize,
+    pub vertical: usize,
+    /// Stations failing each check, by check name.
+    pub failed: BTreeMap<String, usize>,
+    /// Stations that pass every check.
+    pub passed: usize,
+    pub max_sigma_azimuth_deg: Option<f64>,
+}
+
+pub fn qc_summary(c: &Compassed) -> QcSummary {
+    let mut failed = BTreeMap::new();
+    for s in &c.solutions {
+        for q in &s.qc {
+            *failed.entry(q.clone()).or_insert(0) += 1;
+        }
+    }
+    QcSummary {
+        stations: c.solutions.len(),
+        solved: c.solutions.iter().filter(|s| s.inclination_rad.is_some()).count(),
+        vertical: c
+            .solutions
+            .iter()
+            .filter(|s| s.inclination_rad.is_some() && s.azimuth_rad.is_none())
+            .count(),
+        failed,
+        passed: c.solutions.iter().filter(|s| s.qc.is_empty()).count(),
+        max_sigma_azimuth_deg: c
+            .solutions
+            .iter()
+            .filter_map(|s| s.sigma_azimuth_rad)
+            .map(f64::to_degrees)
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
+    }
+}
+
+/// A station row with its coordinates (the `survey` JSON shape).
+#[derive(Serialize)]
+struct Row {
+    #[serde(flatten)]
+    solution: SolutionRow,
+    north_m: Option<f64>,
+    east_m: Option<f64>,
+    tvd_m: Option<f64>,
+    dls_deg_30m: Option<f64>,
+    vsec_m: Option<f64>,
+}
+
+fn rows(s: &Survey) -> Vec<Row> {
+    s.compassed
+        .solutions
+        .iter()
+        .zip(&s.points)
+        .map(|(sol, p)| Row {
+            solution: SolutionRow::from(sol),
+            north_m: p.map(|p| p.north_m),
+            east_m: p.map(|p| p.east_m),
+            tvd_m: p.map(|p| p.tvd_m),
+            dls_deg_30m: p.map(|p| p.dls_rad_per_m.to_degrees() * 30.0),
+            vsec_m: p.map(|p| p.vsec_m),
+        })
+        .collect()
+}
+
+const TRAJ_COLUMNS: [&str; 5] = ["north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"];
+
+fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Result<()> {
+    match format {
+        Format::Json => {
+            #[derive(Serialize)]
+            struct Closure {
+                distance_m: f64,
+                direction_deg: f64,
+            }
+            #[derive(Serialize)]
+            struct Doc<'a> {
+                file: &'a str,
+                latitude_deg: f64,
+                method: &'static str,
+                records: Option<u64>,
+                rejected_rows: u64,
+                stations: Vec<Row>,
+                closure: Option<Closure>,
+                qc_summary: QcSummary,
+            }
+            let docs: Vec<Doc> = surveys
+                .iter()
+                .map(|s| Doc {
+                    file: &s.compassed.file,
+                    latitude_deg: s.compassed.site.latitude_rad.to_degrees(),
+                    method: s.compassed.method.name(),
+                    records: s.compassed.records,
+                    rejected_rows: s.compassed.rejected_rows,
+                    stations: rows(s),
+                    closure: s.points.iter().rev().flatten().next().map(|p| {
+                        let (d, a) = trajectory::closure(p);
+                        Closure {
+                            distance_m: d,
+                            direction_deg: a.to_degrees(),
+                        }
+                    }),
+                    qc_summary: qc_summary(&s.compassed),
+                })
+                .collect();
+            serde_json::to_writer_pretty(&mut *w, &serde_json::json!({ "surveys": docs }))?;
+            writeln!(w)?;
+        }
+        Format::Csv => {
+            let mut out = csv::Writer::from_writer(w);
+            let header: Vec<&str> = std::iter::once("file")
+                .chain(SOLUTION_COLUMNS)
+                .chain(TRAJ_COLUMNS)
+                .collect();
+            out.write_record(&header)?;
+            for s in surveys {
+                for r in rows(s) {
+                    let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+                    let mut cells = vec![s.compassed.file.clone()];
+                    cells.extend(r.solution.csv_cells());
+                    cells.extend([o(r.north_m), o(r.east_m), o(r.tvd_m), o(r.dls_deg_30m), o(r.vsec_m)]);
+                    out.write_record(&cells)?;
+                }
+            }
+            out.flush()?;
+        }
+        Format::Table => {
+            for (k, s) in surveys.iter().enumerate() {
+                if k > 0 {
+                    writeln!(w)?;
+                }
+                write_table(w, s)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
+    let c = &s.compassed;
+    writeln!(
+        w,
+        "Survey {}: {} stations, method {}, latitude {:.4} deg{}",
+        c.file,
+        c.solutions.len(),
+        c.method.name(),
+        c.site.latitude_rad.to_degrees(),
+        c.records
+            .map(|r| format!(", {r} records, {} rejected", c.rejected_rows))
+            .unwrap_or_default()
+    )?;
+    let headers = [
+        "stn",
+        "md_m",
+        "inc_deg",
+        "azi_deg",
+        "tf_deg",
+        "s_azi_deg",
+        "north_m",
+        "east_m",
+        "tvd_m",
+        "dls_deg_30m",
+        "vsec_m",
+        "qc",
+    ];
+    let cells: Vec<Vec<String>> = rows(s)
+        .iter()
+        .map(|r| {
+            let t = r.solution.table_cells();
+            vec![
+                t[0].clone(),
+                t[1].clone(),
+                t[2].clone(),
+                t[3].clone(),
+                t[4].clone(),
+                t[5].clone(),
+                fmt_opt(r.north_m, 2),
+                fmt_opt(r.east_m, 2),
+                fmt_opt(r.tvd_m, 2),
+                fmt_opt(r.dls_deg_30m, 2),
+                fmt_opt(r.vsec_m, 2),
+                t[10].clone(),
+            ]
+        })
+        .collect();
+    write!(w, "{}", render_table(&headers, &cells))?;
+    let q = qc_summary(c);
+    writeln!(
+        w,
+        "QC: {} of {} stations pass every check; {} solved, {} vertical (heading only)",
+        q.passed, q.stations, q.solved, q.vertical
+    )?;
+    if !q.failed.is_empty() {
+        let list: Vec<String> = q.failed.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+        writeln!(w, "QC failures: {}", list.join(", "))?;
+    }
+    if let Some(m) = q.max_sigma_azimuth_deg {
+        writeln!(w, "Largest predicted azimuth sigma: {m:.3} deg (1 sigma)")?;
+    }
+    if let Some(p) = s.points.iter().rev().flatten().next() {
+        let (d, a) = trajectory::closure(p);
+        writeln!(
+            w,
+            "Closure at MD {:.2} m: {:.2} m toward {:.2} deg; TVD {:.2} m",
+            p.md_m,
+            d,
+            a.to_degrees(),
+            p.tvd_m
+        )?;
+    }
+    for sol in c.solutions.iter().filter(|s| s.note.is_some()) {
+        writeln!(w, "station {}: {}", sol.station, sol.note.as_deref().unwrap_or(""))?;
+    }
+    Ok(())
 }
