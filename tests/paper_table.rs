@@ -44,9 +44,11 @@ fn paper_method_reproduces_the_printed_table() {
     let rows = printed();
     assert_eq!(st.len(), rows.len());
     for (s, &(true_deg, wx1, wx2, err)) in st.iter().zip(&rows) {
-        // The printed values have three decimals (deg/h) and two (deg).
-        assert!((s["wx1_dph"].as_f64().unwrap() - wx1).abs() <= 0.0006, "{s}");
-        assert!((s["wx2_dph"].as_f64().unwrap() - wx2).abs() <= 0.0006, "{s}");
+        // Printed to three decimals, computed by the paper from readings it printed to
+        // three decimals too: one unit of the last digit either way (row 2's wx2 is
+        // 7.346 from the printed readings, 7.347 in print).
+        assert!((s["wx1_dph"].as_f64().unwrap() - wx1).abs() <= 0.0015, "{s}");
+        assert!((s["wx2_dph"].as_f64().unwrap() - wx2).abs() <= 0.0015, "{s}");
         assert!((heading_error(s, true_deg) - err).abs() <= 0.0051, "{s}: printed {err}");
         // A level table is a vertical station: the gyro's answer is the heading.
         assert!(s["azimuth_deg"].is_null());
@@ -56,8 +58,13 @@ fn paper_method_reproduces_the_printed_table() {
 #[test]
 fn default_method_beats_the_papers_rms() {
     let rms = |doc: &serde_json::Value| {
-        let e: Vec<f64> =
-            doc["stations"].as_array().unwrap().iter().zip(printed()).map(|(s, r)| heading_error(s, r.0)).collect();
+        let e: Vec<f64> = doc["stations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(printed())
+            .map(|(s, r)| heading_error(s, r.0))
+            .collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
     };
     let paper = rms(&compass(&["--method", "paper"]));
