@@ -1,11 +1,394 @@
-//! `gyrosurvey ingest` (stub: to be written).
+//! `gyrosurvey ingest LOG`: validate a raw log, apply its calibration, find its point
+//! stations and their five frame positions, print a summary and, with `-o`, write the
+//! position summary (FORMATS.md sections 1, 2, 4).
+//!
+//! ```text
+//! gyrosurvey ingest well.csv -o well.positions.csv --tau 40
+//! ```
+//!
+//! The log is streamed: memory does not grow with its length. The calibration is
+//! `--calibration FILE`, else the file the log's `calibration` metadata names (relative
+//! to the log's directory); a log that says `calibrated = yes` is not calibrated again.
+//! `--tau` (else the log's `tau_s` metadata) is the averaging time each position must
+//! have been held; shorter positions are reported.
+
+use super::Common;
+use crate::core::sample::StationPositions;
+use crate::core::sensor::Calibration;
+use crate::core::stations::{FinderOptions, FinderStats, StationFinder};
+use crate::io::calibration::read_calibration;
+use crate::io::log_reader::{open_log, ReadOptions};
+use crate::io::meta::Metadata;
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use crate::io::positions::write_positions;
+use crate::units::{mps2_to_g, rps_to_dph};
+use anyhow::{bail, Context, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// The raw probe log: CSV, or JSON Lines (*.jsonl, *.ndjson or first byte `{`).
+    pub log: PathBuf,
+    /// Skip rows that do not parse (counted and reported) instead of stopping at the first.
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+    /// Averaging time each frame position must have been held, s (default: the log's
+    /// `tau_s` metadata; without either, not checked).
+    #[arg(long, value_name = "S", value_parser = positive_seconds)]
+    pub tau: Option<f64>,
     #[command(flatten)]
-    pub common: super::Common,
+    pub common: Common,
 }
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("ingest: not implemented yet")
+/// How to ingest (what `compass` and `survey` pass too).
+#[derive(Debug, Clone, Default)]
+pub struct IngestOptions {
+    /// Overrides the log's `calibration` metadata.
+    pub calibration: Option<Calibration>,
+    pub skip_bad_rows: bool,
+    /// No progress bar.
+    pub quiet: bool,
+    /// `tau_s` None: the log's `tau_s` metadata, if any.
+    pub finder: FinderOptions,
+}
+
+/// A log ingested: its facts and its stations.
+#[derive(Debug, Clone)]
+pub struct Ingested {
+    pub file: String,
+    /// The log's metadata, plus `calibrated = yes` when a calibration was applied.
+    pub metadata: Metadata,
+    /// The log's columns (header order).
+    pub columns: Vec<String>,
+    /// Samples read.
+    pub records: u64,
+    /// Rows skipped (with `skip_bad_rows`), and the messages of the first few.
+    pub rejected_rows: u64,
+    pub rejected: Vec<String>,
+    pub t_first_s: f64,
+    pub t_last_s: f64,
+    /// From the time stamps: (records - 1) / (t_last - t_first); 0 with one record.
+    pub sample_rate_hz: f64,
+    pub stations: Vec<StationPositions>,
+    /// The calibration applied to every sample, if any.
+    pub calibration: Option<Calibration>,
+    /// The averaging time the positions were checked against, s.
+    pub tau_s: Option<f64>,
+    pub finder: FinderStats,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let common = &args.common;
+    if let Some(out) = &common.output {
+        ensure_not_input(out, &[&args.log])?;
+    }
+    if let Some(lat) = common.latitude {
+        if !(-90.0..=90.0).contains(&lat) {
+            bail!("--latitude {lat}: outside [-90, 90] deg");
+        }
+    }
+    let calibration = match &common.calibration {
+        Some(p) => Some(read_calibration(p)?),
+        None => None,
+    };
+    let opts = IngestOptions {
+        calibration,
+        skip_bad_rows: args.skip_bad_rows,
+        quiet: common.quiet,
+        finder: FinderOptions {
+            tau_s: args.tau,
+            ..FinderOptions::default()
+        },
+    };
+    let mut ing = ingest_path(&args.log, &opts)?;
+    if let Some(lat) = common.latitude {
+        ing.metadata.set("latitude_deg", lat.to_string());
+    }
+    notes(&ing, common.quiet);
+    if let Some(out) = &common.output {
+        emit(Some(out), |w| Ok(write_positions(w, &ing.metadata, &ing.stations)?))
+            .with_context(|| format!("cannot write {}", out.display()))?;
+    }
+    emit(None, |w| write_summary(w, common.format, &ing))
+}
+
+/// Reads, calibrates and finds the stations of one log (streaming; a progress bar on
+/// stderr when it is a terminal and not `quiet`).
+pub fn ingest_path(path: &Path, opts: &IngestOptions) -> Result<Ingested> {
+    let file = path.display().to_string();
+    let mut reader = open_log(
+        path,
+        ReadOptions {
+            skip_bad_rows: opts.skip_bad_rows,
+        },
+    )?;
+    let mut metadata = reader.header().metadata.clone();
+    let columns = reader.header().columns.clone();
+    let already = metadata
+        .get("calibrated")
+        .is_some_and(|v| v.eq_ignore_ascii_case("yes"));
+    let calibration = match (&opts.calibration, metadata.get("calibration")) {
+        (Some(_), _) if already => {
+            bail!("{file}: the log is already calibrated (`calibrated = yes`): a calibration is not applied twice")
+        }
+        (Some(c), _) => Some(c.clone()),
+        (None, Some(rel)) if !already => {
+            let cal_path = path.parent().unwrap_or(Path::new("")).join(rel);
+            Some(read_calibration(&cal_path).with_context(|| format!("{file}: the calibration its metadata names"))?)
+        }
+        _ => None,
+    };
+    if calibration.is_some() {
+        metadata.set("calibrated", "yes");
+    }
+    let active = calibration.as_ref().filter(|c| !c.is_neutral());
+    let tau_s = match opts.finder.tau_s {
+        Some(t) => Some(t),
+        None => metadata.get_f64("tau_s", &file)?.filter(|t| *t > 0.0),
+    };
+    let mut finder = StationFinder::new(FinderOptions {
+        tau_s,
+        ..opts.finder.clone()
+    });
+
+    let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let bar = super::progress_bar(size, opts.quiet, "ingest");
+    let mut stations = Vec::new();
+    let (mut t_first_s, mut t_last_s) = (f64::NAN, f64::NAN);
+    while let Some(mut s) = reader.next_sample()? {
+        if let Some(c) = active {
+            c.apply(&mut s);
+        }
+        if t_first_s.is_nan() {
+            t_first_s = s.t_s;
+        }
+        t_last_s = s.t_s;
+        if let Some(st) = finder.push(&s) {
+            stations.push(st);
+        }
+        if reader.rows_read() % (1 << 16) == 0 {
+            bar.set_position(reader.bytes_read());
+        }
+    }
+    bar.finish_and_clear();
+    let (last, stats) = finder.finish_with_stats();
+    stations.extend(last);
+    let records = reader.rows_read();
+    let span = t_last_s - t_first_s;
+    Ok(Ingested {
+        file,
+        metadata,
+        columns,
+        records,
+        rejected_rows: reader.rows_skipped(),
+        rejected: reader.skipped().iter().map(|e| e.to_string()).collect(),
+        t_first_s,
+        t_last_s,
+        sample_rate_hz: if records > 1 && span > 0.0 {
+            (records - 1) as f64 / span
+        } else {
+            0.0
+        },
+        stations,
+        calibration,
+        tau_s,
+        finder: stats,
+    })
+}
+
+/// What the user should know that the summary does not say.
+fn notes(ing: &Ingested, quiet: bool) {
+    use super::note;
+    if ing.rejected_rows > 0 {
+        note(
+            quiet,
+            format!("{}: {} rows rejected; the first:", ing.file, ing.rejected_rows),
+        );
+        for r in &ing.rejected {
+            note(quiet, format!("  {r}"));
+        }
+    }
+    let f = &ing.finder;
+    if f.no_angle > 0 {
+        note(
+            quiet,
+            format!(
+                "{}: {} samples have no frame angle (no `frame_deg` and the probe within 3 deg of the vertical): \
+                 the frame's turns cannot be seen there",
+                ing.file, f.no_angle
+            ),
+        );
+    }
+    if f.lone_rests > 0 {
+        note(
+            quiet,
+            format!(
+                "{}: {} rests where the frame did not turn are not stations",
+                ing.file, f.lone_rests
+            ),
+        );
+    }
+    if f.unclassified_rests > 0 {
+        note(
+            quiet,
+            format!(
+                "{}: {} rests not near 0/90/180/270 deg from their station's first were left out",
+                ing.file, f.unclassified_rests
+            ),
+        );
+    }
+    if ing.stations.is_empty() {
+        note(quiet, format!("{}: no point stations found", ing.file));
+    }
+}
+
+fn positions_list(st: &StationPositions) -> String {
+    let v: Vec<String> = st.positions.iter().map(|p| p.position.to_string()).collect();
+    v.join(" ")
+}
+
+fn problems_text(st: &StationPositions) -> String {
+    let v: Vec<String> = st.problems.iter().map(|p| p.to_string()).collect();
+    v.join("; ")
+}
+
+fn samples_of(st: &StationPositions) -> usize {
+    st.positions.iter().filter_map(|p| p.samples).sum()
+}
+
+/// The summary in the form asked for.
+fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()> {
+    match format {
+        Format::Table => {
+            let cal = match &ing.calibration {
+                Some(_) => "applied",
+                None => "none",
+            };
+            let facts = [
+                ("log", ing.file.clone()),
+                ("records", ing.records.to_string()),
+                ("rejected rows", ing.rejected_rows.to_string()),
+                (
+                    "time span",
+                    format!(
+                        "{:.3} .. {:.3} s ({:.1} s)",
+                        ing.t_first_s,
+                        ing.t_last_s,
+                        ing.t_last_s - ing.t_first_s
+                    ),
+                ),
+                ("sample rate", format!("{:.3} Hz", ing.sample_rate_hz)),
+                ("calibration", cal.to_string()),
+                ("tau", fmt_opt(ing.tau_s, 1) + " s"),
+                ("stations found", ing.stations.len().to_string()),
+            ];
+            for (k, v) in facts {
+                writeln!(w, "{k:<15} {v}")?;
+            }
+            if !ing.stations.is_empty() {
+                let rows: Vec<Vec<String>> = ing
+                    .stations
+                    .iter()
+                    .map(|st| {
+                        vec![
+                            st.station.to_string(),
+                            format!("{:.2}", st.md_m),
+                            positions_list(st),
+                            samples_of(st).to_string(),
+                            problems_text(st),
+                        ]
+                    })
+                    .collect();
+                writeln!(w)?;
+                w.write_all(render_table(&["station", "md_m", "positions", "samples", "problems"], &rows).as_bytes())?;
+            }
+        }
+        Format::Csv => {
+            writeln!(w, "station,md_m,positions,samples,qc,problems")?;
+            for st in &ing.stations {
+                let qc: Vec<&str> = st.problems.iter().map(|p| p.qc_name()).collect();
+                writeln!(
+                    w,
+                    "{},{:.3},{},{},{},{}",
+                    st.station,
+                    st.md_m,
+                    st.positions.len(),
+                    samples_of(st),
+                    qc.join(";"),
+                    csv_text(&problems_text(st))
+                )?;
+            }
+        }
+        Format::Json => {
+            serde_json::to_writer_pretty(&mut *w, &summary_json(ing))?;
+            writeln!(w)?;
+        }
+    }
+    Ok(())
+}
+
+/// A CSV field, quoted when it needs to be.
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn summary_json(ing: &Ingested) -> serde_json::Value {
+    use serde_json::json;
+    let stations: Vec<serde_json::Value> = ing
+        .stations
+        .iter()
+        .map(|st| {
+            let positions: Vec<serde_json::Value> = st
+                .positions
+                .iter()
+                .map(|p| {
+                    let a = p.accel_mps2.map(mps2_to_g);
+                    json!({
+                        "position": p.position,
+                        "t_s": p.t_s,
+                        "frame_deg": p.frame_rad.map(f64::to_degrees),
+                        "gyro_dph": rps_to_dph(p.gyro_rps),
+                        "ax_g": a.x, "ay_g": a.y, "az_g": a.z,
+                        "samples": p.samples,
+                        "duration_s": p.duration_s,
+                    })
+                })
+                .collect();
+            let problems: Vec<serde_json::Value> = st
+                .problems
+                .iter()
+                .map(|p| json!({"qc": p.qc_name(), "message": p.to_string()}))
+                .collect();
+            json!({"station": st.station, "md_m": st.md_m, "positions": positions, "problems": problems})
+        })
+        .collect();
+    json!({
+        "file": ing.file,
+        "records": ing.records,
+        "rejected_rows": ing.rejected_rows,
+        "rejected": ing.rejected,
+        "t_first_s": ing.t_first_s,
+        "t_last_s": ing.t_last_s,
+        "sample_rate_hz": ing.sample_rate_hz,
+        "calibrated": ing.calibration.is_some(),
+        "tau_s": ing.tau_s,
+        "samples_averaged": ing.finder.averaged,
+        "samples_without_angle": ing.finder.no_angle,
+        "lone_rests": ing.finder.lone_rests,
+        "unclassified_rests": ing.finder.unclassified_rests,
+        "stations": stations,
+    })
+}
+
+/// clap value parser: a finite time > 0, s.
+fn positive_seconds(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a time > 0 in seconds")),
+    }
 }

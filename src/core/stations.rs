@@ -231,7 +231,7 @@ impl StationFinder {
             self.window.clear();
             self.unwrapped = angle;
         } else {
-            self.unwrapped += wrap_pi(angle - self.prev_angle);
+            self.unwrapped += wrap_near(angle - self.prev_angle);
         }
         self.prev_angle = angle;
         let u = self.unwrapped;
@@ -416,6 +416,22 @@ fn merge(out: &mut Option<StationPositions>, new: Option<StationPositions>) {
     }
 }
 
+/// [`wrap_pi`] for the per-sample differences, which are nearly always within one turn:
+/// a compare instead of a floating-point remainder.
+#[inline]
+fn wrap_near(d: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if (-PI..PI).contains(&d) {
+        d
+    } else if (PI..3.0 * PI).contains(&d) {
+        d - TAU
+    } else if (-3.0 * PI..-PI).contains(&d) {
+        d + TAU
+    } else {
+        wrap_pi(d)
+    }
+}
+
 /// The angle class (multiple of 90 deg) of position 1..=5: 0, 90, 180, 270, 0.
 fn class_of(position: usize) -> usize {
     (position - 1) % 4
@@ -477,7 +493,7 @@ impl Dwell {
         a.accel += s.accel_mps2;
         a.dangle += angle - a.angle0;
         if let (Some(f0), Some(f)) = (a.frame0, frame) {
-            a.dframe.add(wrap_pi(f - f0));
+            a.dframe.add(wrap_near(f - f0));
         }
         if let Some(d) = depth {
             a.depth.add(d);
@@ -1101,6 +1117,14 @@ mod tests {
         assert!(found.iter().all(|s| s.is_complete() && s.problems.is_empty()));
         assert_eq!(found[0].md_m, 0.0);
         assert_clean(&found[1], 90.0);
+    }
+
+    #[test]
+    fn wrap_near_is_wrap_pi() {
+        for i in -2000..2000 {
+            let d = i as f64 * 0.01;
+            assert!((wrap_near(d) - wrap_pi(d)).abs() < 1e-12, "{d}");
+        }
     }
 
     #[test]

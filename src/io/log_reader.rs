@@ -151,6 +151,9 @@ impl Field {
     }
 }
 
+/// A test for a kind of column.
+type FieldTest = fn(&Field) -> bool;
+
 /// Interprets a header: the meaning of every column, the required ones present.
 fn resolve_columns(
     columns: &[String],
@@ -191,7 +194,7 @@ fn resolve_columns(
         }
         fields.push(f);
     }
-    let required: [(&str, fn(&Field) -> bool); 5] = [
+    let required: [(&str, FieldTest); 5] = [
         ("`t_s`", |f| *f == Field::Time),
         ("`gyro_dph` (or `gyro_dps`, `gyro_rps`)", |f| {
             matches!(f, Field::Gyro(_))
@@ -208,7 +211,7 @@ fn resolve_columns(
             ));
         }
     }
-    let has = |p: fn(&Field) -> bool| fields.iter().any(p);
+    let has = |p: FieldTest| fields.iter().any(p);
     let header = LogHeader {
         metadata,
         columns: columns.to_vec(),
@@ -669,8 +672,8 @@ impl Parser {
     /// The SI sample of a row's values, with the checks that need the previous row
     /// (time strictly increasing) and the required values present.
     fn sample(&self, v: RowValues, line: u64, last_t: Option<f64>) -> Result<Sample, DataError> {
-        let col = |want: fn(&Field) -> bool| self.fields.iter().position(want).unwrap_or(0);
-        let missing = |want: fn(&Field) -> bool| {
+        let col = |want: FieldTest| self.fields.iter().position(want).unwrap_or(0);
+        let missing = |want: FieldTest| {
             let c = col(want);
             DataError::value(
                 Location::cell(&self.file, line, c + 1, self.name(c)),
@@ -738,13 +741,28 @@ impl Parser {
         let mut start = 0;
         let mut c = 0;
         loop {
-            let end = memchr::memchr(b',', &text[start..]).map_or(text.len(), |i| start + i);
-            if c >= ncols {
-                return Err(self
-                    .field_count_error(text, c + 1, Some(&text[start..end]), line, terminated)
-                    .into());
-            }
-            self.cell(&mut v, c, &text[start..end], line)?;
+            let f = self.fields.get(c).copied();
+            // The common cell, a plain decimal number, is scanned and parsed in one pass.
+            let fast = match f {
+                Some(Field::Mark | Field::Extra(_)) | None => None,
+                Some(f) => scan_decimal(text, start).map(|(x, end)| {
+                    v.set(f, x);
+                    end
+                }),
+            };
+            let end = match fast {
+                Some(end) => end,
+                None => {
+                    let end = memchr::memchr(b',', &text[start..]).map_or(text.len(), |i| start + i);
+                    if c >= ncols {
+                        return Err(self
+                            .field_count_error(text, c + 1, Some(&text[start..end]), line, terminated)
+                            .into());
+                    }
+                    self.cell(&mut v, c, &text[start..end], line)?;
+                    end
+                }
+            };
             c += 1;
             if end >= text.len() {
                 break;
@@ -992,36 +1010,59 @@ pub(crate) fn parse_f64(s: &[u8]) -> Result<f64, &'static str> {
 
 #[inline]
 fn parse_simple_decimal(s: &[u8]) -> Option<f64> {
-    let (neg, digits) = match s.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        Some((b'+', rest)) => (false, rest),
-        _ => (false, s),
-    };
-    if digits.len() > 17 || digits.is_empty() {
-        return None;
-    }
-    let mut mant: u64 = 0;
-    let mut frac: usize = 0;
-    let mut dot = false;
-    let mut any = false;
-    for &b in digits {
-        let d = b.wrapping_sub(b'0');
-        if d < 10 {
-            mant = mant * 10 + d as u64;
-            frac += dot as usize;
-            any = true;
-        } else if b == b'.' && !dot {
-            dot = true;
-        } else {
-            return None;
+    scan_decimal(s, 0).filter(|&(_, end)| end == s.len()).map(|(x, _)| x)
+}
+
+/// Scans a simple decimal (`[+-]digits[.digits]`) from `start` up to the next `,` or the
+/// end of `text`, returning the value and the index where it stopped; None if the field
+/// is anything else (then the caller takes the general path). Exact: see [`parse_f64`].
+#[inline]
+fn scan_decimal(text: &[u8], start: usize) -> Option<(f64, usize)> {
+    let n = text.len();
+    let mut i = start;
+    let neg = match text.get(i) {
+        Some(b'-') => {
+            i += 1;
+            true
         }
+        Some(b'+') => {
+            i += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mant: u64 = 0;
+    let first = i;
+    while i < n {
+        let d = text[i].wrapping_sub(b'0');
+        if d >= 10 {
+            break;
+        }
+        mant = mant.wrapping_mul(10).wrapping_add(d as u64);
+        i += 1;
     }
-    // At most 17 digits, so no overflow; exact only below 2^53.
-    if !any || mant > (1u64 << 53) || frac >= POW10.len() {
+    let mut digits = i - first;
+    let mut frac = 0;
+    if i < n && text[i] == b'.' {
+        i += 1;
+        let f0 = i;
+        while i < n {
+            let d = text[i].wrapping_sub(b'0');
+            if d >= 10 {
+                break;
+            }
+            mant = mant.wrapping_mul(10).wrapping_add(d as u64);
+            i += 1;
+        }
+        frac = i - f0;
+        digits += frac;
+    }
+    // At most 19 digits cannot overflow a u64; the quotient is exact below 2^53.
+    if digits == 0 || digits > 19 || mant > (1u64 << 53) || frac >= POW10.len() || (i < n && text[i] != b',') {
         return None;
     }
     let x = mant as f64 / POW10[frac];
-    Some(if neg { -x } else { x })
+    Some((if neg { -x } else { x }, i))
 }
 
 #[cfg(test)]
