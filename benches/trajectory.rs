@@ -25,8 +25,10 @@ fn bench(c: &mut Criterion) {
     let stations = well(1_000_000);
     let mut g = c.benchmark_group("trajectory_1e6_stations");
     g.throughput(Throughput::Elements(stations.len() as u64));
-    // The machine is shared: few samples, each a whole 10^6-station well.
-    g.sample_size(10);
+    // The machine is shared: few samples, each a whole 10^6-station well, briefly.
+    g.sample_size(10)
+        .warm_up_time(std::time::Duration::from_secs(1))
+        .measurement_time(std::time::Duration::from_secs(3));
     for (name, method) in [
         ("minimum_curvature", Method::MinimumCurvature),
         ("balanced_tangential", Method::BalancedTangential),
