@@ -1,0 +1,162 @@
+//! Round trips through the real pipeline: the probe simulator writes samples with known
+//! truth and realistic MEMS errors, the streaming station finder averages the positions,
+//! the calibration removes the g-sensitive drift, and each compassing method recovers
+//! the azimuth (inclined stations) or the frame heading (vertical ones) within its own
+//! predicted sigma.
+//!
+//! The grid of issue #2: inclinations 0, 0.5, 3, 10, 30, 60, 80 deg; azimuths on the
+//! cardinal directions and in all four quadrants; toolfaces all round; latitudes 0 to
+//! 75 deg. With honest sigmas a few of ~340 stations fall beyond 3 sigma by chance
+//! (0.27 % each, 0.9 expected): the test allows up to 4 (P(5 or more) = 0.2 %), none
+//! beyond 4.5 sigma, and requires the RMS of error/sigma to be near 1, so a padded
+//! sigma fails as surely as an optimistic one.
+
+use gyrosurvey::core::compass::{solve_station, CompassOptions, Method, StationSolution};
+use gyrosurvey::core::earth::Site;
+use gyrosurvey::core::sample::StationPositions;
+use gyrosurvey::core::sensor::{Calibration, SensorSpec};
+use gyrosurvey::core::simulate::{PointSimulator, PointSurveyPlan, StationPlan, StationTruth};
+use gyrosurvey::core::stations::{FinderOptions, StationFinder};
+use gyrosurvey::units::{dph_to_rps, wrap_pi, STANDARD_GRAVITY_MPS2};
+use nalgebra::Vector3;
+
+const INCLINATIONS_DEG: [f64; 7] = [0.0, 0.5, 3.0, 10.0, 30.0, 60.0, 80.0];
+const AZIMUTHS_DEG: [f64; 8] = [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0];
+const LATITUDES_DEG: [f64; 6] = [0.0, 15.0, 30.0, 45.0, 60.0, 75.0];
+
+/// A realistic MEMS probe: the default specification (bias 3 deg/h, drift 1 deg/h per
+/// hour, ARW 0.01 deg/sqrt(h), bias instability 0.02 deg/h, accelerometers 1e-4 g) with a
+/// factory g-sensitivity of the gyro that the calibration removes.
+fn spec() -> SensorSpec {
+    let k = dph_to_rps(0.5) / STANDARD_GRAVITY_MPS2;
+    SensorSpec {
+        gyro_g_sensitivity_rps_per_mps2: Vector3::new(k, -0.6 * k, 0.4 * k),
+        ..SensorSpec::default()
+    }
+}
+
+/// Simulates one survey of the whole inclination x azimuth grid at `latitude_deg` and
+/// runs the samples through calibration and the station finder.
+fn survey(latitude_deg: f64, seed: u64) -> (Site, Vec<StationTruth>, Vec<StationPositions>) {
+    let mut stations = Vec::new();
+    for (i, &inc) in INCLINATIONS_DEG.iter().enumerate() {
+        for (j, &az) in AZIMUTHS_DEG.iter().enumerate() {
+            let n = i * AZIMUTHS_DEG.len() + j;
+            stations.push(StationPlan {
+                md_m: 100.0 + 30.0 * n as f64,
+                inclination_rad: inc.to_radians(),
+                // Small offsets keep the azimuths off exact multiples of 45 deg.
+                azimuth_rad: (az + 0.37 * i as f64).to_radians(),
+                housing_toolface_rad: Some(((n * 137) % 360) as f64).map(f64::to_radians),
+            });
+        }
+    }
+    let site = Site::at_latitude(latitude_deg.to_radians());
+    let mut plan = PointSurveyPlan::new(stations, site);
+    plan.spec = spec();
+    plan.acquisition.sample_rate_hz = 10.0;
+    plan.seed = seed;
+    let mut sim = PointSimulator::new(&plan);
+    let truth = sim.truth().to_vec();
+    let cal = Calibration {
+        gyro_g_sensitivity_rps_per_mps2: plan.spec.gyro_g_sensitivity_rps_per_mps2,
+        ..Calibration::default()
+    };
+    let mut finder = StationFinder::new(FinderOptions {
+        tau_s: Some(plan.acquisition.tau_s),
+        ..Default::default()
+    });
+    let mut found = Vec::new();
+    for mut s in sim.by_ref() {
+        cal.apply(&mut s);
+        found.extend(finder.push(&s));
+    }
+    found.extend(finder.finish());
+    (site, truth, found)
+}
+
+/// Error / predicted sigma of the gyro's answer: azimuth where the station has one,
+/// the frame heading where it is vertical.
+fn normalised(sol: &StationSolution, t: &StationTruth) -> (f64, f64) {
+    match (sol.azimuth_rad, sol.heading_rad) {
+        (Some(a), _) => {
+            let e = wrap_pi(a - t.azimuth_rad);
+            (e, e / sol.sigma_azimuth_rad.unwrap())
+        }
+        (None, Some(h)) => {
+            let e = wrap_pi(h - t.heading_rad);
+            (e, e / sol.sigma_heading_rad.unwrap())
+        }
+        _ => panic!("station {} unsolved: {:?}", sol.station, sol.note),
+    }
+}
+
+#[test]
+fn every_method_recovers_the_truth_within_its_sigma() {
+    let methods = [Method::Paper, Method::Closed, Method::Lsq];
+    let mut z: Vec<Vec<f64>> = vec![Vec::new(); 3];
+    // RMS azimuth error (deg) per method and inclination: the table of README.md.
+    let mut sq = vec![vec![(0.0f64, 0usize); INCLINATIONS_DEG.len()]; 3];
+    for (k, &lat) in LATITUDES_DEG.iter().enumerate() {
+        let (site, truth, found) = survey(lat, 100 + k as u64);
+        assert_eq!(found.len(), truth.len(), "latitude {lat}: stations found");
+        for (st, t) in found.iter().zip(&truth) {
+            assert!(
+                st.is_complete() && st.problems.is_empty(),
+                "station {}: {:?}",
+                st.station,
+                st.problems
+            );
+            assert!((st.md_m - t.md_m).abs() < 0.01);
+            for (m, &method) in methods.iter().enumerate() {
+                let opts = CompassOptions {
+                    method,
+                    spec: spec(),
+                    ..Default::default()
+                };
+                let sol = solve_station(st, &site, &opts);
+                assert!(
+                    sol.inclination_rad.is_some(),
+                    "{method:?} station {} unsolved: {:?}",
+                    st.station,
+                    sol.note
+                );
+                let inc_err = sol.inclination_rad.unwrap() - t.inclination_rad;
+                assert!(
+                    inc_err.abs() < 4.5 * sol.sigma_inclination_rad.unwrap(),
+                    "{method:?} lat {lat} station {}: inclination error {} deg, sigma {}",
+                    st.station,
+                    inc_err.to_degrees(),
+                    sol.sigma_inclination_rad.unwrap().to_degrees()
+                );
+                let (e, zi) = normalised(&sol, t);
+                assert!(
+                    zi.abs() < 4.5,
+                    "{method:?} lat {lat} station {} (inc {:.1}, az {:.1}): error {:.3} deg = {zi:.2} sigma",
+                    st.station,
+                    t.inclination_rad.to_degrees(),
+                    t.azimuth_rad.to_degrees(),
+                    e.to_degrees()
+                );
+                z[m].push(zi);
+                let i = (st.station - 1) / AZIMUTHS_DEG.len();
+                sq[m][i].0 += e.to_degrees().powi(2);
+                sq[m][i].1 += 1;
+            }
+        }
+    }
+    eprintln!("RMS gyro-answer error, deg (heading at inclination 0, azimuth elsewhere), 48 stations each:");
+    eprintln!("inc_deg  paper  closed  lsq");
+    for (i, inc) in INCLINATIONS_DEG.iter().enumerate() {
+        let r = |m: usize| (sq[m][i].0 / sq[m][i].1 as f64).sqrt();
+        eprintln!("{inc:7.1}  {:5.3}  {:6.3}  {:5.3}", r(0), r(1), r(2));
+    }
+    for (m, method) in methods.iter().enumerate() {
+        let n = z[m].len();
+        let rms = (z[m].iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
+        let beyond3 = z[m].iter().filter(|x| x.abs() > 3.0).count();
+        eprintln!("{method:?}: {n} stations, RMS error/sigma {rms:.3}, {beyond3} beyond 3 sigma");
+        assert!((0.75..1.25).contains(&rms), "{method:?}: RMS of error/sigma {rms:.3}");
+        assert!(beyond3 <= 4, "{method:?}: {beyond3} of {n} beyond 3 sigma");
+    }
+}
