@@ -826,10 +826,15 @@ impl Parser {
             )
         } else {
             let c = got.min(want.saturating_sub(1));
+            let hint = if terminated {
+                " (wrong delimiter or a cut line?)"
+            } else {
+                ""
+            };
             DataError::value(
                 Location::cell(&self.file, line, c + 1, self.name(c)),
                 String::from_utf8_lossy(text),
-                format!("{cut}the row has {got} of the header's {want} fields (wrong delimiter or a cut line?)"),
+                format!("{cut}the row has {got} of the header's {want} fields{hint}"),
             )
         }
     }
