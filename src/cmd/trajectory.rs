@@ -5,7 +5,6 @@
 use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
 use crate::io::output::{emit, ensure_not_input, render_table, Format};
 use crate::io::stations_file::{read_stations, LengthUnit};
-use crate::units::wrap_360;
 use anyhow::{bail, Context, Result};
 use std::io::Write;
 use std::path::PathBuf;
@@ -240,13 +239,13 @@ struct Row {
 }
 
 impl Row {
-    fn new(p: &TrajectoryPoint, unit: LengthUnit) -> Row {
+    fn new(p: &TrajectoryPoint, unit: LengthUnit, angle_decimals: usize) -> Row {
         let k = 1.0 / unit.metres();
         Row {
             head: [
                 p.md_m * k,
                 p.inclination_rad.to_degrees(),
-                wrap_360(p.azimuth_rad.to_degrees()),
+                azimuth_deg(p.azimuth_rad, angle_decimals),
             ],
             tail: [
                 p.north_m * k,
@@ -267,6 +266,17 @@ const TAIL_DECIMALS: [usize; 5] = [
     DLS_DECIMALS,
     LENGTH_DECIMALS,
 ];
+
+/// An azimuth in degrees for output with `decimals` places: in [0, 360) also once rounded
+/// (359.99999999 would otherwise print as 360).
+fn azimuth_deg(azimuth_rad: f64, decimals: usize) -> f64 {
+    let deg = crate::units::wrap_360(azimuth_rad.to_degrees());
+    if deg >= 360.0 - 0.5 / POW10[places(decimals)] {
+        deg - 360.0
+    } else {
+        deg
+    }
+}
 
 /// The course length dogleg severity is quoted per: 30 m, or 100 ft.
 fn dls_course_m(unit: LengthUnit) -> f64 {
@@ -350,7 +360,7 @@ fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
     let header: Vec<String> = head.into_iter().chain(extra_header).chain(tail).collect();
     writeln!(w, "{}", header.join(","))?;
     write_rows(w, r.points, |buf, i, p| {
-        let row = Row::new(p, r.unit);
+        let row = Row::new(p, r.unit, ANGLE_DECIMALS);
         for (x, d) in row.head.iter().zip(HEAD_DECIMALS) {
             push_number(buf, *x, d, Null::Empty);
             buf.push(b',');
@@ -388,7 +398,7 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
     buf.extend_from_slice(b",\"stations\":[");
     w.write_all(&buf)?;
     write_rows(w, r.points, |buf, i, p| {
-        let row = Row::new(p, r.unit);
+        let row = Row::new(p, r.unit, ANGLE_DECIMALS);
         buf.extend_from_slice(if i == 0 { b"\n{" } else { b",\n{" });
         for (k, ((key, x), d)) in keys
             .iter()
@@ -418,7 +428,7 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
             buf.extend_from_slice(b",\"direction_deg\":");
             push_number(
                 &mut buf,
-                wrap_360(direction_rad.to_degrees()),
+                azimuth_deg(direction_rad, ANGLE_DECIMALS),
                 ANGLE_DECIMALS,
                 Null::Json,
             );
@@ -450,7 +460,7 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let row = Row::new(p, r.unit);
+            let row = Row::new(p, r.unit, TABLE_DECIMALS);
             let mut cells: Vec<String> = row.head.iter().map(|x| cell(*x)).collect();
             cells.extend((0..r.extra.names.len()).map(|c| (r.extra.cells)(i, c).to_string()));
             cells.extend(row.tail.iter().map(|x| cell(*x)));
@@ -466,10 +476,10 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
             w,
             "\nmethod {}, vertical section on {:.2} deg; closure at MD {:.2} {u}: {:.2} {u} towards {:.2} deg",
             method_name(r.method),
-            wrap_360(r.vs_azimuth_rad.to_degrees()),
+            azimuth_deg(r.vs_azimuth_rad, TABLE_DECIMALS),
             last.md_m * k,
             distance_m * k,
-            wrap_360(direction_rad.to_degrees()),
+            azimuth_deg(direction_rad, TABLE_DECIMALS),
         )?;
     }
     Ok(())
@@ -488,6 +498,11 @@ enum Null {
 
 const POW10: [f64; 7] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6];
 
+/// The decimal places numbers are written with: 1 to 6.
+fn places(decimals: usize) -> usize {
+    decimals.clamp(1, POW10.len() - 1)
+}
+
 /// Appends `x` rounded to `decimals` places (1 to 6), trailing zeros dropped but one kept
 /// (`30.0`, `1.25`): a plain decimal that CSV and JSON readers take alike. Integer
 /// arithmetic into a stack buffer: no allocation, several times faster than `format!`
@@ -503,7 +518,7 @@ fn push_number_fixed(out: &mut Vec<u8>, x: f64, decimals: usize, null: Null) {
 }
 
 fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Null) {
-    let decimals = decimals.clamp(1, POW10.len() - 1);
+    let decimals = places(decimals);
     if !x.is_finite() {
         out.extend_from_slice(match null {
             Null::Empty => b"",
@@ -593,6 +608,15 @@ mod tests {
         let mut b = Vec::new();
         push_number_fixed(&mut b, 2.5, 2, Null::Dash);
         assert_eq!(b, b"2.50");
+    }
+
+    #[test]
+    fn azimuths_stay_below_360_once_rounded() {
+        let just_below = std::f64::consts::TAU - 1e-12;
+        assert_eq!(num(azimuth_deg(just_below, 6), 6), "0.0");
+        assert_eq!(num(azimuth_deg(just_below, 2), 2), "0.0");
+        assert_eq!(num(azimuth_deg(359.94f64.to_radians(), 1), 1), "359.9");
+        assert_eq!(num(azimuth_deg(-90f64.to_radians(), 6), 6), "270.0");
     }
 
     #[test]
