@@ -328,7 +328,13 @@ fn least_squares_is_never_worse_than_the_closed_forms() {
     // selection table of the README comes from here).
     let spec = SensorSpec::default();
     let mut paper_rule_loses = 0;
+    eprintln!("paper's rule against the smaller sigma: '.' same choice, '5'/'7' the formula min-sigma picks instead");
+    eprintln!(
+        "inc\\az {}",
+        (0..360).step_by(15).map(|a| format!("{a:>4}")).collect::<String>()
+    );
     for inc in [3.0, 10.0, 30.0, 45.0, 60.0, 70.0, 80.0] {
+        let mut line = format!("{inc:>6} ");
         for az in (0..360).step_by(15) {
             let mut t = Truth::new(az as f64, inc, 30.0, 60.0);
             t.drift_dph_per_h = 0.0;
@@ -337,13 +343,20 @@ fn least_squares_is_never_worse_than_the_closed_forms() {
             let (p, c, l) = (sig(Method::Paper), sig(Method::Closed), sig(Method::Lsq));
             assert!(c <= p * (1.0 + 1e-9), "inc {inc} az {az}: closed {c} paper {p}");
             assert!(l <= c * 1.02, "inc {inc} az {az}: lsq {l} closed {c}");
-            if c < p * 0.999 {
+            let f = |m| solve_station(&st, &t.site(), &opts(m)).formula.unwrap();
+            // The paper's sigma also carries its eq. (4) drift term; compare the choices.
+            if f(Method::Paper) != f(Method::Closed) {
                 paper_rule_loses += 1;
+                line.push_str(&format!("{:>4}", &f(Method::Closed).name()[2..]));
+            } else {
+                line.push_str("   .");
             }
         }
+        eprintln!("{line}");
     }
     // The paper's rule is not the exact criterion: somewhere it picks the worse formula.
     assert!(paper_rule_loses > 0);
+    eprintln!("{paper_rule_loses} of 168 grid points: the paper's rule picks the formula with the larger sigma");
 }
 
 #[test]
