@@ -8,7 +8,7 @@ use gyrosurvey::io::meta::Metadata;
 use gyrosurvey::io::positions::read_positions;
 use gyrosurvey::units::{rps_to_dph, FOOT_M, STANDARD_GRAVITY_MPS2};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 const RATE_HZ: f64 = 20.0;
 const TAU_S: f64 = 10.0;
@@ -130,6 +130,27 @@ fn bin() -> Command {
     Command::cargo_bin("gyrosurvey").unwrap()
 }
 
+/// A temporary directory with `well.csv` in it, holding `text`.
+fn well(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("well.csv");
+    std::fs::write(&log, text).unwrap();
+    (dir, log)
+}
+
+/// `ingest LOG --format json ARGS`: the summary, after checking that the run succeeded.
+fn summary(log: &Path, args: &[&str]) -> serde_json::Value {
+    let out = bin()
+        .arg("ingest")
+        .arg(log)
+        .args(["--format", "json"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// Runs `ingest` on `log` with `-o` and returns the summary file read back.
 fn ingest_to_positions(log: &Path, extra: &[&str]) -> (Metadata, Vec<StationPositions>, String) {
     let out = log.with_extension("positions.csv");
@@ -184,9 +205,7 @@ const META: [(&str, &str); 3] = [
 
 #[test]
 fn csv_log_gives_its_stations_and_keeps_its_metadata() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("well.csv");
-    std::fs::write(&log, log_text(Form::Csv, &META)).unwrap();
+    let (_dir, log) = well(&log_text(Form::Csv, &META));
     let (meta, stations, text) = ingest_to_positions(&log, &["--tau", "10"]);
     assert_truth(&stations, 0.0, 0.0, 0.0);
     assert!(text.starts_with("# gyrosurvey-positions 1\n"), "{text}");
@@ -276,20 +295,11 @@ fn calibration_is_applied_once() {
 
 #[test]
 fn summary_says_what_the_log_held() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("well.csv");
     let text = log_text(Form::Csv, &META);
-    std::fs::write(&log, &text).unwrap();
+    let (_dir, log) = well(&text);
     let rows = text.lines().filter(|l| !l.starts_with('#')).count() as u64 - 1;
 
-    let out = bin()
-        .arg("ingest")
-        .arg(&log)
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = summary(&log, &[]);
     assert_eq!(v["records"], rows);
     assert_eq!(v["rejected_rows"], 0);
     assert_eq!(v["t_first_s"], 0.0);
@@ -337,36 +347,21 @@ fn summary_says_what_the_log_held() {
 
 #[test]
 fn positions_held_shorter_than_tau_are_reported() {
-    let dir = tempfile::tempdir().unwrap();
     let mut meta = META.to_vec();
     meta.push(("tau_s", "30")); // what the probe was asked for; the log holds 10 s
-    let log = dir.path().join("well.csv");
-    std::fs::write(&log, log_text(Form::Csv, &meta)).unwrap();
-    let out = bin()
-        .arg("ingest")
-        .arg(&log)
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (_dir, log) = well(&log_text(Form::Csv, &meta));
+    let v = summary(&log, &[]);
     assert_eq!(v["tau_s"], 30.0);
     let problems = v["stations"][0]["problems"].as_array().unwrap();
     assert_eq!(problems.len(), 5);
     assert!(problems.iter().all(|p| p["qc"] == "short_position"), "{problems:?}");
     // --tau wins over the metadata.
-    let out = bin()
-        .arg("ingest")
-        .arg(&log)
-        .args(["--format", "json", "--tau", "9"])
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = summary(&log, &["--tau", "9"]);
     assert!(v["stations"][0]["problems"].as_array().unwrap().is_empty(), "{v}");
 }
 
 #[test]
 fn skipped_rows_leave_the_stations_intact() {
-    let dir = tempfile::tempdir().unwrap();
     let text = log_text(Form::Csv, &META);
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     // Three bad rows in the middle of position 2 of station 1, and a cut last line.
@@ -375,22 +370,14 @@ fn skipped_rows_leave_the_stations_intact() {
     lines[502] = lines[500 - 40].clone();
     let mut text = lines.join("\n");
     text.push_str("\n999.00,280.000,0.0");
-    let log = dir.path().join("well.csv");
-    std::fs::write(&log, text).unwrap();
+    let (_dir, log) = well(&text);
     bin()
         .arg("ingest")
         .arg(&log)
         .assert()
         .code(1)
         .stderr(predicates::str::contains("well.csv:501:"));
-    let out = bin()
-        .arg("ingest")
-        .arg(&log)
-        .args(["--skip-bad-rows", "--format", "json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = summary(&log, &["--skip-bad-rows"]);
     assert_eq!(v["rejected_rows"], 4);
     let (_, stations, _) = ingest_to_positions(&log, &["--skip-bad-rows", "-q"]);
     assert_truth(&stations, 0.0, 0.0, 0.0);
@@ -398,10 +385,8 @@ fn skipped_rows_leave_the_stations_intact() {
 
 #[test]
 fn an_input_is_never_overwritten_and_bad_arguments_are_usage_errors() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("well.csv");
     let text = log_text(Form::Csv, &META);
-    std::fs::write(&log, &text).unwrap();
+    let (dir, log) = well(&text);
     bin().arg("ingest").arg(&log).arg("-o").arg(&log).assert().code(1);
     assert_eq!(std::fs::read_to_string(&log).unwrap(), text);
     bin().arg("ingest").arg(&log).args(["--tau", "0"]).assert().code(2);
@@ -421,9 +406,7 @@ fn an_input_is_never_overwritten_and_bad_arguments_are_usage_errors() {
 
 #[test]
 fn latitude_on_the_command_line_goes_into_the_summary_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("well.csv");
-    std::fs::write(&log, log_text(Form::Csv, &META)).unwrap();
+    let (_dir, log) = well(&log_text(Form::Csv, &META));
     let (meta, _, _) = ingest_to_positions(&log, &["--latitude", "-33.5"]);
     assert_eq!(meta.get("latitude_deg"), Some("-33.5"));
 }

@@ -1120,6 +1120,24 @@ mod tests {
     }
 
     #[test]
+    fn memory_does_not_grow_with_the_stream() {
+        // An hour-long rest at 1 kHz: the buffers stay bounded by the window and guard
+        // times, whatever the length.
+        let mut p = Probe::new(1000.0);
+        let mut f = StationFinder::new(FinderOptions::default());
+        let mut most = (0, 0);
+        for _ in 0..360 {
+            p.out.clear();
+            p.hold(10.0);
+            for s in &p.out {
+                f.push(s);
+                most = (most.0.max(f.window.buf.len()), most.1.max(f.pending.len()));
+            }
+        }
+        assert!(most.0 <= 501 && most.1 <= 501, "{most:?}");
+    }
+
+    #[test]
     fn wrap_near_is_wrap_pi() {
         for i in -2000..2000 {
             let d = i as f64 * 0.01;

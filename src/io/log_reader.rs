@@ -3,7 +3,7 @@
 //!
 //! Two forms:
 //!
-//! - **CSV** (`*.csv`, and anything whose first data byte is not `{`): `#` metadata lines
+//! - **CSV** (any file whose first data byte is not `{`): `#` metadata lines
 //!   (`key = value`, read by [`read_metadata`]), one header line, one row a sample.
 //!   Comma-separated; a field may be quoted (`"a, b"`, `""` for a quote) but not span
 //!   lines. Blank lines and `#` lines after the header are comments.
@@ -47,15 +47,11 @@ pub enum LogFormat {
 }
 
 impl LogFormat {
-    /// The form a file name promises: `.jsonl` / `.ndjson` are JSON Lines, `.csv` is CSV;
-    /// None for any other name (then [`LogFormat::sniff`] decides).
+    /// The form a file name promises: `.jsonl` / `.ndjson` are JSON Lines; None for any
+    /// other name (then [`LogFormat::sniff`] decides).
     pub fn from_path(path: &Path) -> Option<LogFormat> {
         let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-        match ext.as_str() {
-            "jsonl" | "ndjson" => Some(LogFormat::JsonLines),
-            "csv" => Some(LogFormat::Csv),
-            _ => None,
-        }
+        matches!(ext.as_str(), "jsonl" | "ndjson").then_some(LogFormat::JsonLines)
     }
 
     /// The form of a log from its first bytes: JSON Lines when the first byte after the
@@ -1018,6 +1014,18 @@ fn parse_simple_decimal(s: &[u8]) -> Option<f64> {
     scan_decimal(s, 0).filter(|&(_, end)| end == s.len()).map(|(x, _)| x)
 }
 
+/// Appends the decimal digits at `text[*i..]` to `mant` (wrapping: the caller bounds the
+/// count), advancing `i`; returns how many there were.
+#[inline]
+fn take_digits(text: &[u8], i: &mut usize, mant: &mut u64) -> usize {
+    let first = *i;
+    while let Some(d) = text.get(*i).map(|b| b.wrapping_sub(b'0')).filter(|d| *d < 10) {
+        *mant = mant.wrapping_mul(10).wrapping_add(d as u64);
+        *i += 1;
+    }
+    *i - first
+}
+
 /// Scans a simple decimal (`[+-]digits[.digits]`) from `start` up to the next `,` or the
 /// end of `text`, returning the value and the index where it stopped; None if the field
 /// is anything else (then the caller takes the general path). Exact: see [`parse_f64`].
@@ -1037,29 +1045,11 @@ fn scan_decimal(text: &[u8], start: usize) -> Option<(f64, usize)> {
         _ => false,
     };
     let mut mant: u64 = 0;
-    let first = i;
-    while i < n {
-        let d = text[i].wrapping_sub(b'0');
-        if d >= 10 {
-            break;
-        }
-        mant = mant.wrapping_mul(10).wrapping_add(d as u64);
-        i += 1;
-    }
-    let mut digits = i - first;
+    let mut digits = take_digits(text, &mut i, &mut mant);
     let mut frac = 0;
     if i < n && text[i] == b'.' {
         i += 1;
-        let f0 = i;
-        while i < n {
-            let d = text[i].wrapping_sub(b'0');
-            if d >= 10 {
-                break;
-            }
-            mant = mant.wrapping_mul(10).wrapping_add(d as u64);
-            i += 1;
-        }
-        frac = i - f0;
+        frac = take_digits(text, &mut i, &mut mant);
         digits += frac;
     }
     // At most 19 digits cannot overflow a u64; the quotient is exact below 2^53.
@@ -1273,7 +1263,7 @@ mod tests {
             LogFormat::from_path(Path::new("a/b.NDJSON")),
             Some(LogFormat::JsonLines)
         );
-        assert_eq!(LogFormat::from_path(Path::new("a/b.log")), None);
+        assert_eq!(LogFormat::from_path(Path::new("a/b.csv")), None);
     }
 
     #[test]

@@ -267,13 +267,9 @@ mod tests {
 
     #[test]
     fn reads_the_paper_table() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/data/paper/paper-table.positions.csv"
-        );
-        let Ok(text) = std::fs::read_to_string(path) else {
-            return; // The shared data is outside the repository; data/ has a copy for the CLI tests.
-        };
+        // The repository's copy of ../shared/data/paper/paper-table.positions.csv.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/paper/paper-table.positions.csv");
+        let text = std::fs::read_to_string(path).unwrap();
         let (m, st) = read_positions(text.as_bytes(), "paper").unwrap();
         assert_eq!(m.get("latitude_deg"), Some("60.0"));
         assert!(!st.is_empty() && st.iter().all(|s| s.is_complete() && s.problems.is_empty()));
