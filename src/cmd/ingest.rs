@@ -27,6 +27,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "With -o FILE the position summary (FORMATS.md section 2, *.positions.csv) is written \
+there; the ingest summary always goes to stdout in the --format asked for."
+)]
 pub struct Args {
     /// The raw probe log: CSV, or JSON Lines (*.jsonl, *.ndjson or first byte `{`).
     pub log: PathBuf,
