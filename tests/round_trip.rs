@@ -47,7 +47,7 @@ fn survey(latitude_deg: f64, seed: u64) -> (Site, Vec<StationTruth>, Vec<Station
                 inclination_rad: inc.to_radians(),
                 // Small offsets keep the azimuths off exact multiples of 45 deg.
                 azimuth_rad: (az + 0.37 * i as f64).to_radians(),
-                housing_toolface_rad: Some(((n * 137) % 360) as f64).map(f64::to_radians),
+                housing_toolface_rad: Some((((n * 137) % 360) as f64).to_radians()),
             });
         }
     }
@@ -158,5 +158,71 @@ fn every_method_recovers_the_truth_within_its_sigma() {
         eprintln!("{method:?}: {n} stations, RMS error/sigma {rms:.3}, {beyond3} beyond 3 sigma");
         assert!((0.75..1.25).contains(&rms), "{method:?}: RMS of error/sigma {rms:.3}");
         assert!(beyond3 <= 4, "{method:?}: {beyond3} of {n} beyond 3 sigma");
+    }
+}
+
+#[test]
+fn a_perfect_sensor_gives_the_exact_answer() {
+    // No noise, no bias instability, no accelerometer errors: what is left is the
+    // pipeline's own error (samples of a turn or a move averaged into a position, a
+    // mid-time off, a drift not cancelled). Bias and drift stay on: they must cancel.
+    let mut stations = Vec::new();
+    for (n, &(inc, az)) in [(0.0, 0.0), (5.0, 30.0), (30.0, 100.0), (60.0, 200.0), (80.0, 330.0)]
+        .iter()
+        .enumerate()
+    {
+        stations.push(StationPlan {
+            md_m: 50.0 + 40.0 * n as f64,
+            inclination_rad: f64::to_radians(inc),
+            azimuth_rad: f64::to_radians(az),
+            housing_toolface_rad: Some((70.0 * n as f64).to_radians()),
+        });
+    }
+    let site = Site::at_latitude(50f64.to_radians());
+    let mut plan = PointSurveyPlan::new(stations, site);
+    plan.spec = SensorSpec {
+        gyro_arw_rprs: 0.0,
+        gyro_bias_instability_rps: 0.0,
+        accel_bias_mps2: 0.0,
+        accel_scale: 0.0,
+        accel_noise_mps2_rhz: 0.0,
+        frame_position_error_rad: 0.0,
+        ..SensorSpec::default()
+    };
+    plan.acquisition.sample_rate_hz = 20.0;
+    let mut sim = PointSimulator::new(&plan);
+    let truth = sim.truth().to_vec();
+    let mut finder = StationFinder::new(FinderOptions {
+        tau_s: Some(40.0),
+        ..Default::default()
+    });
+    let mut found = Vec::new();
+    for s in sim.by_ref() {
+        found.extend(finder.push(&s));
+    }
+    found.extend(finder.finish());
+    assert_eq!(found.len(), truth.len());
+    for method in [Method::Closed, Method::Lsq] {
+        for (st, t) in found.iter().zip(&truth) {
+            let sol = solve_station(
+                st,
+                &site,
+                &CompassOptions {
+                    method,
+                    ..Default::default()
+                },
+            );
+            let (e, _) = normalised(&sol, t);
+            // Least squares uses the measured times and angles: exact. The closed forms
+            // assume equal spacing, and position 1 (which includes the settle time) has
+            // an earlier mid-time: the drift leaves a few thousandths of a degree.
+            let tol_deg = if method == Method::Lsq { 1e-6 } else { 0.01 };
+            assert!(
+                e.to_degrees().abs() < tol_deg,
+                "{method:?} station {}: error {} deg",
+                st.station,
+                e.to_degrees()
+            );
+        }
     }
 }
