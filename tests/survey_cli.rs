@@ -236,3 +236,29 @@ fn compass_without_latitude_is_a_clear_error() {
         .assert()
         .success();
 }
+
+#[test]
+fn compass_csv_feeds_trajectory() {
+    // The stations `compass` writes (vertical ones without azimuth) are a stations file.
+    let dir = tempfile::tempdir().unwrap();
+    let demo = root().join("data/demo-point.csv");
+    let st = dir.path().join("demo.stations.csv");
+    bin()
+        .args(["compass", demo.to_str().unwrap(), "--format", "csv", "-o"])
+        .arg(&st)
+        .assert()
+        .success();
+    let traj = json(&["trajectory", st.to_str().unwrap(), "--format", "json"]);
+    let survey = json(&["survey", demo.to_str().unwrap(), "--format", "json"]);
+    let a = traj["stations"].as_array().unwrap();
+    let b = survey["surveys"][0]["stations"].as_array().unwrap();
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        for key in ["north_m", "east_m", "tvd_m"] {
+            assert!(
+                (x[key].as_f64().unwrap() - y[key].as_f64().unwrap()).abs() < 1e-3,
+                "{key}: {x} vs {y}"
+            );
+        }
+    }
+}

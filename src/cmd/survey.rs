@@ -89,10 +89,9 @@ fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
     Ok(Survey { compassed, points })
 }
 
-/// The trajectory through the solved stations. A vertical station has no azimuth; it
-/// takes the nearest solved azimuth above it (below it at the top of the well), which
-/// changes nothing at an inclination of a fraction of a degree but keeps the courses
-/// from swinging. Without a tie-in the hole is vertical from MD 0 to the first station.
+/// The trajectory through the solved stations; vertical stations get their azimuth from
+/// [`trajectory::fill_missing_azimuths`]. Without a tie-in the hole is vertical from MD 0
+/// to the first station.
 fn trajectory_of(c: &Compassed, tie_in: Option<&TieIn>, vs_azimuth_rad: f64) -> Result<Vec<Option<TrajectoryPoint>>> {
     let solved: Vec<(usize, f64, Option<f64>)> = c
         .solutions
@@ -104,20 +103,17 @@ fn trajectory_of(c: &Compassed, tie_in: Option<&TieIn>, vs_azimuth_rad: f64) -> 
     if solved.is_empty() {
         return Ok(out);
     }
-    let first_az = solved.iter().find_map(|s| s.2).unwrap_or(0.0);
-    let mut last_az = first_az;
+    let azimuths = trajectory::fill_missing_azimuths(&solved.iter().map(|s| s.2).collect::<Vec<_>>());
     let mut stations = Vec::with_capacity(solved.len() + 1);
     let surface = tie_in.is_none() && c.solutions[solved[0].0].md_m > 0.0;
     if surface {
         stations.push(SurveyStation {
             md_m: 0.0,
             inclination_rad: 0.0,
-            azimuth_rad: first_az,
+            azimuth_rad: azimuths[0],
         });
     }
-    for &(i, inc, az) in &solved {
-        let az = az.unwrap_or(last_az);
-        last_az = az;
+    for (&(i, inc, _), &az) in solved.iter().zip(&azimuths) {
         stations.push(SurveyStation {
             md_m: c.solutions[i].md_m,
             inclination_rad: inc,

@@ -787,3 +787,38 @@ mod tests {
             .any(|w| (wrap_pi(w[1].azimuth_rad - w[0].azimuth_rad).abs() - PI).abs() < 1e-6)
     }
 }
+
+/// Azimuths for the stations that have none (vertical stations, METHOD.md section 4:
+/// the hole has no azimuth there). Each takes the nearest azimuth above it; those above
+/// the first defined one take that one; with none defined, 0. At an inclination of a
+/// fraction of a degree this changes the coordinates by millimetres, but it keeps the
+/// courses from swinging through an arbitrary direction.
+///
+/// # Units
+/// Radians in and out.
+pub fn fill_missing_azimuths(azimuths_rad: &[Option<f64>]) -> Vec<f64> {
+    let first = azimuths_rad.iter().flatten().next().copied().unwrap_or(0.0);
+    let mut last = first;
+    azimuths_rad
+        .iter()
+        .map(|a| {
+            if let Some(a) = a {
+                last = *a;
+            }
+            last
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod fill_tests {
+    use super::fill_missing_azimuths;
+
+    #[test]
+    fn vertical_stations_take_the_nearest_azimuth_above_or_the_first() {
+        let got = fill_missing_azimuths(&[None, None, Some(1.0), None, Some(2.0), None]);
+        assert_eq!(got, vec![1.0, 1.0, 1.0, 1.0, 2.0, 2.0]);
+        assert_eq!(fill_missing_azimuths(&[None, None]), vec![0.0, 0.0]);
+        assert!(fill_missing_azimuths(&[]).is_empty());
+    }
+}

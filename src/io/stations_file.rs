@@ -32,6 +32,9 @@ impl LengthUnit {
     }
 }
 
+/// Below this inclination a station may leave its azimuth empty (deg).
+pub const VERTICAL_BELOW_DEG: f64 = 1.0;
+
 /// One station, SI inside.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StationRow {
@@ -57,7 +60,9 @@ pub struct StationsTable {
 /// Reads a stations file from `reader`; `file` names it in errors.
 ///
 /// Required columns: `md_m` or `md_ft`, `inclination_deg` ([0, 180]), `azimuth_deg`
-/// (any finite value, wrapped to [0, 360)). Optional: `toolface_deg`. Depth must not
+/// (any finite value, wrapped to [0, 360); may be empty below [`VERTICAL_BELOW_DEG`] of
+/// inclination, then filled by [`crate::core::trajectory::fill_missing_azimuths`]).
+/// Optional: `toolface_deg`. Depth must not
 /// decrease. Other columns are kept as text.
 pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTable, DataError> {
     let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
@@ -107,7 +112,6 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
         let num = |c: usize| -> Result<f64, DataError> { parse_cell(&rec, c, &headers[c], file, line) };
         let md = num(md_col)? * unit.metres();
         let inc_deg = num(inc_col)?;
-        let azi_deg = num(azi_col)?;
         if !(0.0..=180.0).contains(&inc_deg) {
             return Err(DataError::value(
                 Location::cell(file, line, inc_col + 1, &headers[inc_col]),
@@ -115,6 +119,13 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
                 "inclination must be within [0, 180] deg",
             ));
         }
+        // A vertical station has no azimuth (compass leaves it empty): filled in below.
+        let blank_azimuth = rec.get(azi_col).unwrap_or(b"").iter().all(u8::is_ascii_whitespace);
+        let azimuth_rad = if blank_azimuth && inc_deg < VERTICAL_BELOW_DEG {
+            None
+        } else {
+            Some(crate::units::wrap_2pi(num(azi_col)?.to_radians()))
+        };
         if md < last_md {
             return Err(DataError::value(
                 Location::cell(file, line, md_col + 1, &headers[md_col]),
@@ -130,10 +141,20 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
         rows.push(StationRow {
             md_m: md,
             inclination_rad: inc_deg.to_radians(),
-            azimuth_rad: crate::units::wrap_2pi(azi_deg.to_radians()),
+            azimuth_rad: azimuth_rad.unwrap_or(f64::NAN),
             toolface_rad,
             extra: extra_cols.iter().map(|&c| cell_text(&rec, c)).collect(),
         });
+    }
+    let given: Vec<Option<f64>> = rows
+        .iter()
+        .map(|r| Some(r.azimuth_rad).filter(|a| !a.is_nan()))
+        .collect();
+    for (r, a) in rows
+        .iter_mut()
+        .zip(crate::core::trajectory::fill_missing_azimuths(&given))
+    {
+        r.azimuth_rad = a;
     }
     if rows.is_empty() {
         return Err(DataError::format(
@@ -318,6 +339,18 @@ mod tests {
             let want = text.parse::<f64>().unwrap();
             proptest::prop_assert!(got.is_none() || got.map(f64::to_bits) == Some(want.to_bits()), "{}", text);
         }
+    }
+
+    #[test]
+    fn vertical_station_may_leave_its_azimuth_empty() {
+        let t = "md_m,inclination_deg,azimuth_deg\n0,0,\n30,0.2,\n60,2,45\n90,0.5,\n";
+        let s = read_stations(t.as_bytes(), "w.csv").unwrap();
+        let az: Vec<f64> = s.rows.iter().map(|r| r.azimuth_rad.to_degrees().round()).collect();
+        assert_eq!(az, vec![45.0, 45.0, 45.0, 45.0]);
+        // An inclined station must have one.
+        let t = "md_m,inclination_deg,azimuth_deg\n0,5,\n";
+        let e = read_stations(t.as_bytes(), "w.csv").unwrap_err().to_string();
+        assert!(e.contains("w.csv:2:3"), "{e}");
     }
 
     #[test]
