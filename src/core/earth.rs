@@ -14,6 +14,12 @@ pub const EARTH_RATE_RPS: f64 = 7.292115e-5;
 ///
 /// Source: NIMA TR8350.2 (2000), eq. 4-1: g = g_e (1 + k sin^2 phi) / sqrt(1 - e^2 sin^2 phi)
 /// with g_e = 9.7803253359, k = 0.00193185265241, e^2 = 0.00669437999013.
+///
+/// ```
+/// use gyrosurvey::core::earth::normal_gravity_mps2;
+/// assert!((normal_gravity_mps2(0.0) - 9.7803253359).abs() < 1e-10);
+/// assert!((normal_gravity_mps2(60f64.to_radians()) - 9.8191770).abs() < 1e-6);
+/// ```
 pub fn normal_gravity_mps2(latitude_rad: f64) -> f64 {
     const G_E: f64 = 9.780_325_335_9;
     const K: f64 = 0.001_931_852_652_41;

@@ -25,6 +25,16 @@ pub fn r1(a_rad: f64) -> Matrix3<f64> {
 /// `azimuth_rad` A of the down-hole direction, clockwise from north; `inclination_rad`
 /// theta from the vertical (0 = vertical, pi/2 horizontal); `toolface_rad` psi, the
 /// frame's angle about z, psi = 0 puts +y on the high side. Radians, any range.
+///
+/// ```
+/// use gyrosurvey::core::frames::f_from_g;
+/// use nalgebra::Vector3;
+/// // A hole inclined 30 deg toward east: gravity (up in ENU) seen by a frame with +y on
+/// // the high side has no x component and makes 30 deg with the probe axis z.
+/// let n = f_from_g(90f64.to_radians(), 30f64.to_radians(), 0.0) * Vector3::new(0.0, 0.0, 1.0);
+/// assert!(n.x.abs() < 1e-15);
+/// assert!((n.y - 0.5).abs() < 1e-15 && (n.z - 3f64.sqrt() / 2.0).abs() < 1e-15);
+/// ```
 pub fn f_from_g(azimuth_rad: f64, inclination_rad: f64, toolface_rad: f64) -> Matrix3<f64> {
     r3(toolface_rad) * r1(inclination_rad) * r3(-azimuth_rad)
 }
