@@ -1,6 +1,6 @@
 //! Predicted sigmas of a station's answer (METHOD.md section 6).
 //!
-//! [`propagate`] linearises the method itself: every error source of the sensor
+//! `propagate` linearises the method itself: every error source of the sensor
 //! specification perturbs the station's inputs the way the physical error would (a gyro
 //! reading, an accelerometer axis, a frame stop), the station is solved again with the
 //! same formula, and the changes, scaled by each source's sigma, add in quadrature. This
