@@ -7,17 +7,14 @@ fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/paper").join(name)
 }
 
+mod common;
+
 fn compass(args: &[&str]) -> serde_json::Value {
-    let out = assert_cmd::Command::cargo_bin("gyrosurvey")
-        .unwrap()
-        .arg("compass")
-        .arg(data("paper-table.positions.csv"))
-        .args(args)
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
+    let input = data("paper-table.positions.csv");
+    let mut all = vec!["compass", input.to_str().unwrap()];
+    all.extend_from_slice(args);
+    all.extend(["--format", "json"]);
+    common::json(&all)
 }
 
 /// (true heading, printed wx1, printed wx2, printed heading error) per row.

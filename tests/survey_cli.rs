@@ -1,22 +1,10 @@
 //! `gyrosurvey survey` and `compass` on real files through the real binary: the bundled
 //! demo against its truth, the output forms, batches, and failures that write nothing.
 
-use assert_cmd::Command;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn bin() -> Command {
-    Command::cargo_bin("gyrosurvey").unwrap()
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = bin().args(args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+mod common;
+use common::{bin, json, root};
 
 /// The truth file: (md_m, inclination_deg, azimuth_deg, heading_deg) per station.
 fn truth(path: &Path) -> Vec<(f64, f64, f64, f64)> {

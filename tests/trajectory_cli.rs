@@ -12,20 +12,18 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+mod common;
+
 fn gyrosurvey() -> Command {
-    Command::cargo_bin("gyrosurvey").unwrap()
+    common::bin()
 }
 
 /// Runs `trajectory` with `args` and returns its JSON document.
 fn json(args: &[&str]) -> Value {
-    let out = gyrosurvey()
-        .arg("trajectory")
-        .args(args)
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
+    let mut all = vec!["trajectory"];
+    all.extend_from_slice(args);
+    all.extend(["--format", "json"]);
+    common::json(&all)
 }
 
 fn num(v: &Value, key: &str) -> f64 {

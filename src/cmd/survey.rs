@@ -2,7 +2,7 @@
 //! into a trajectory with its QC; several logs are processed in parallel. Prints the
 //! station and trajectory table and a QC summary (or CSV / JSON).
 
-use super::compass::{compass_file, Compassed, SolutionRow, SolveArgs, SOLUTION_COLUMNS};
+use super::compass::{compass_file, Compassed, SolutionRow, SolveArgs, SOLUTION_COLUMNS, TABLE_COLUMNS};
 use super::Common;
 use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryPoint};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
@@ -282,38 +282,24 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
             .map(|r| format!(", {r} records, {} rejected", c.rejected_rows))
             .unwrap_or_default()
     )?;
-    let headers = [
-        "stn",
-        "md_m",
-        "inc_deg",
-        "azi_deg",
-        "tf_deg",
-        "s_azi_deg",
-        "north_m",
-        "east_m",
-        "tvd_m",
-        "dls_deg_30m",
-        "vsec_m",
-        "qc",
-    ];
+    // The compass table's first six columns (station to azimuth sigma), the
+    // coordinates, then its QC column.
+    const FROM_COMPASS: usize = 6;
+    let headers: Vec<&str> = TABLE_COLUMNS[..FROM_COMPASS]
+        .iter()
+        .copied()
+        .chain(["north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"])
+        .chain(TABLE_COLUMNS.last().copied())
+        .collect();
     let cells: Vec<Vec<String>> = rows(s)
         .iter()
         .map(|r| {
-            let t = r.solution.table_cells();
-            vec![
-                t[0].clone(),
-                t[1].clone(),
-                t[2].clone(),
-                t[3].clone(),
-                t[4].clone(),
-                t[5].clone(),
-                fmt_opt(r.north_m, 2),
-                fmt_opt(r.east_m, 2),
-                fmt_opt(r.tvd_m, 2),
-                fmt_opt(r.dls_deg_30m, 2),
-                fmt_opt(r.vsec_m, 2),
-                t[10].clone(),
-            ]
+            let mut t = r.solution.table_cells();
+            let qc = t.pop().unwrap_or_default();
+            t.truncate(FROM_COMPASS);
+            t.extend([r.north_m, r.east_m, r.tvd_m, r.dls_deg_30m, r.vsec_m].map(|x| fmt_opt(x, 2)));
+            t.push(qc);
+            t
         })
         .collect();
     write!(w, "{}", render_table(&headers, &cells))?;
