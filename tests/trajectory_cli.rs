@@ -261,10 +261,18 @@ fn tie_in_places_the_path() {
         tied["stations"].as_array().unwrap(),
     );
     assert_eq!(xyz(&t[0]), [12.5, -3.0, 950.0]);
+    // Without a tie-in the hole starts vertical at the origin: one arc of radius
+    // 1000 m / 30 deg down to the first station (inclination 30, toward east).
+    let f0 = xyz(&f[0]);
+    let (beta, r) = (30f64.to_radians(), 1000.0 / 30f64.to_radians());
+    let want0 = [0.0, r * (1.0 - beta.cos()), r * beta.sin()];
+    for k in 0..3 {
+        assert!((f0[k] - want0[k]).abs() < 2e-4, "{f0:?} {want0:?}");
+    }
     for (a, b) in f.iter().zip(t) {
         let (a, b) = (xyz(a), xyz(b));
         let shift = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let origin = [12.5, -3.0 - 1000.0 * 0.5, 950.0 - 1000.0 * 30f64.to_radians().cos()];
+        let origin = [12.5 - f0[0], -3.0 - f0[1], 950.0 - f0[2]];
         for k in 0..3 {
             assert!((shift[k] - origin[k]).abs() < 2e-4, "{shift:?} {origin:?}");
         }

@@ -91,7 +91,7 @@ fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
 
 /// The trajectory through the solved stations; vertical stations get their azimuth from
 /// [`trajectory::fill_missing_azimuths`]. Without a tie-in the hole is vertical from MD 0
-/// to the first station.
+/// to the first station (the rule of [`trajectory::compute`]).
 fn trajectory_of(c: &Compassed, tie_in: Option<&TieIn>, vs_azimuth_rad: f64) -> Result<Vec<Option<TrajectoryPoint>>> {
     let solved: Vec<(usize, f64, Option<f64>)> = c
         .solutions
@@ -104,26 +104,18 @@ fn trajectory_of(c: &Compassed, tie_in: Option<&TieIn>, vs_azimuth_rad: f64) -> 
         return Ok(out);
     }
     let azimuths = trajectory::fill_missing_azimuths(&solved.iter().map(|s| s.2).collect::<Vec<_>>());
-    let mut stations = Vec::with_capacity(solved.len() + 1);
-    let surface = tie_in.is_none() && c.solutions[solved[0].0].md_m > 0.0;
-    if surface {
-        stations.push(SurveyStation {
-            md_m: 0.0,
-            inclination_rad: 0.0,
-            azimuth_rad: azimuths[0],
-        });
-    }
-    for (&(i, inc, _), &az) in solved.iter().zip(&azimuths) {
-        stations.push(SurveyStation {
+    let stations: Vec<SurveyStation> = solved
+        .iter()
+        .zip(&azimuths)
+        .map(|(&(i, inc, _), &az)| SurveyStation {
             md_m: c.solutions[i].md_m,
             inclination_rad: inc,
             azimuth_rad: az,
-        });
-    }
+        })
+        .collect();
     let pts = trajectory::compute(&stations, trajectory::Method::MinimumCurvature, tie_in, vs_azimuth_rad)
         .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", c.file))?;
-    let skip = surface as usize;
-    for (&(i, _, _), p) in solved.iter().zip(pts.into_iter().skip(skip)) {
+    for (&(i, _, _), p) in solved.iter().zip(pts) {
         out[i] = Some(p);
     }
     Ok(out)

@@ -17,8 +17,8 @@ input's length unit: dogleg severity in deg/30 m for metres, deg/100 ft for feet
 Tie-in: --tie-in MD,N,E,TVD (the input's length unit, TVD positive down) is a known point of
 the well path at or above the first station; the first station is joined to it by a straight
 line along the first station's direction, so a tie-in at the first station's MD gives that
-station exactly these coordinates. Without it, MD 0 is the origin (N = E = TVD = 0), joined
-to the first station the same way.
+station exactly these coordinates. Without it the hole starts vertical at the origin: a
+vertical tie-on at MD 0 (N = E = TVD = 0), joined to the first station by the method's course.
 
 Half turns: where two stations point exactly opposite ways the arc's plane is undefined;
 minimum curvature then bends it through the direction halfway in inclination and azimuth.";
@@ -143,7 +143,7 @@ pub fn run(args: Args) -> Result<()> {
         None if first_md != 0.0 => super::note(
             common.quiet,
             format!(
-                "no --tie-in: MD 0 is the origin, joined to the first station (MD {first_md} {u}) along its direction"
+                "no --tie-in: the hole is taken as vertical from MD 0 at the origin to the first station (MD {first_md} {u})"
             ),
         ),
         _ => {}

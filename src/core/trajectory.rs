@@ -22,9 +22,10 @@
 //! # Tie-in
 //! The tie-in fixes where the first station is: a point (MD, N, E, TVD) at or above the first
 //! station, joined to it by a straight line along the first station's direction (a tie-in at
-//! the first station's MD gives it exactly those coordinates). Without one, MD 0 is the
-//! origin (N = E = TVD = 0) and the same straight line joins it to the first station, so a
-//! survey that starts at MD 0 starts at the origin.
+//! the first station's MD gives it exactly those coordinates). Without one the hole is taken
+//! to start vertical at the origin: a vertical tie-on station at MD 0 (N = E = TVD = 0) is
+//! joined to the first station by the method's own course, so a survey that starts at MD 0
+//! starts at the origin.
 
 use crate::units::{wrap_2pi, wrap_pi};
 use nalgebra::Vector3;
@@ -352,7 +353,22 @@ pub fn compute(
     };
 
     let mut t_prev = tangent(first.inclination_rad, first.azimuth_rad);
-    let mut pos = Vector3::new(tie.north_m, tie.east_m, tie.tvd_m) + (first.md_m - tie.md_m) * t_prev;
+    let mut pos = match tie_in {
+        Some(_) => Vector3::new(tie.north_m, tie.east_m, tie.tvd_m) + (first.md_m - tie.md_m) * t_prev,
+        // No tie-in: a vertical tie-on at MD 0 at the origin (the hole starts vertical at
+        // the surface), joined to the first station by the method's own course shape.
+        None => {
+            let top = SurveyStation {
+                md_m: 0.0,
+                inclination_rad: 0.0,
+                azimuth_rad: first.azimuth_rad,
+            };
+            let t_top = tangent(0.0, first.azimuth_rad);
+            let length_m = first.md_m.max(0.0);
+            let beta = dogleg_rad(&t_top, &t_prev);
+            displacement(method, &top, &t_top, first, &t_prev, length_m, beta)
+        }
+    };
     let mut out = Vec::with_capacity(stations.len());
     out.push(point(first, &pos, 0.0, 0.0));
     let mut prev = first;
@@ -711,8 +727,9 @@ mod tests {
             inc in 0.0..PI, azi in -PI..PI,
             steps in prop::collection::vec(0.0..300.0f64, 1..10),
         ) {
+            // Starting at MD 0 (below it, without a tie-in, the hole would start vertical).
             let mut md = 0.0;
-            let s: Vec<SurveyStation> = steps.iter().map(|d| {
+            let s: Vec<SurveyStation> = std::iter::once(&0.0).chain(&steps).map(|d| {
                 md += d;
                 SurveyStation { md_m: md, inclination_rad: inc, azimuth_rad: azi }
             }).collect();
@@ -820,5 +837,34 @@ mod fill_tests {
         assert_eq!(got, vec![1.0, 1.0, 1.0, 1.0, 2.0, 2.0]);
         assert_eq!(fill_missing_azimuths(&[None, None]), vec![0.0, 0.0]);
         assert!(fill_missing_azimuths(&[]).is_empty());
+    }
+}
+
+#[cfg(test)]
+mod tie_on_tests {
+    use super::*;
+
+    #[test]
+    fn without_a_tie_in_the_hole_starts_vertical_at_the_surface() {
+        // First station at MD 300 m, 6 deg toward east: a vertical tie-on at MD 0 joined by
+        // one circular arc, the same as giving the tie-on station explicitly.
+        let first = SurveyStation {
+            md_m: 300.0,
+            inclination_rad: 6f64.to_radians(),
+            azimuth_rad: 90f64.to_radians(),
+        };
+        let implicit = compute(&[first], Method::MinimumCurvature, None, 0.0).unwrap();
+        let top = SurveyStation {
+            md_m: 0.0,
+            inclination_rad: 0.0,
+            azimuth_rad: first.azimuth_rad,
+        };
+        let explicit = compute(&[top, first], Method::MinimumCurvature, None, 0.0).unwrap();
+        let (a, b) = (implicit[0], explicit[1]);
+        assert!((a.tvd_m - b.tvd_m).abs() < 1e-12 && (a.east_m - b.east_m).abs() < 1e-12);
+        // Arc of radius R = 300 / beta: TVD = R sin(beta), east = R (1 - cos(beta)).
+        let beta = 6f64.to_radians();
+        let r = 300.0 / beta;
+        assert!((a.tvd_m - r * beta.sin()).abs() < 1e-9 && (a.east_m - r * (1.0 - beta.cos())).abs() < 1e-9);
     }
 }
