@@ -25,7 +25,7 @@ use super::{angles_of, gravity_in_f1, mean_gravity, relative_frame_angles, Compa
 use crate::core::earth::{Site, EARTH_RATE_RPS};
 use crate::core::frames::rz_active;
 use crate::core::sample::PositionMean;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptions) -> Result<Estimate, String> {
     if positions.len() < 4 {
@@ -55,64 +55,44 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
     let (sphi, cphi) = site.latitude_rad.sin_cos();
     let h = EARTH_RATE_RPS * cphi;
     let t1 = positions[0].t_s;
-    let m = positions.len();
-    let mut p = DVector::zeros(m);
-    let mut q = DVector::zeros(m);
-    let mut r = DVector::zeros(m);
-    let mut dt = DVector::zeros(m);
-    for (k, (pos, d)) in positions.iter().zip(&rel).enumerate() {
+    let mut p = Vec::with_capacity(positions.len());
+    let mut q = Vec::with_capacity(positions.len());
+    let mut r = Vec::with_capacity(positions.len());
+    let mut dt = Vec::with_capacity(positions.len());
+    for (pos, d) in positions.iter().zip(&rel) {
         let a = rz_active(*d) * opts.gyro_axis;
-        p[k] = a.dot(&h1);
-        q[k] = a.dot(&h2);
-        r[k] = pos.gyro_rps - EARTH_RATE_RPS * sphi * a.dot(&u);
-        dt[k] = pos.t_s - t1;
+        p.push(a.dot(&h1));
+        q.push(a.dot(&h2));
+        r.push(pos.gyro_rps - EARTH_RATE_RPS * sphi * a.dot(&u));
+        dt.push(pos.t_s - t1);
     }
     // Without a spread of times (a summary with no times) the drift is not observable.
-    let with_drift = dt.amax() > 1e-9;
+    // Times are scaled by their span so that the normal equations stay well conditioned.
+    let span = dt.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let with_drift = span > 1e-9;
+    let tau: Vec<f64> = dt.iter().map(|x| if with_drift { x / span } else { 0.0 }).collect();
 
-    // The linear fit with a free magnitude: the start, and the earth-rate check.
-    let cols = if with_drift { 4 } else { 3 };
-    let mut hm = DMatrix::zeros(m, cols);
-    for k in 0..m {
-        hm[(k, 0)] = p[k];
-        hm[(k, 1)] = q[k];
-        hm[(k, 2)] = 1.0;
-        if with_drift {
-            hm[(k, 3)] = dt[k];
-        }
-    }
-    let lin = hm
-        .clone()
-        .svd(true, true)
-        .solve(&r, 1e-9)
-        .map_err(|e| format!("least squares failed: {e}"))?;
-    let (p_lin, q_lin) = (lin[0], lin[1]);
+    // The linear fit with a free magnitude (unknowns P, Q, dw0, dw1 * span): the start,
+    // and the earth-rate check. Rates are scaled by h so every unknown is of order 1.
+    let lin = normal_solve::<4>(p.len(), with_drift, |k| ([p[k], q[k], 1.0, tau[k]], r[k] / h))
+        .ok_or("least squares failed: the positions do not determine the earth rate")?;
+    let (p_lin, q_lin) = (lin[0] * h, lin[1] * h);
     let mut alpha = q_lin.atan2(p_lin);
-    let mut dw0 = lin[2];
-    let mut dw1 = if with_drift { lin[3] } else { 0.0 };
+    let mut dw0 = lin[2] * h;
+    let mut dw1 = if with_drift { lin[3] * h / span } else { 0.0 };
 
     // Gauss-Newton on (alpha, dw0, dw1) with the magnitude known.
     for _ in 0..50 {
         let (sa, ca) = alpha.sin_cos();
-        let mut j = DMatrix::zeros(m, cols - 1);
-        let mut res = DVector::zeros(m);
-        for k in 0..m {
+        let step = normal_solve::<3>(p.len(), with_drift, |k| {
             let model = h * (ca * p[k] + sa * q[k]) + dw0 + dw1 * dt[k];
-            res[k] = r[k] - model;
-            j[(k, 0)] = h * (-sa * p[k] + ca * q[k]);
-            j[(k, 1)] = 1.0;
-            if with_drift {
-                j[(k, 2)] = dt[k];
-            }
-        }
-        let step = j
-            .svd(true, true)
-            .solve(&res, 1e-12)
-            .map_err(|e| format!("least squares failed: {e}"))?;
+            ([-sa * p[k] + ca * q[k], 1.0, tau[k]], (r[k] - model) / h)
+        })
+        .ok_or("least squares failed: the positions do not determine the heading")?;
         alpha += step[0];
-        dw0 += step[1];
+        dw0 += step[1] * h;
         if with_drift {
-            dw1 += step[2];
+            dw1 += step[2] * h / span;
         }
         if step[0].abs() < 1e-13 {
             break;
@@ -140,4 +120,28 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
         gravity_mps2: mean_gravity(positions),
         formula: Formula::Lsq,
     })
+}
+
+/// Solves the least-squares problem with rows `row(k) = (a_k, b_k)`, `k < rows`, by its
+/// normal equations (N unknowns, Cholesky). The last unknown is the drift; without one
+/// it is pinned to 0. The callers scale every column to order 1, which keeps the normal
+/// equations as well conditioned as the problem itself. None when singular.
+fn normal_solve<const N: usize>(
+    rows: usize,
+    with_drift: bool,
+    row: impl Fn(usize) -> ([f64; N], f64),
+) -> Option<SVector<f64, N>> {
+    let mut ata = SMatrix::<f64, N, N>::zeros();
+    let mut atb = SVector::<f64, N>::zeros();
+    for k in 0..rows {
+        let (a, b) = row(k);
+        let a = SVector::<f64, N>::from(a);
+        ata += a * a.transpose();
+        atb += a * b;
+    }
+    if !with_drift {
+        ata[(N - 1, N - 1)] = 1.0;
+        atb[N - 1] = 0.0;
+    }
+    ata.cholesky().map(|c| c.solve(&atb))
 }
