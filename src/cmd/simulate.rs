@@ -9,7 +9,12 @@
 //! ```
 
 use crate::core::earth::Site;
-use crate::core::simulate::{PointSimulator, PointSurveyPlan, StationPlan, StationTruth};
+use crate::core::sample::Sample;
+use crate::core::sensor::Acquisition;
+use crate::core::simulate::{
+    ContinuousPlan, ContinuousSimulator, ContinuousTruth, PointSimulator, PointSurveyPlan, StationPlan, StationTruth,
+    WellProfile,
+};
 use crate::io::log_writer::{LogColumns, LogFormat, LogWriter};
 use crate::io::meta::Metadata;
 use crate::io::output::{ensure_not_input, AtomicFile};
@@ -24,6 +29,9 @@ use std::path::{Path, PathBuf};
 pub enum Which {
     /// A point-mode survey log: at each station the frame rests at 0, 90, 180, 270, 0 deg.
     Point(PointArgs),
+    /// A continuous-mode run: a start station, then the probe running along a well
+    /// profile with the frame holding the gyro in the apsidal plane.
+    Continuous(ContinuousArgs),
 }
 
 /// The highest sample rate whose time stamps stay distinct with `t_s` written to 4
@@ -86,6 +94,72 @@ pub struct PointArgs {
     #[arg(long)]
     pub jsonl: bool,
     /// No progress bar or notes on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `simulate continuous`: the run of issue #3 (see [`ContinuousPlan`] for the model).
+#[derive(Debug, clap::Args)]
+pub struct ContinuousArgs {
+    /// The well profile (*.stations.csv: md_m or md_ft, inclination_deg, azimuth_deg), at
+    /// least two points; interpolated smoothly.
+    #[arg(long, value_name = "FILE")]
+    pub profile: PathBuf,
+    /// Latitude of the site, deg (north positive).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = finite)]
+    pub latitude: f64,
+    /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
+    #[arg(long, value_name = "MPS2", value_parser = positive)]
+    pub gravity_mps2: Option<f64>,
+    /// Running speed, m/s.
+    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = positive)]
+    pub speed: f64,
+    /// Run out of the hole (from the profile's last depth to its first) instead of in.
+    #[arg(long)]
+    pub out_of_hole: bool,
+    /// End the run with a five-position point station too (for --closure).
+    #[arg(long)]
+    pub end_station: bool,
+    /// Housing twist rate while running, deg/s (at the running speed).
+    #[arg(long, value_name = "DPS", default_value_t = 3.6, allow_hyphen_values = true, value_parser = finite)]
+    pub twist_rate_dps: f64,
+    /// Random part of the twist rate (Gauss-Markov, 30 s), deg/s 1 sigma.
+    #[arg(long, value_name = "DPS", default_value_t = 1.0, value_parser = non_negative)]
+    pub twist_noise_dps: f64,
+    /// Frame control law gain, 1/s.
+    #[arg(long, value_name = "K", default_value_t = 5.0, value_parser = positive)]
+    pub frame_gain: f64,
+    /// The frame motor's rate limit, deg/s.
+    #[arg(long, value_name = "DPS", default_value_t = 60.0, value_parser = positive)]
+    pub motor_max_dps: f64,
+    /// Gyro bias shift of the run that the start station cannot see, deg/h 1 sigma.
+    #[arg(long, value_name = "DPH", default_value_t = 0.0, value_parser = non_negative)]
+    pub run_bias_shift_dph: f64,
+    /// The housing toolface at the start, deg (default: drawn from the seed).
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = finite)]
+    pub toolface_deg: Option<f64>,
+    /// The raw log to write (atomically).
+    #[arg(short = 'o', long = "output", value_name = "LOG")]
+    pub output: PathBuf,
+    /// Also write the truth (CSV: the hole every metre, the stations and the drawn errors).
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// Sensor model (*.sensor.json, data-sheet units); the flags below override it.
+    #[arg(long, value_name = "FILE")]
+    pub sensor: Option<PathBuf>,
+    #[command(flatten)]
+    pub sensor_flags: Box<SensorFlags>,
+    /// Rest at a station before the first position, s.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = non_negative)]
+    pub settle: f64,
+    /// Rest beyond tau at every position, s.
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = non_negative)]
+    pub rest_margin: f64,
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+    /// Write JSON Lines instead of CSV (also when the output ends in .jsonl or .ndjson).
+    #[arg(long)]
+    pub jsonl: bool,
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -163,6 +237,7 @@ fn positive(s: &str) -> Result<f64, String> {
 pub fn run(w: Which) -> Result<()> {
     match w {
         Which::Point(a) => run_point(a),
+        Which::Continuous(a) => run_continuous(a),
     }
 }
 
@@ -215,35 +290,174 @@ fn run_point(a: PointArgs) -> Result<()> {
         }
         None => None,
     };
+    let mut meta = log_metadata(a.latitude, &plan.site, "point", &plan.acquisition, plan.seed);
+    if let Some(p) = &a.write_calibration {
+        meta.set("calibration", relative_to_log(p, &a.output)?);
+    }
+    let count = sim.sample_count();
+    let stations = sim.truth().len();
+    let duration_s = sim.duration_s();
+    let log_name = write_log(sim, count, &meta, &a.output, a.jsonl, a.quiet)?;
+    for f in [truth_file, cal_file].into_iter().flatten() {
+        f.commit()?;
+    }
+    super::note(
+        a.quiet,
+        format!("{log_name}: {count} samples, {stations} stations, {duration_s:.1} s"),
+    );
+    Ok(())
+}
+
+fn run_continuous(a: ContinuousArgs) -> Result<()> {
+    if !(-90.0..=90.0).contains(&a.latitude) {
+        bail!("--latitude {}: must be within [-90, 90] deg", a.latitude);
+    }
+    let inputs: Vec<&Path> = [Some(a.profile.as_path()), a.sensor.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    ensure_not_input(&a.output, &inputs)?;
+    if let Some(t) = &a.truth {
+        ensure_not_input(t, &inputs)?;
+        ensure_not_input(t, &[&a.output])?;
+    }
+    let name = a.profile.display().to_string();
+    let f = std::fs::File::open(&a.profile).with_context(|| format!("cannot open {name}"))?;
+    let table = read_stations(std::io::BufReader::new(f), &name)?;
+    let points: Vec<(f64, f64, f64)> = table
+        .rows
+        .iter()
+        .map(|r| (r.md_m, r.inclination_rad, r.azimuth_rad))
+        .collect();
+    let profile = WellProfile::new(&points).with_context(|| format!("{name}: not a usable profile"))?;
+    let sensor = sensor_of(a.sensor.as_deref(), &a.sensor_flags)?;
+    let mut site = Site::at_latitude(a.latitude.to_radians());
+    if let Some(g) = a.gravity_mps2 {
+        site.gravity_mps2 = g;
+    }
+    let plan = ContinuousPlan {
+        spec: sensor.spec(),
+        acquisition: sensor.acquisition(),
+        speed_mps: a.speed,
+        into_hole: !a.out_of_hole,
+        settle_s: a.settle,
+        rest_margin_s: a.rest_margin,
+        end_station: a.end_station,
+        housing_toolface_rad: a.toolface_deg.map(f64::to_radians),
+        twist_rate_rps: a.twist_rate_dps.to_radians(),
+        twist_noise_rps: a.twist_noise_dps.to_radians(),
+        frame_gain_per_s: a.frame_gain,
+        motor_max_rps: a.motor_max_dps.to_radians(),
+        run_bias_shift_rps: crate::units::dph_to_rps(a.run_bias_shift_dph),
+        seed: a.seed,
+        ..ContinuousPlan::new(profile, site)
+    };
+    if plan.acquisition.sample_rate_hz > MAX_RATE_HZ {
+        bail!(
+            "sample rate {} Hz: at most {MAX_RATE_HZ} Hz (t_s is written to 4 decimals)",
+            plan.acquisition.sample_rate_hz
+        );
+    }
+    plan.validate()?;
+    let sim = ContinuousSimulator::new(&plan);
+    let meta = log_metadata(a.latitude, &plan.site, "continuous", &plan.acquisition, plan.seed);
+    let count = sim.sample_count();
+    // The end station's truth is complete only once the stream has passed it.
+    let mut run = sim.clone();
+    let log_name = write_log(run.by_ref(), count, &meta, &a.output, a.jsonl, a.quiet)?;
+    if let Some(p) = &a.truth {
+        let mut f = AtomicFile::create(p)?;
+        write_continuous_truth(&mut f, &plan, a.latitude, run.truth())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        f.commit()?;
+    }
+    super::note(
+        a.quiet,
+        format!(
+            "{log_name}: {count} samples, run {:.1} s from md {:.2} to {:.2} m",
+            run.truth().t_run_end_s - run.truth().t_run_start_s,
+            run.truth().md_start_m,
+            run.truth().md_end_m
+        ),
+    );
+    Ok(())
+}
+
+/// The continuous truth: metadata with the drawn run errors, then the hole every metre
+/// (`md_m,inclination_deg,azimuth_deg`, a stations file `trajectory` reads).
+fn write_continuous_truth(
+    w: &mut dyn Write,
+    plan: &ContinuousPlan,
+    latitude_deg: f64,
+    t: &ContinuousTruth,
+) -> Result<()> {
+    writeln!(w, "# gyrosurvey-truth 1")?;
+    writeln!(w, "# latitude_deg = {latitude_deg}")?;
+    writeln!(w, "# gravity_mps2 = {}", plan.site.gravity_mps2)?;
+    writeln!(w, "# seed = {}", plan.seed)?;
+    writeln!(w, "# mode = continuous")?;
+    writeln!(
+        w,
+        "# start_gyro_bias_dph = {}",
+        rps_to_dph(t.start_station.gyro_bias_rps)
+    )?;
+    writeln!(w, "# run_bias_shift_dph = {}", rps_to_dph(t.run_bias_shift_rps))?;
+    writeln!(w, "# t_run_start_s = {}", t.t_run_start_s)?;
+    writeln!(w, "# t_run_end_s = {}", t.t_run_end_s)?;
+    writeln!(w, "md_m,inclination_deg,azimuth_deg")?;
+    let (lo, hi) = plan.profile.md_range_m();
+    let mut md = lo;
+    while md <= hi + 1e-9 {
+        let p = plan.profile.at(md);
+        writeln!(
+            w,
+            "{md:.3},{:.6},{:.6}",
+            p.inclination_rad.to_degrees(),
+            wrap_360(p.azimuth_rad.to_degrees())
+        )?;
+        md = if md < hi && md + 1.0 > hi { hi } else { md + 1.0 };
+    }
+    Ok(())
+}
+
+/// The metadata block of a simulated log.
+fn log_metadata(latitude_deg: f64, site: &Site, mode: &str, acq: &Acquisition, seed: u64) -> Metadata {
     let mut meta = Metadata {
         kind: Some("gyrosurvey-log 1".into()),
         ..Default::default()
     };
-    meta.set("latitude_deg", a.latitude.to_string());
-    meta.set("gravity_mps2", plan.site.gravity_mps2.to_string());
-    meta.set("mode", "point");
-    meta.set("sample_rate_hz", plan.acquisition.sample_rate_hz.to_string());
-    meta.set("tau_s", plan.acquisition.tau_s.to_string());
-    meta.set("turn_time_s", plan.acquisition.turn_time_s.to_string());
+    meta.set("latitude_deg", latitude_deg.to_string());
+    meta.set("gravity_mps2", site.gravity_mps2.to_string());
+    meta.set("mode", mode);
+    meta.set("sample_rate_hz", acq.sample_rate_hz.to_string());
+    meta.set("tau_s", acq.tau_s.to_string());
+    meta.set("turn_time_s", acq.turn_time_s.to_string());
     meta.set("probe", "gyrosurvey simulator");
-    meta.set("seed", plan.seed.to_string());
-    if let Some(p) = &a.write_calibration {
-        meta.set("calibration", relative_to_log(p, &a.output)?);
-    }
-    let jsonl = a.jsonl || LogFormat::from_path(&a.output) == Some(LogFormat::JsonLines);
+    meta.set("seed", seed.to_string());
+    meta
+}
+
+/// Streams `samples` into `output` (atomically) as CSV or JSON Lines, with a progress
+/// bar; returns the log's name for messages.
+fn write_log(
+    samples: impl Iterator<Item = Sample>,
+    count: u64,
+    meta: &Metadata,
+    output: &Path,
+    jsonl: bool,
+    quiet: bool,
+) -> Result<String> {
+    let jsonl = jsonl || LogFormat::from_path(output) == Some(LogFormat::JsonLines);
     let format = if jsonl { LogFormat::JsonLines } else { LogFormat::Csv };
-    let out = AtomicFile::create(&a.output)?;
-    let log_name = a.output.display().to_string();
+    let out = AtomicFile::create(output)?;
+    let log_name = output.display().to_string();
     let mut writer =
-        LogWriter::new(out, &meta, LogColumns::all(), format).with_context(|| format!("cannot write {log_name}"))?;
-    let count = sim.sample_count();
-    let stations = sim.truth().len();
-    let duration_s = sim.duration_s();
-    let pb = super::progress_bar(count, a.quiet, "simulate");
+        LogWriter::new(out, meta, LogColumns::all(), format).with_context(|| format!("cannot write {log_name}"))?;
+    let pb = super::progress_bar(count, quiet, "simulate");
     if let Ok(style) = indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} samples ({eta})") {
         pb.set_style(style.progress_chars("=> "));
     }
-    for (i, s) in sim.enumerate() {
+    for (i, s) in samples.enumerate() {
         writer.write(&s).with_context(|| format!("cannot write {log_name}"))?;
         if i % 8192 == 0 {
             pb.set_position(i as u64);
@@ -254,14 +468,44 @@ fn run_point(a: PointArgs) -> Result<()> {
         .into_inner()
         .with_context(|| format!("cannot write {log_name}"))?
         .commit()?;
-    for f in [truth_file, cal_file].into_iter().flatten() {
-        f.commit()?;
+    Ok(log_name)
+}
+
+/// The sensor model: the file (data-sheet units) or the defaults, then the flags.
+fn sensor_of(sensor: Option<&Path>, f: &SensorFlags) -> Result<SensorFile> {
+    let mut sensor = match sensor {
+        Some(p) => read_sensor_file(p)?,
+        None => SensorFile::default(),
+    };
+
+    let overrides = [
+        (&mut sensor.gyro_bias_dph, f.gyro_bias_dph),
+        (&mut sensor.gyro_drift_dph_per_h, f.gyro_drift_dph_per_h),
+        (&mut sensor.gyro_arw_dprh, f.gyro_arw_dprh),
+        (&mut sensor.gyro_bias_instability_dph, f.gyro_bias_instability_dph),
+        (&mut sensor.accel_bias_g, f.accel_bias_g),
+        (&mut sensor.accel_scale, f.accel_scale),
+        (&mut sensor.accel_noise_g_rhz, f.accel_noise_g_rhz),
+        (&mut sensor.frame_position_error_deg, f.frame_error_deg),
+        (&mut sensor.tau_s, f.tau),
+        (&mut sensor.turn_time_s, f.turn_time),
+        (&mut sensor.sample_rate_hz, f.rate),
+    ];
+    for (field, flag) in overrides {
+        if flag.is_some() {
+            *field = flag;
+        }
     }
-    super::note(
-        a.quiet,
-        format!("{log_name}: {count} samples, {stations} stations, {duration_s:.1} s"),
-    );
-    Ok(())
+    if let Some(k) = &f.gyro_g_sensitivity_dph_per_g {
+        let [x, y, z] = k[..] else {
+            bail!(
+                "--gyro-g-sensitivity-dph-per-g: give three numbers X,Y,Z, not {}",
+                k.len()
+            );
+        };
+        sensor.gyro_g_sensitivity_dph_per_g = Some([x, y, z]);
+    }
+    Ok(sensor)
 }
 
 /// The plan from the arguments: stations, site, sensor file then flags.
@@ -296,38 +540,7 @@ fn build_plan(a: &PointArgs) -> Result<PointSurveyPlan> {
         }
         (None, None) => bail!("give --stations FILE or --md M --inclination-deg I --azimuth-deg A"),
     };
-    let mut sensor = match &a.sensor {
-        Some(p) => read_sensor_file(p)?,
-        None => SensorFile::default(),
-    };
-    let f = &a.sensor_flags;
-    let overrides = [
-        (&mut sensor.gyro_bias_dph, f.gyro_bias_dph),
-        (&mut sensor.gyro_drift_dph_per_h, f.gyro_drift_dph_per_h),
-        (&mut sensor.gyro_arw_dprh, f.gyro_arw_dprh),
-        (&mut sensor.gyro_bias_instability_dph, f.gyro_bias_instability_dph),
-        (&mut sensor.accel_bias_g, f.accel_bias_g),
-        (&mut sensor.accel_scale, f.accel_scale),
-        (&mut sensor.accel_noise_g_rhz, f.accel_noise_g_rhz),
-        (&mut sensor.frame_position_error_deg, f.frame_error_deg),
-        (&mut sensor.tau_s, f.tau),
-        (&mut sensor.turn_time_s, f.turn_time),
-        (&mut sensor.sample_rate_hz, f.rate),
-    ];
-    for (field, flag) in overrides {
-        if flag.is_some() {
-            *field = flag;
-        }
-    }
-    if let Some(k) = &f.gyro_g_sensitivity_dph_per_g {
-        let [x, y, z] = k[..] else {
-            bail!(
-                "--gyro-g-sensitivity-dph-per-g: give three numbers X,Y,Z, not {}",
-                k.len()
-            );
-        };
-        sensor.gyro_g_sensitivity_dph_per_g = Some([x, y, z]);
-    }
+    let sensor = sensor_of(a.sensor.as_deref(), &a.sensor_flags)?;
     let latitude_rad = a.latitude.to_radians();
     let mut site = Site::at_latitude(latitude_rad);
     if let Some(g) = a.gravity_mps2 {

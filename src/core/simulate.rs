@@ -713,6 +713,613 @@ impl Iterator for PointSimulator {
 
 impl ExactSizeIterator for PointSimulator {}
 
+// ---------------------------------------------------------------------------------------
+// Continuous mode (issue #3, METHOD.md section 5)
+// ---------------------------------------------------------------------------------------
+
+/// A well profile: measured depth, inclination and azimuth at a few points, interpolated
+/// smoothly (piecewise cubic Hermite with finite-difference tangents, so inclination,
+/// azimuth and their depth derivatives are continuous) and held constant beyond its ends.
+///
+/// # Units
+/// `md_m` metres, strictly increasing; angles in radians, inclination in [0, pi], azimuth
+/// clockwise from north, unwrapped on construction (it changes the short way round
+/// between points).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WellProfile {
+    md_m: Vec<f64>,
+    inclination_rad: Vec<f64>,
+    azimuth_rad: Vec<f64>,
+}
+
+/// Inclination, azimuth and their rates per metre of measured depth at one depth.
+///
+/// # Units
+/// Radians and radians per metre; `azimuth_rad` unwrapped (any range).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfilePoint {
+    pub inclination_rad: f64,
+    pub azimuth_rad: f64,
+    pub inclination_per_m: f64,
+    pub azimuth_per_m: f64,
+}
+
+impl WellProfile {
+    /// A profile from points `(md_m, inclination_rad, azimuth_rad)`: at least two, depths
+    /// strictly increasing, all finite, inclinations in [0, pi].
+    pub fn new(points: &[(f64, f64, f64)]) -> Result<Self, PlanError> {
+        if points.len() < 2 {
+            return Err(PlanError("a well profile needs at least two points".into()));
+        }
+        let mut p = WellProfile {
+            md_m: Vec::with_capacity(points.len()),
+            inclination_rad: Vec::with_capacity(points.len()),
+            azimuth_rad: Vec::with_capacity(points.len()),
+        };
+        for (i, &(md, inc, az)) in points.iter().enumerate() {
+            if !(md.is_finite() && az.is_finite() && (0.0..=PI).contains(&inc)) {
+                return Err(PlanError(format!(
+                    "profile point {}: md {md}, inclination {inc} rad, azimuth {az} rad: must be finite, inclination in [0, pi]",
+                    i + 1
+                )));
+            }
+            if let Some(&last) = p.md_m.last() {
+                if md <= last {
+                    return Err(PlanError(format!(
+                        "profile point {}: md {md} m is not deeper than {last} m",
+                        i + 1
+                    )));
+                }
+            }
+            let az = match p.azimuth_rad.last() {
+                Some(&prev) => prev + wrap_pi(az - prev),
+                None => az,
+            };
+            p.md_m.push(md);
+            p.inclination_rad.push(inc);
+            p.azimuth_rad.push(az);
+        }
+        Ok(p)
+    }
+
+    /// The first and last measured depth, m.
+    pub fn md_range_m(&self) -> (f64, f64) {
+        (self.md_m[0], self.md_m[self.md_m.len() - 1])
+    }
+
+    /// The profile at `md_m` (clamped to the profile's range; rates 0 beyond it).
+    pub fn at(&self, md_m: f64) -> ProfilePoint {
+        let n = self.md_m.len();
+        let (lo, hi) = self.md_range_m();
+        let md = md_m.clamp(lo, hi);
+        let k = self.md_m.partition_point(|&m| m <= md).clamp(1, n - 1) - 1;
+        let (x0, x1) = (self.md_m[k], self.md_m[k + 1]);
+        let h = x1 - x0;
+        let u = (md - x0) / h;
+        // Catmull-Rom style tangents: central differences inside, one-sided at the ends.
+        let slope = |y: &[f64], j: usize| -> f64 {
+            let (a, b) = (j.saturating_sub(1), (j + 1).min(n - 1));
+            (y[b] - y[a]) / (self.md_m[b] - self.md_m[a])
+        };
+        let herm = |y: &[f64]| -> (f64, f64) {
+            let (m0, m1) = (slope(y, k) * h, slope(y, k + 1) * h);
+            let (u2, u3) = (u * u, u * u * u);
+            let v = (2.0 * u3 - 3.0 * u2 + 1.0) * y[k]
+                + (u3 - 2.0 * u2 + u) * m0
+                + (-2.0 * u3 + 3.0 * u2) * y[k + 1]
+                + (u3 - u2) * m1;
+            let d = (6.0 * u2 - 6.0 * u) * y[k]
+                + (3.0 * u2 - 4.0 * u + 1.0) * m0
+                + (-6.0 * u2 + 6.0 * u) * y[k + 1]
+                + (3.0 * u2 - 2.0 * u) * m1;
+            (v, d / h)
+        };
+        let (inc, dinc) = herm(&self.inclination_rad);
+        let (az, daz) = herm(&self.azimuth_rad);
+        let inside = md_m > lo && md_m < hi;
+        ProfilePoint {
+            inclination_rad: inc.clamp(0.0, PI),
+            azimuth_rad: az,
+            inclination_per_m: if inside { dinc } else { 0.0 },
+            azimuth_per_m: if inside { daz } else { 0.0 },
+        }
+    }
+}
+
+/// A continuous survey to simulate (issue #3): a point station at the start, a run along
+/// the profile at a steady speed with the housing twisting and the frame motor holding the
+/// gyro axis in the apsidal plane, and optionally a point station at the end.
+///
+/// # Timeline
+/// Start station at the run's first depth (settle, five positions as in point mode, the
+/// housing at rest); then the frame motor takes over, the winch waits `lead_s` and runs to
+/// the other end of the profile (accelerating at [`TRAVEL_ACCEL_MPS2`], cruising at
+/// `speed_mps`); then, with `end_station`, a five-position station relative to the frame
+/// angle the probe arrived with, else `lead_s` more at rest with the frame still held.
+///
+/// # Housing and frame
+/// While the probe moves, the housing turns about its axis at
+/// `(twist_rate + r(t)) |v| / speed`, `r` a Gauss-Markov rate of sigma `twist_noise_rps`
+/// and correlation time `twist_correlation_s` (cable twist: whole turns over a run). The
+/// frame motor reads the toolface from the (simulated, erroneous) accelerometers of the
+/// previous sample and turns the frame at `gain * wrap(psi_hold - psi_measured)`, limited
+/// to `motor_max_rps`, so the holding error is the housing rate over the gain plus the
+/// accelerometers' toolface error. The gyro axis x is in the apsidal plane at
+/// `psi_hold = 90 deg` (sin psi = 1).
+///
+/// # Gyro drift
+/// `dw(t) = dw0 + dw1 (t - t_mid1) + shift` with dw0, dw1 drawn as in point mode and `shift`
+/// (from the run's start on) drawn once from `N(0, run_bias_shift_rps)`: the part of the
+/// drift that the start station cannot see (the paper's "constant drift" of the run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuousPlan {
+    pub profile: WellProfile,
+    pub site: Site,
+    pub spec: SensorSpec,
+    pub acquisition: Acquisition,
+    /// Running speed, m/s (> 0).
+    pub speed_mps: f64,
+    /// True: run into the hole (md increasing); false: out of it.
+    pub into_hole: bool,
+    pub settle_s: f64,
+    pub rest_margin_s: f64,
+    /// Time between the start station's end and the winch starting, s (the frame slews to
+    /// its holding angle meanwhile).
+    pub lead_s: f64,
+    pub end_station: bool,
+    /// Housing toolface at the start, rad; None: drawn uniformly from the seed.
+    pub housing_toolface_rad: Option<f64>,
+    pub twist_rate_rps: f64,
+    pub twist_noise_rps: f64,
+    pub twist_correlation_s: f64,
+    /// Frame control law: proportional gain, 1/s, and the motor's rate limit, rad/s.
+    pub frame_gain_per_s: f64,
+    pub motor_max_rps: f64,
+    /// 1-sigma bias shift of the run (see the type doc), rad/s.
+    pub run_bias_shift_rps: f64,
+    pub seed: u64,
+}
+
+/// The toolface at which the gyro axis x lies in the apsidal plane on the high side, rad.
+pub const PSI_HOLD_RAD: f64 = FRAC_PI_2;
+
+impl ContinuousPlan {
+    /// A plan at 1 m/s into the hole with the default sensor, a 100 Hz sample rate, one
+    /// housing turn per 100 m (plus 1 deg/s of random rate), a frame gain of 5/s and a
+    /// 60 deg/s motor, no run bias shift, no end station.
+    pub fn new(profile: WellProfile, site: Site) -> Self {
+        ContinuousPlan {
+            profile,
+            site,
+            spec: SensorSpec::default(),
+            acquisition: Acquisition::default(),
+            speed_mps: 1.0,
+            into_hole: true,
+            settle_s: 10.0,
+            rest_margin_s: 2.0,
+            lead_s: 5.0,
+            end_station: false,
+            housing_toolface_rad: None,
+            twist_rate_rps: 3.6f64.to_radians(),
+            twist_noise_rps: 1f64.to_radians(),
+            twist_correlation_s: 30.0,
+            frame_gain_per_s: 5.0,
+            motor_max_rps: 60f64.to_radians(),
+            run_bias_shift_rps: 0.0,
+            seed: 0,
+        }
+    }
+
+    /// Checks the numbers the point-mode checks cover plus the continuous ones.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let (a, b) = self.profile.md_range_m();
+        let station = |md_m: f64| StationPlan {
+            md_m,
+            inclination_rad: self.profile.at(md_m).inclination_rad,
+            azimuth_rad: 0.0,
+            housing_toolface_rad: self.housing_toolface_rad,
+        };
+        let point = PointSurveyPlan {
+            stations: vec![station(a), station(b)],
+            site: self.site,
+            spec: self.spec.clone(),
+            acquisition: self.acquisition.clone(),
+            travel_speed_mps: self.speed_mps,
+            settle_s: self.settle_s,
+            rest_margin_s: self.rest_margin_s,
+            seed: self.seed,
+        };
+        point.validate()?;
+        for (what, v) in [
+            ("lead_s", self.lead_s),
+            ("twist_noise_rps", self.twist_noise_rps),
+            ("run_bias_shift_rps", self.run_bias_shift_rps),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PlanError(format!("{what} = {v}: must be a finite number >= 0")));
+            }
+        }
+        for (what, v) in [
+            ("twist_correlation_s", self.twist_correlation_s),
+            ("frame_gain_per_s", self.frame_gain_per_s),
+            ("motor_max_rps", self.motor_max_rps),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PlanError(format!("{what} = {v}: must be a finite number > 0")));
+            }
+        }
+        if !self.twist_rate_rps.is_finite() {
+            return Err(PlanError(format!(
+                "twist_rate_rps = {}: must be finite",
+                self.twist_rate_rps
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// What the continuous simulator did: the answers a processor should find.
+///
+/// # Units
+/// SI; times from the log's start. The hole's truth at any depth is `profile.at(md)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuousTruth {
+    pub start_station: StationTruth,
+    pub end_station: Option<StationTruth>,
+    /// The winch starts and stops, s.
+    pub t_run_start_s: f64,
+    pub t_run_end_s: f64,
+    pub md_start_m: f64,
+    pub md_end_m: f64,
+    /// The drawn bias shift of the run, rad/s.
+    pub run_bias_shift_rps: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// A point station: frame angles relative to `frame_ref_rad`, timeline of `truth`.
+    Station { end: bool },
+    /// Frame under the motor's control; the winch moves from `t_run_start_s`.
+    Run,
+}
+
+/// The streaming continuous-mode simulator: an iterator of [`Sample`]s (SI), constant memory.
+#[derive(Debug, Clone)]
+pub struct ContinuousSimulator {
+    plan: ContinuousPlan,
+    truth: ContinuousTruth,
+    errors: SurveyErrors,
+    travel: TravelProfile,
+    /// dw0 and dw1 of the survey (one bias model, point-mode draws), rad/s and rad/s^2.
+    dw0_rps: f64,
+    dw1_rps_per_s: f64,
+    next_index: u64,
+    sample_count: u64,
+    noise: ChaCha8Rng,
+    twist: ChaCha8Rng,
+    gm_rps: f64,
+    gm_phi: f64,
+    gm_step_sigma_rps: f64,
+    twist_rps: f64,
+    twist_phi: f64,
+    housing_rad: f64,
+    frame_rad: f64,
+    /// The toolface the motor's controller measured at the previous sample, rad.
+    psi_measured_rad: f64,
+    /// The end station's frame angles are fixed (relative to the arrival's frame angle).
+    end_frozen: bool,
+}
+
+impl ContinuousSimulator {
+    /// Lays out the timeline and draws the errors. An invalid plan (see
+    /// [`ContinuousPlan::validate`]) gives an empty stream.
+    pub fn new(plan: &ContinuousPlan) -> Self {
+        let mut params = ChaCha8Rng::seed_from_u64(plan.seed);
+        let mut noise = ChaCha8Rng::seed_from_u64(plan.seed);
+        noise.set_stream(1);
+        let mut twist = ChaCha8Rng::seed_from_u64(plan.seed);
+        twist.set_stream(2);
+        let spec = &plan.spec;
+        let mut draw3 = |sigma: f64| Vector3::from_fn(|_, _| sigma * normal(&mut params));
+        let accel_bias_mps2 = draw3(spec.accel_bias_mps2);
+        let accel_scale = draw3(spec.accel_scale);
+        let k_residual = draw3(spec.gyro_g_sensitivity_residual_rps_per_mps2);
+        let errors = SurveyErrors {
+            gyro_g_sensitivity_rps_per_mps2: spec.gyro_g_sensitivity_rps_per_mps2 + k_residual,
+            accel_bias_mps2,
+            accel_scale,
+        };
+        let toolface_draw = params.gen_range(0.0..TAU);
+        let frame_err: [[f64; 5]; 2] =
+            std::array::from_fn(|_| std::array::from_fn(|_| spec.frame_position_error_rad * normal(&mut params)));
+        let dw0 = spec.gyro_bias_rps + BIAS_STATION_VARIATION * spec.gyro_bias_rps.abs() * normal(&mut params);
+        let dw1 = spec.gyro_drift_rps_per_s * normal(&mut params);
+        let shift = plan.run_bias_shift_rps * normal(&mut params);
+
+        let fs = plan.acquisition.sample_rate_hz;
+        let gm_phi = if fs > 0.0 {
+            (-1.0 / (fs * BIAS_INSTABILITY_CORRELATION_S)).exp()
+        } else {
+            0.0
+        };
+        let b = spec.gyro_bias_instability_rps;
+        let gm_rps = b * normal(&mut noise);
+        let twist_phi = if fs > 0.0 && plan.twist_correlation_s > 0.0 {
+            (-1.0 / (fs * plan.twist_correlation_s)).exp()
+        } else {
+            0.0
+        };
+        let twist_rps = plan.twist_noise_rps * normal(&mut twist);
+        let valid = plan.validate().is_ok();
+        let (lo, hi) = plan.profile.md_range_m();
+        let (md_start_m, md_end_m) = if plan.into_hole { (lo, hi) } else { (hi, lo) };
+        let housing = wrap_2pi(plan.housing_toolface_rad.unwrap_or(toolface_draw));
+        let acq = &plan.acquisition;
+        let station_at = |t0: f64, md_m: f64, frame_ref: f64, err: &[f64; 5], housing: f64| {
+            let hold_s = acq.tau_s + plan.rest_margin_s;
+            let mut windows = [(0.0, 0.0); 5];
+            let mut tw = t0 + plan.settle_s;
+            for (k, w) in windows.iter_mut().enumerate() {
+                *w = (tw, tw + hold_s);
+                tw += hold_s + if k < 4 { turn_s(acq, k) } else { 0.0 };
+            }
+            let p = plan.profile.at(md_m);
+            let frames: [f64; 5] = std::array::from_fn(|k| frame_ref + NOMINAL_FRAME_RAD[k] + err[k]);
+            let psi01 = housing + frames[0];
+            let m = f_from_g(p.azimuth_rad, p.inclination_rad, psi01);
+            StationTruth {
+                station: 0,
+                md_m,
+                inclination_rad: p.inclination_rad,
+                azimuth_rad: wrap_2pi(p.azimuth_rad),
+                housing_toolface_rad: wrap_2pi(housing),
+                toolface_rad: wrap_2pi(psi01),
+                heading_rad: heading_of(&m.transpose()),
+                gyro_bias_rps: 0.0,
+                gyro_drift_rps_per_s: dw1,
+                frame_angles_rad: frames,
+                t_start_s: t0,
+                t_end_s: windows[4].1,
+                position_windows_s: windows,
+            }
+        };
+        let mut start = station_at(0.0, md_start_m, 0.0, &frame_err[0], housing);
+        start.station = 1;
+        let t_mid1 = start.position_mid_s(0);
+        start.gyro_bias_rps = dw0;
+        let t_run_start_s = start.t_end_s + plan.lead_s;
+        let travel = TravelProfile::new((md_end_m - md_start_m).abs(), plan.speed_mps, TRAVEL_ACCEL_MPS2);
+        let t_run_end_s = t_run_start_s + travel.duration_s;
+        let truth = ContinuousTruth {
+            start_station: start.clone(),
+            end_station: None,
+            t_run_start_s,
+            t_run_end_s,
+            md_start_m,
+            md_end_m,
+            run_bias_shift_rps: shift,
+        };
+        let mut sim = ContinuousSimulator {
+            plan: plan.clone(),
+            truth,
+            errors,
+            travel,
+            dw0_rps: dw0 - dw1 * t_mid1,
+            dw1_rps_per_s: dw1,
+            next_index: 0,
+            sample_count: 0,
+            noise,
+            twist,
+            gm_rps,
+            gm_phi,
+            gm_step_sigma_rps: b * (1.0 - gm_phi * gm_phi).max(0.0).sqrt(),
+            twist_rps,
+            twist_phi,
+            housing_rad: housing,
+            frame_rad: start.frame_angles_rad[0],
+            psi_measured_rad: housing + start.frame_angles_rad[0],
+            end_frozen: false,
+        };
+        if !valid {
+            return sim;
+        }
+        let t_end = if plan.end_station {
+            // The end station's frame angles are relative to wherever the frame arrives:
+            // known only while streaming, so the truth holds the nominal layout (frame
+            // angles relative to 0) until the run reaches it.
+            let mut end = station_at(t_run_end_s, md_end_m, 0.0, &frame_err[1], 0.0);
+            end.station = 2;
+            let t = end.t_end_s;
+            sim.truth.end_station = Some(end);
+            t
+        } else {
+            // The log runs on for `lead_s` with the probe at rest at the end.
+            t_run_end_s + plan.lead_s
+        };
+        sim.sample_count = (t_end * fs).floor() as u64 + 1;
+        sim
+    }
+
+    /// What the simulator drew and laid out. The end station's frame angles, housing
+    /// toolface, toolface and heading are final once the stream has passed the run's end.
+    pub fn truth(&self) -> &ContinuousTruth {
+        &self.truth
+    }
+
+    pub fn errors(&self) -> &SurveyErrors {
+        &self.errors
+    }
+
+    pub fn sample_count(&self) -> u64 {
+        self.sample_count
+    }
+
+    /// The deterministic gyro bias at `t_s` (dw0 + dw1 t, plus the run's shift once the
+    /// start station is over), rad/s.
+    pub fn deterministic_bias_rps(&self, t_s: f64) -> f64 {
+        let shift = if t_s >= self.truth.start_station.t_end_s {
+            self.truth.run_bias_shift_rps
+        } else {
+            0.0
+        };
+        self.dw0_rps + self.dw1_rps_per_s * t_s + shift
+    }
+
+    /// Measured depth, its rate and acceleration at `t_s`.
+    fn depth_at(&self, t_s: f64) -> (f64, f64, f64) {
+        let tr = &self.truth;
+        let sign = if self.plan.into_hole { 1.0 } else { -1.0 };
+        if t_s <= tr.t_run_start_s {
+            return (tr.md_start_m, 0.0, 0.0);
+        }
+        let (s, v, a) = self.travel.at(t_s - tr.t_run_start_s);
+        if t_s >= tr.t_run_end_s {
+            return (tr.md_end_m, 0.0, 0.0);
+        }
+        (tr.md_start_m + sign * s, sign * v, sign * a)
+    }
+
+    fn phase(&self, t_s: f64) -> Phase {
+        if t_s < self.truth.start_station.t_end_s {
+            Phase::Station { end: false }
+        } else if self.truth.end_station.is_some() && t_s >= self.truth.t_run_end_s {
+            Phase::Station { end: true }
+        } else {
+            Phase::Run
+        }
+    }
+
+    /// The frame angle of a station at `t_s`: rests and raised-cosine turns between them.
+    fn station_frame(st: &StationTruth, acq: &Acquisition, t_s: f64) -> f64 {
+        let w = &st.position_windows_s;
+        let f = &st.frame_angles_rad;
+        if t_s < w[0].1 {
+            return f[0];
+        }
+        for k in 0..4 {
+            let (end, next) = (w[k].1, w[k + 1].0);
+            if t_s < end {
+                return f[k];
+            }
+            if t_s < next {
+                let d = turn_s(acq, k);
+                let u = if d > 0.0 {
+                    ((t_s - end) / d).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                return f[k] + (f[k + 1] - f[k]) * 0.5 * (1.0 - (PI * u).cos());
+            }
+        }
+        f[4]
+    }
+}
+
+/// Duration of the turn after position `k` (0-based) of a station, s.
+fn turn_s(acq: &Acquisition, k: usize) -> f64 {
+    acq.turn_time_s * ((NOMINAL_FRAME_RAD[k + 1] - NOMINAL_FRAME_RAD[k]).abs() / FRAC_PI_2)
+}
+
+impl Iterator for ContinuousSimulator {
+    type Item = Sample;
+
+    fn next(&mut self) -> Option<Sample> {
+        if self.next_index >= self.sample_count {
+            return None;
+        }
+        let fs = self.plan.acquisition.sample_rate_hz;
+        let dt = 1.0 / fs;
+        let t_s = self.next_index as f64 / fs;
+        self.next_index += 1;
+        let (md, md_rate, md_acc) = self.depth_at(t_s);
+        let p = self.plan.profile.at(md);
+        // The housing twists only while the probe moves (module doc of the plan).
+        let moving = (md_rate / self.plan.speed_mps).abs();
+        match self.phase(t_s) {
+            Phase::Station { end } => {
+                if end {
+                    // Freeze the end station's frame reference at its first sample.
+                    if let Some(st) = self.truth.end_station.as_mut() {
+                        if !self.end_frozen {
+                            self.end_frozen = true;
+                            for f in st.frame_angles_rad.iter_mut() {
+                                *f += self.frame_rad;
+                            }
+                            st.housing_toolface_rad = wrap_2pi(self.housing_rad);
+                            let psi01 = self.housing_rad + st.frame_angles_rad[0];
+                            st.toolface_rad = wrap_2pi(psi01);
+                            let m = f_from_g(p.azimuth_rad, p.inclination_rad, psi01);
+                            st.heading_rad = heading_of(&m.transpose());
+                        }
+                    }
+                }
+                let st = if end {
+                    self.truth.end_station.as_ref()
+                } else {
+                    Some(&self.truth.start_station)
+                };
+                if let Some(st) = st {
+                    self.frame_rad = Self::station_frame(st, &self.plan.acquisition, t_s);
+                }
+            }
+            Phase::Run => {
+                let err = wrap_pi(PSI_HOLD_RAD - self.psi_measured_rad);
+                let rate = (self.plan.frame_gain_per_s * err).clamp(-self.plan.motor_max_rps, self.plan.motor_max_rps);
+                self.frame_rad += rate * dt;
+                self.housing_rad += (self.plan.twist_rate_rps + self.twist_rps) * moving * dt;
+            }
+        }
+        self.twist_rps = self.twist_phi * self.twist_rps
+            + self.plan.twist_noise_rps
+                * (1.0 - self.twist_phi * self.twist_phi).max(0.0).sqrt()
+                * normal(&mut self.twist);
+        let psi = self.housing_rad + self.frame_rad;
+        let (theta, az) = (p.inclination_rad, p.azimuth_rad);
+        let m = f_from_g(az, theta, psi);
+        let a_rate = p.azimuth_per_m * md_rate;
+        let theta_rate = p.inclination_per_m * md_rate;
+        let earth_x = m.row(0).transpose().dot(&self.plan.site.earth_rate_enu_rps());
+        // METHOD.md eq. 16, x row (the frame's and housing's turns are about z).
+        let w_true = earth_x + theta_rate * psi.cos() - a_rate * theta.sin() * psi.sin();
+        // Specific force: gravity's reaction plus the acceleration of the path,
+        // s'' t + s'^2 dt/ds, with t the down-hole tangent in ENU.
+        let (si, ci) = theta.sin_cos();
+        let (sa, ca) = az.sin_cos();
+        let t_enu = Vector3::new(si * sa, si * ca, -ci);
+        let dt_ds = p.inclination_per_m * Vector3::new(ci * sa, ci * ca, si)
+            + p.azimuth_per_m * Vector3::new(si * ca, -si * sa, 0.0);
+        let acc_enu = md_acc * t_enu + md_rate * md_rate * dt_ds;
+        let n_true = m * (Vector3::new(0.0, 0.0, self.plan.site.gravity_mps2) + acc_enu);
+
+        let bias = self.deterministic_bias_rps(t_s);
+        let g_sensitive = self.errors.gyro_g_sensitivity_rps_per_mps2.dot(&n_true);
+        let white = self.plan.spec.gyro_arw_rprs * fs.sqrt() * normal(&mut self.noise);
+        let gyro_rps = w_true + bias + g_sensitive + self.gm_rps + white;
+        self.gm_rps = self.gm_phi * self.gm_rps + self.gm_step_sigma_rps * normal(&mut self.noise);
+        let accel_sigma = self.plan.spec.accel_noise_mps2_rhz * fs.sqrt();
+        let accel_noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
+        let accel_mps2 =
+            n_true.component_mul(&self.errors.accel_scale.add_scalar(1.0)) + self.errors.accel_bias_mps2 + accel_noise;
+        // The controller sees the toolface the accelerometers give.
+        self.psi_measured_rad = accel_mps2.x.atan2(accel_mps2.y);
+        Some(Sample {
+            t_s,
+            depth_m: Some(md),
+            frame_rad: Some(self.frame_rad),
+            gyro_rps,
+            accel_mps2,
+            temp_c: Some(SURFACE_TEMP_C + TEMP_GRADIENT_C_PER_M * md),
+        })
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = usize::try_from(self.sample_count - self.next_index).unwrap_or(usize::MAX);
+        (left, Some(left))
+    }
+}
+
+impl ExactSizeIterator for ContinuousSimulator {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
