@@ -1,6 +1,7 @@
 //! The command line: one file per subcommand (its arguments, help and `run`), and the
 //! options they share (CLI.md).
 
+pub mod allan;
 pub mod compass;
 pub mod ingest;
 pub mod simulate;
@@ -28,6 +29,8 @@ pub enum Command {
     Compass(compass::Args),
     /// Coordinates (north, east, TVD) from measured depth, inclination, azimuth.
     Trajectory(trajectory::Args),
+    /// Allan deviation and noise terms of one column.
+    Allan(allan::Args),
     /// Synthetic probe logs with known truth.
     #[command(subcommand)]
     Simulate(simulate::Which),
@@ -60,6 +63,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Ingest(a) => ingest::run(a),
         Command::Compass(a) => compass::run(a),
         Command::Trajectory(a) => trajectory::run(a),
+        Command::Allan(a) => allan::run(a),
         Command::Simulate(w) => simulate::run(w),
     }
 }

@@ -1,5 +1,6 @@
 //! The pure core: physics and algorithms, SI units, no I/O.
 
+pub mod allan;
 pub mod compass;
 pub mod earth;
 pub mod frames;

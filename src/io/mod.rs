@@ -2,10 +2,12 @@
 //! files carry, converted to and from SI at the boundary.
 
 pub mod calibration;
+pub mod column;
 pub mod log_reader;
 pub mod log_writer;
 pub mod meta;
 pub mod output;
+pub mod plot;
 pub mod positions;
 pub mod sensor_file;
 pub mod stations_file;

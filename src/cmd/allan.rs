@@ -1,0 +1,605 @@
+//! `gyrosurvey allan LOG`: the Allan deviation (or one of its family) of one column, with
+//! confidence intervals, the IEEE 952 noise terms and the per-position averaging time
+//! that minimises a point station's azimuth sigma (METHOD.md section 7).
+
+use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Term};
+use crate::core::allan::recommend::{recommend, Recommendation};
+use crate::core::allan::{self, analyse, averaging_factors, CiOptions, Gaps, Kind, Point, TauSpec};
+use crate::io::column::{read_column, Column};
+use crate::io::output::{emit, ensure_not_input, render_table, Format};
+use anyhow::{bail, Context, Result};
+use serde_json::{json, Value};
+use std::io::Write;
+use std::path::PathBuf;
+
+const AFTER_HELP: &str = "\
+Input: a raw log or any CSV with a header; --column names a numeric column (default gyro_dph),
+its unit is the suffix of its name and every deviation is in that unit. The sample interval
+tau0 comes from t_s (the median step), else --rate, else the log's sample_rate_hz.
+
+Rate input (the default) is integrated to phase as Stable32 does: x[0] = 0,
+x[k] = tau0 (y[0] + ... + y[k-1]), so N samples give N + 1 phase points.
+
+--taus: octave (m = 1, 2, 4, ...), decade, all (every m), N-per-decade, or seconds 1,10,100.
+Confidence: 68.3 % by default (--confidence), chi-square bounds on Greenhall's EDF with the
+noise type identified at each tau (lag-1 autocorrelation) unless --alpha fixes it.
+
+Gaps: an empty or NaN cell, or a step in t_s over 1.5 tau0, is a gap. They are reported and
+refused unless --gaps split (the longest gap-free run) or --gaps fill (gaps kept as missing
+samples; every term whose span touches one is left out).
+
+Noise terms (IEEE 952) come from the overlapping Allan deviation at 10 taus a decade, read
+by slope lines and by a weighted least-squares fit; a gyro column (gyro_dph, gyro_dps,
+gyro_rps) also gets the averaging time per position that minimises the predicted azimuth
+sigma of a point station within --station-budget-s.";
+
+#[derive(Debug, clap::Args)]
+#[command(after_help = AFTER_HELP)]
+pub struct Args {
+    /// A raw log or a CSV with a header line.
+    #[arg(value_name = "LOG")]
+    pub log: PathBuf,
+    /// The column to analyse.
+    #[arg(long, default_value = "gyro_dph")]
+    pub column: String,
+    /// The estimator.
+    #[arg(long, value_enum, default_value_t = KindArg::Oadev)]
+    pub kind: KindArg,
+    /// octave, decade, all, N-per-decade, or a comma list of seconds.
+    #[arg(long, default_value = "octave", value_parser = parse_taus)]
+    pub taus: TauSpec,
+    /// Whether the column is a rate (frequency) or its integral (phase).
+    #[arg(long, value_enum, default_value_t = DataArg::Rate)]
+    pub data: DataArg,
+    /// Sample rate, Hz, where the file has no t_s column.
+    #[arg(long, value_name = "HZ", value_parser = positive_f64)]
+    pub rate: Option<f64>,
+    /// What to do with gaps.
+    #[arg(long, value_enum, default_value_t = GapsArg::Refuse)]
+    pub gaps: GapsArg,
+    /// Noise exponent alpha (S_y ~ f^alpha) for the EDF instead of identifying it.
+    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-4..=2))]
+    pub alpha: Option<i32>,
+    /// Two-sided confidence level of the intervals.
+    #[arg(long, default_value_t = 0.683, value_parser = level_f64)]
+    pub confidence: f64,
+    /// Time budget of one point station, s (all positions and turns).
+    #[arg(long, default_value_t = 240.0, value_parser = positive_f64)]
+    pub station_budget_s: f64,
+    /// Frame positions a station.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    pub positions: u32,
+    /// Time of one frame turn, s.
+    #[arg(long, default_value_t = 5.0, value_parser = nonnegative_f64)]
+    pub turn_time_s: f64,
+    /// Also draw the curve: FILE.svg or FILE.png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: super::Common,
+}
+
+/// `--kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum KindArg {
+    Adev,
+    Oadev,
+    Mdev,
+    Hdev,
+    Ohdev,
+    Tdev,
+    Totdev,
+}
+
+impl From<KindArg> for Kind {
+    fn from(k: KindArg) -> Kind {
+        match k {
+            KindArg::Adev => Kind::Adev,
+            KindArg::Oadev => Kind::Oadev,
+            KindArg::Mdev => Kind::Mdev,
+            KindArg::Hdev => Kind::Hdev,
+            KindArg::Ohdev => Kind::Ohdev,
+            KindArg::Tdev => Kind::Tdev,
+            KindArg::Totdev => Kind::Totdev,
+        }
+    }
+}
+
+/// `--data`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DataArg {
+    Rate,
+    Phase,
+}
+
+/// `--gaps`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GapsArg {
+    /// Report them and stop.
+    Refuse,
+    /// Use the longest gap-free run.
+    Split,
+    /// Keep them as missing samples (gap-aware estimator).
+    Fill,
+}
+
+fn positive_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
+fn nonnegative_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a number >= 0")),
+    }
+}
+
+fn level_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x < 1.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a level between 0 and 1")),
+    }
+}
+
+fn parse_taus(s: &str) -> Result<TauSpec, String> {
+    match s.trim() {
+        "octave" => return Ok(TauSpec::Octave),
+        "decade" => return Ok(TauSpec::Decade),
+        "all" => return Ok(TauSpec::All),
+        _ => {}
+    }
+    if let Some(k) = s.trim().strip_suffix("-per-decade") {
+        return match k.parse::<u32>() {
+            Ok(k) if k > 0 => Ok(TauSpec::PerDecade(k)),
+            _ => Err(format!("`{s}`: expected N-per-decade with N a whole number > 0")),
+        };
+    }
+    let taus = s.split(',').map(positive_f64).collect::<Result<Vec<f64>, String>>()?;
+    Ok(TauSpec::List(taus))
+}
+
+/// The record after gap handling, as phase.
+struct Series {
+    phase: Vec<f64>,
+    gaps: Option<Gaps>,
+    samples_in: usize,
+    samples_used: usize,
+    nan_samples: usize,
+    missing_samples: usize,
+    gap_count: usize,
+}
+
+/// Finds the sample interval: the median step of t_s, else --rate, else sample_rate_hz.
+fn sample_interval(col: &Column, rate: Option<f64>, file: &str) -> Result<f64> {
+    if let Some(hz) = rate {
+        return Ok(1.0 / hz);
+    }
+    if let Some(t) = &col.t_s {
+        // The median of up to 10001 leading steps: robust to a few gaps.
+        let mut steps: Vec<f64> = t.windows(2).take(10_001).map(|w| w[1] - w[0]).collect();
+        if steps.is_empty() {
+            bail!("{file}: one sample has no sample interval (give --rate)");
+        }
+        let mid = steps.len() / 2;
+        let (_, med, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
+        return Ok(*med);
+    }
+    match col.metadata.get_f64("sample_rate_hz", file)? {
+        Some(hz) if hz > 0.0 => Ok(1.0 / hz),
+        _ => bail!("{file}: no t_s column and no sample_rate_hz: give --rate HZ"),
+    }
+}
+
+/// A sample slot: a value (NaN if missing in the file) or a run of samples missing from t_s.
+fn build_series(col: Column, tau0_s: f64, data: DataArg, mode: GapsArg, file: &str, quiet: bool) -> Result<Series> {
+    let Column {
+        values,
+        t_s,
+        first_line,
+        ..
+    } = col;
+    let samples_in = values.len();
+    // Missing samples before row k, from steps of t_s over 1.5 tau0.
+    let mut holes: Vec<(usize, usize)> = Vec::new();
+    if let Some(t) = &t_s {
+        for (k, w) in t.windows(2).enumerate() {
+            let steps = ((w[1] - w[0]) / tau0_s).round();
+            if (w[1] - w[0]) > 1.5 * tau0_s {
+                holes.push((k + 1, steps as usize - 1));
+            }
+        }
+    }
+    drop(t_s);
+    let nan_samples = values.iter().filter(|v| v.is_nan()).count();
+    let missing_samples: usize = holes.iter().map(|h| h.1).sum();
+    let nan_runs = values.windows(2).filter(|w| w[1].is_nan() && !w[0].is_nan()).count()
+        + usize::from(values.first().is_some_and(|v| v.is_nan()));
+    let gap_count = holes.len() + nan_runs;
+    if gap_count > 0 {
+        let first_nan = values.iter().position(|v| v.is_nan());
+        let first_hole = holes.first().map(|h| h.0);
+        let first = first_nan.into_iter().chain(first_hole).min().unwrap_or(0);
+        let what = format!(
+            "{file}: {gap_count} gap(s): {nan_samples} empty/NaN sample(s), {missing_samples} sample(s) missing from t_s; the first at line {}",
+            first_line + first as u64
+        );
+        match mode {
+            GapsArg::Refuse => bail!("{what}; use --gaps split (longest gap-free run) or --gaps fill (gap-aware)"),
+            _ => super::note(quiet, &what),
+        }
+    }
+    // The slots in time order: Some(v) or None (missing), without materialising twice.
+    let mut slots: Vec<f64> = if holes.is_empty() {
+        values
+    } else {
+        let mut out = Vec::with_capacity(samples_in + missing_samples.min(samples_in * 4));
+        let mut h = holes.iter().peekable();
+        for (k, v) in values.into_iter().enumerate() {
+            if let Some(&&(at, n)) = h.peek() {
+                if at == k {
+                    out.extend(std::iter::repeat(f64::NAN).take(n));
+                    h.next();
+                }
+            }
+            out.push(v);
+        }
+        out
+    };
+    if mode == GapsArg::Split && gap_count > 0 {
+        let (mut best, mut start) = ((0usize, 0usize), 0usize);
+        for k in 0..=slots.len() {
+            if k == slots.len() || slots[k].is_nan() {
+                if k - start > best.1 - best.0 {
+                    best = (start, k);
+                }
+                start = k + 1;
+            }
+        }
+        slots.truncate(best.1);
+        slots.drain(..best.0);
+        super::note(
+            quiet,
+            format!("using the longest gap-free run: {} samples", slots.len()),
+        );
+    }
+    let samples_used = slots.len();
+    let bad: Vec<bool> = slots.iter().map(|v| v.is_nan()).collect::<Vec<_>>();
+    let any_bad = bad.iter().any(|b| *b);
+    let (phase, gaps) = match data {
+        DataArg::Rate => {
+            let gaps = if any_bad {
+                Gaps::from_bad_intervals(bad.iter().copied())
+            } else {
+                None
+            };
+            for v in slots.iter_mut().filter(|v| v.is_nan()) {
+                *v = 0.0;
+            }
+            allan::rate_to_phase_in_place(&mut slots, tau0_s);
+            (slots, gaps)
+        }
+        DataArg::Phase => {
+            let gaps = if any_bad { Gaps::from_bad_points(&bad) } else { None };
+            // A missing phase point is held at the last one: every term touching it is out.
+            let mut last = slots.iter().copied().find(|v| !v.is_nan()).unwrap_or(0.0);
+            for v in slots.iter_mut() {
+                if v.is_nan() {
+                    *v = last;
+                } else {
+                    last = *v;
+                }
+            }
+            (slots, gaps)
+        }
+    };
+    Ok(Series {
+        phase,
+        gaps,
+        samples_in,
+        samples_used,
+        nan_samples,
+        missing_samples,
+        gap_count,
+    })
+}
+
+/// How the column's unit turns into rad/s, for a gyro column (for the recommendation).
+fn rps_per_unit(column: &str) -> Option<f64> {
+    if column.ends_with("_dph") {
+        Some(crate::units::RPS_PER_DPH)
+    } else if column.ends_with("_dps") {
+        Some(std::f64::consts::PI / 180.0)
+    } else if column.ends_with("_rps") {
+        Some(1.0)
+    } else {
+        None
+    }
+}
+
+/// The column's unit: the suffix after its last `_` (`gyro_dph` -> `dph`).
+fn unit_of(column: &str) -> &str {
+    column.rsplit_once('_').map_or("", |(_, u)| u)
+}
+
+/// Everything the outputs show.
+pub struct Analysis {
+    pub column: String,
+    pub kind: Kind,
+    pub data: DataArg,
+    pub tau0_s: f64,
+    pub points: Vec<Point>,
+    pub noise: NoiseTerms,
+    pub noise_curve: Vec<CurvePoint>,
+    pub recommendation: Option<(Recommendation, f64)>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let common = &args.common;
+    for out in common.output.iter().chain(&args.plot) {
+        ensure_not_input(out, &[&args.log])?;
+    }
+    if let Some(p) = &args.plot {
+        crate::io::plot::check_extension(p)?;
+    }
+    let file = args.log.display().to_string();
+    let reader = std::fs::File::open(&args.log).with_context(|| format!("cannot open {file}"))?;
+    let col = read_column(std::io::BufReader::with_capacity(1 << 20, reader), &file, &args.column)?;
+    let tau0_s = sample_interval(&col, args.rate, &file)?;
+    let latitude_deg = match common.latitude {
+        Some(l) => Some(l),
+        None => col.metadata.get_f64("latitude_deg", &file)?,
+    };
+    let series = build_series(col, tau0_s, args.data, args.gaps, &file, common.quiet)?;
+    let kind = Kind::from(args.kind);
+    if kind == Kind::Totdev && series.gaps.is_some() {
+        bail!("{file}: totdev needs a gap-free record: use --gaps split");
+    }
+    let n = series.phase.len();
+    let ms = averaging_factors(&args.taus, kind, n, tau0_s).map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
+    let ci = CiOptions {
+        level: args.confidence,
+        alpha: args.alpha,
+    };
+    let gaps = series.gaps.as_ref();
+    let points = analyse(kind, &series.phase, gaps, tau0_s, &ms, ci);
+
+    // Noise terms and the recommendation read the overlapping Allan deviation, 10 taus a
+    // decade, plus the longest tau the station budget allows.
+    let p = f64::from(args.positions);
+    let tau_max_s = (args.station_budget_s - (p - 1.0) * args.turn_time_s) / p;
+    let mut noise_ms = averaging_factors(&TauSpec::PerDecade(10), Kind::Oadev, n, tau0_s).unwrap_or_default();
+    let m_budget = (tau_max_s / tau0_s).floor() as usize;
+    if m_budget >= 1 && m_budget <= allan::max_factor(Kind::Oadev, n) {
+        noise_ms.push(m_budget);
+        noise_ms.sort_unstable();
+        noise_ms.dedup();
+    }
+    let curve = analyse(Kind::Oadev, &series.phase, gaps, tau0_s, &noise_ms, ci);
+    let noise_curve: Vec<CurvePoint> = curve
+        .iter()
+        .map(|q| CurvePoint {
+            tau_s: q.tau_s,
+            dev: q.dev,
+            edf: q.edf,
+        })
+        .collect();
+    let noise = noise_terms(&noise_curve);
+    let recommendation = match (args.data, rps_per_unit(&args.column)) {
+        (DataArg::Rate, Some(k)) => {
+            let lat = latitude_deg.unwrap_or(0.0);
+            if latitude_deg.is_none() {
+                super::note(
+                    common.quiet,
+                    "no latitude: the azimuth sigma is for the equator (give --latitude)",
+                );
+            }
+            let c: Vec<(f64, f64)> = curve.iter().map(|q| (q.tau_s, q.dev * k)).collect();
+            recommend(
+                &c,
+                args.station_budget_s,
+                args.positions,
+                args.turn_time_s,
+                lat.to_radians(),
+            )
+            .map(|r| (r, lat))
+        }
+        _ => None,
+    };
+    drop(series.phase);
+    let analysis = Analysis {
+        column: args.column.clone(),
+        kind,
+        data: args.data,
+        tau0_s,
+        points,
+        noise,
+        noise_curve,
+        recommendation,
+    };
+    if let Some(p) = &args.plot {
+        crate::io::plot::plot_allan(p, &analysis_plot(&analysis))?;
+    }
+    let gaps_doc = json!({
+        "gaps": series.gap_count, "nan_samples": series.nan_samples, "missing_samples": series.missing_samples,
+        "samples": series.samples_in, "samples_used": series.samples_used,
+        "mode": match args.gaps { GapsArg::Refuse => "refuse", GapsArg::Split => "split", GapsArg::Fill => "fill" },
+    });
+    let budget = (args.station_budget_s, args.positions, args.turn_time_s);
+    emit(common.output.as_deref(), |w| match common.format {
+        Format::Json => write_json(w, &file, &analysis, gaps_doc, budget),
+        Format::Csv => write_csv(w, &analysis),
+        Format::Table => write_table(w, &analysis),
+    })
+}
+
+/// The plot's content in the column's units.
+fn analysis_plot(a: &Analysis) -> crate::io::plot::AllanPlot {
+    let unit = unit_of(&a.column);
+    let fit: Vec<(Term, f64)> = a
+        .noise
+        .fit
+        .iter()
+        .filter_map(|r| r.value.map(|v| (r.term, v)))
+        .collect();
+    crate::io::plot::AllanPlot {
+        title: format!("{} of {}", a.kind.name().to_uppercase(), a.column),
+        y_label: format!(
+            "{} ({})",
+            a.kind.name(),
+            if a.kind == Kind::Tdev {
+                format!("{unit} s")
+            } else {
+                unit.to_string()
+            }
+        ),
+        points: a.points.iter().map(|p| (p.tau_s, p.dev, p.ci)).collect(),
+        noise_lines: if matches!(a.kind, Kind::Adev | Kind::Oadev | Kind::Totdev) {
+            fit
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// The unit of a term's value for a column in `unit`, and the factor from the core's
+/// (unit x s^k) to it: deg/h columns report N in deg/sqrt(h) and K in deg/h/sqrt(h).
+fn term_unit(t: Term, unit: &str) -> (String, f64) {
+    let dph = unit == "dph";
+    match t {
+        Term::Quantization if dph => ("deg".into(), 1.0 / 3600.0),
+        Term::Quantization => (format!("{unit}_s"), 1.0),
+        Term::AngleRandomWalk if dph => ("dprh".into(), 1.0 / 60.0),
+        Term::AngleRandomWalk => (format!("{unit}_rs"), 1.0),
+        Term::BiasInstability => (unit.into(), 1.0),
+        Term::RateRandomWalk if dph => ("dph_rh".into(), 60.0),
+        Term::RateRandomWalk => (format!("{unit}_per_rs"), 1.0),
+        Term::RateRamp if dph => ("dph_per_h".into(), 3600.0),
+        Term::RateRamp => (format!("{unit}_per_s"), 1.0),
+    }
+}
+
+fn reading_json(r: &Reading, unit: &str) -> Value {
+    let (u, k) = term_unit(r.term, unit);
+    json!({
+        "term": r.term.name(), "value": r.value.map(|v| v * k), "unit": u,
+        "tau_min_s": r.tau_range_s.map(|t| t.0), "tau_max_s": r.tau_range_s.map(|t| t.1),
+        "resolved": r.resolved, "note": r.note,
+    })
+}
+
+fn write_json(w: &mut dyn Write, file: &str, a: &Analysis, gaps: Value, budget: (f64, u32, f64)) -> Result<()> {
+    let unit = unit_of(&a.column);
+    let points: Vec<Value> = a
+        .points
+        .iter()
+        .map(|p| {
+            json!({"tau_s": p.tau_s, "dev": p.dev, "ci_low": p.ci.map(|c| c.0), "ci_high": p.ci.map(|c| c.1),
+                   "n": p.n, "edf": finite(p.edf), "alpha": p.alpha})
+        })
+        .collect();
+    let value = |t: Term| {
+        let r = a.noise.slope.iter().find(|r| r.term == t)?;
+        Some(r.value? * term_unit(t, unit).1)
+    };
+    let noise = if unit == "dph" {
+        json!({"arw_dprh": value(Term::AngleRandomWalk), "bias_instability_dph": value(Term::BiasInstability),
+               "rrw_dph_rh": value(Term::RateRandomWalk), "quantization": value(Term::Quantization),
+               "rate_ramp": value(Term::RateRamp)})
+    } else {
+        json!({"arw": value(Term::AngleRandomWalk), "bias_instability": value(Term::BiasInstability),
+               "rrw": value(Term::RateRandomWalk), "quantization": value(Term::Quantization),
+               "rate_ramp": value(Term::RateRamp)})
+    };
+    let rec = a.recommendation.map(|(r, lat)| {
+        json!({"tau_s": r.tau_s, "tau_max_s": r.tau_max_s,
+               "sigma_reading": r.sigma_reading_rps / rps_per_unit(&a.column).unwrap_or(1.0),
+               "sigma_azimuth_deg": r.sigma_azimuth_rad.to_degrees(), "latitude_deg": lat,
+               "station_budget_s": budget.0, "positions": budget.1, "turn_time_s": budget.2})
+    });
+    let doc = json!({
+        "file": file, "column": a.column, "kind": a.kind.name(),
+        "data": match a.data { DataArg::Rate => "rate", DataArg::Phase => "phase" },
+        "tau0_s": a.tau0_s, "gaps": gaps, "points": points, "noise": noise,
+        "noise_terms": {
+            "slope": a.noise.slope.iter().map(|r| reading_json(r, unit)).collect::<Vec<_>>(),
+            "fit": a.noise.fit.iter().map(|r| reading_json(r, unit)).collect::<Vec<_>>(),
+        },
+        "recommendation": rec,
+    });
+    serde_json::to_writer_pretty(&mut *w, &doc)?;
+    writeln!(w)?;
+    Ok(())
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+fn fmt_g(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |v| format!("{v:.6e}"))
+}
+
+fn point_row(p: &Point) -> Vec<String> {
+    vec![
+        format!("{}", p.tau_s),
+        format!("{:.6e}", p.dev),
+        fmt_g(p.ci.map(|c| c.0)),
+        fmt_g(p.ci.map(|c| c.1)),
+        p.n.to_string(),
+        finite(p.edf).map_or_else(String::new, |e| format!("{e:.1}")),
+        p.alpha.to_string(),
+    ]
+}
+
+const POINT_HEADERS: [&str; 7] = ["tau_s", "dev", "ci_low", "ci_high", "n", "edf", "alpha"];
+
+fn write_csv(w: &mut dyn Write, a: &Analysis) -> Result<()> {
+    writeln!(w, "{}", POINT_HEADERS.join(","))?;
+    for p in &a.points {
+        writeln!(w, "{}", point_row(p).join(","))?;
+    }
+    Ok(())
+}
+
+fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
+    let unit = unit_of(&a.column);
+    writeln!(w, "{} of {} ({}), tau0 = {} s", a.kind.name(), a.column, unit, a.tau0_s)?;
+    let rows: Vec<Vec<String>> = a.points.iter().map(point_row).collect();
+    write!(w, "{}", render_table(&POINT_HEADERS, &rows))?;
+    writeln!(w)?;
+    writeln!(w, "noise terms (IEEE 952) from the overlapping Allan deviation")?;
+    let mut rows = Vec::new();
+    for (how, readings) in [("slope", &a.noise.slope), ("fit", &a.noise.fit)] {
+        for r in readings.iter() {
+            let (u, k) = term_unit(r.term, unit);
+            rows.push(vec![
+                how.to_string(),
+                r.term.name().to_string(),
+                fmt_g(r.value.map(|v| v * k)),
+                u,
+                r.tau_range_s
+                    .map_or_else(String::new, |t| format!("{:.4}-{:.4}", t.0, t.1)),
+                r.note.clone().unwrap_or_else(|| "resolved".into()),
+            ]);
+        }
+    }
+    write!(
+        w,
+        "{}",
+        render_table(&["reading", "term", "value", "unit", "tau_range_s", "status"], &rows)
+    )?;
+    if let Some((r, lat)) = a.recommendation {
+        writeln!(w)?;
+        writeln!(
+            w,
+            "averaging time per position: {:.4} s (longest the budget allows: {:.4} s); predicted azimuth sigma {:.4} deg at latitude {lat} deg",
+            r.tau_s,
+            r.tau_max_s,
+            r.sigma_azimuth_rad.to_degrees()
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,136 @@
+//! `gyrosurvey allan` through the real binary: NBS14 through the CLI, gaps, noise terms and
+//! the averaging-time recommendation on simulated gyro records with known coefficients,
+//! and the plot files.
+
+mod common;
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use std::io::Write;
+
+fn write_csv(dir: &std::path::Path, name: &str, rows: impl Iterator<Item = (f64, f64)>, col: &str) -> String {
+    let path = dir.join(name);
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    writeln!(f, "t_s,{col}").unwrap();
+    for (t, v) in rows {
+        if v.is_nan() {
+            writeln!(f, "{t},").unwrap();
+        } else {
+            writeln!(f, "{t},{v:e}").unwrap();
+        }
+    }
+    path.display().to_string()
+}
+
+/// White rate noise of known ARW plus a random walk of known RRW, in deg/h at 10 Hz.
+fn gyro(n: usize, arw_dprh: f64, rrw_dph_rh: f64, seed: u64) -> Vec<f64> {
+    let dt: f64 = 0.1;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let g = Normal::new(0.0, 1.0).unwrap();
+    // N in dph sqrt(s) = 60 arw_dprh: white sigma = N / sqrt(dt). K in dph/sqrt(s) = rrw/60.
+    let (sw, sk) = (60.0 * arw_dprh / dt.sqrt(), rrw_dph_rh / 60.0 * dt.sqrt());
+    let mut walk = 0.0;
+    (0..n)
+        .map(|_| {
+            walk += sk * g.sample(&mut rng);
+            sw * g.sample(&mut rng) + walk
+        })
+        .collect()
+}
+
+#[test]
+fn white_and_random_walk_gyro_terms_are_recovered_and_tau_recommended() {
+    let dir = tempfile::tempdir().unwrap();
+    let (arw, rrw) = (0.05, 5.0);
+    let y = gyro(1_000_000, arw, rrw, 7);
+    let path = write_csv(
+        dir.path(),
+        "g.csv",
+        y.iter().enumerate().map(|(k, v)| (k as f64 * 0.1, *v)),
+        "gyro_dph",
+    );
+    let plot = dir.path().join("g.svg");
+    let doc = common::json(&[
+        "allan",
+        &path,
+        "--format",
+        "json",
+        "--latitude",
+        "60",
+        "--plot",
+        plot.to_str().unwrap(),
+        "-q",
+    ]);
+    let noise = &doc["noise"];
+    let got_arw = noise["arw_dprh"].as_f64().unwrap();
+    assert!((got_arw / arw - 1.0).abs() < 0.02, "ARW {got_arw} vs {arw}");
+    let got_rrw = noise["rrw_dph_rh"].as_f64().unwrap();
+    assert!(got_rrw / rrw < 1.5 && rrw / got_rrw < 1.5, "RRW {got_rrw} vs {rrw}");
+    let fit = doc["noise_terms"]["fit"].as_array().unwrap();
+    let fit_arw = fit[1]["value"].as_f64().unwrap();
+    assert!((fit_arw / arw - 1.0).abs() < 0.02, "fitted ARW {fit_arw}");
+    // Truth: sigma^2 = N^2/tau + K^2 tau/3 has its minimum at tau = sqrt(3) N / K, here
+    // 62 s; the budget allows (240 - 4 * 5) / 5 = 44 s, so the recommendation is the
+    // longest tau the budget allows (the curve still falls there).
+    let rec = &doc["recommendation"];
+    assert_eq!(rec["tau_max_s"].as_f64().unwrap(), 44.0);
+    let tau = rec["tau_s"].as_f64().unwrap();
+    assert!(tau > 30.0 && tau <= 44.0, "tau {tau}");
+    // And with a long budget it sits near the truth's minimum.
+    let doc2 = common::json(&["allan", &path, "--format", "json", "--station-budget-s", "2000", "-q"]);
+    let tau2 = doc2["recommendation"]["tau_s"].as_f64().unwrap();
+    assert!(tau2 > 30.0 && tau2 < 120.0, "tau {tau2} vs truth 62 s");
+    let svg = std::fs::read_to_string(&plot).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("</svg>") && svg.contains("tau (s)") && svg.contains("<polyline"));
+}
+
+#[test]
+fn gaps_are_refused_split_or_filled() {
+    let dir = tempfile::tempdir().unwrap();
+    let y = gyro(20_000, 0.05, 0.0, 3);
+    // A NaN run at 5000..5010 and 100 samples missing from t_s after row 15000.
+    let rows = y
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !(15_000..15_100).contains(k))
+        .map(|(k, v)| (k as f64 * 0.1, if (5000..5010).contains(&k) { f64::NAN } else { *v }));
+    let path = write_csv(dir.path(), "gap.csv", rows, "gyro_dph");
+    common::bin()
+        .args(["allan", &path])
+        .assert()
+        .code(1)
+        .stderr(predicates::str::contains("2 gap(s)"));
+    let split = common::json(&["allan", &path, "--gaps", "split", "--format", "json", "-q"]);
+    assert_eq!(split["gaps"]["samples_used"].as_u64().unwrap(), 9990);
+    let fill = common::json(&["allan", &path, "--gaps", "fill", "--format", "json", "-q"]);
+    assert_eq!(fill["gaps"]["samples_used"].as_u64().unwrap(), 20_000);
+    // Both white: ADEV at tau0 = N / sqrt(tau0); the gaps must not spread.
+    let want = 60.0 * 0.05 / 0.1f64.sqrt();
+    for doc in [&split, &fill] {
+        let d = doc["points"][0]["dev"].as_f64().unwrap();
+        assert!((d / want - 1.0).abs() < 0.03, "{d} vs {want}");
+    }
+}
+
+#[test]
+fn png_plot_and_csv_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let y = gyro(5000, 0.05, 0.0, 1);
+    let path = write_csv(
+        dir.path(),
+        "p.csv",
+        y.iter().enumerate().map(|(k, v)| (k as f64 * 0.1, *v)),
+        "gyro_dph",
+    );
+    let png = dir.path().join("p.png");
+    let out = common::bin()
+        .args(["allan", &path, "--format", "csv", "--plot", png.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("tau_s,dev,ci_low,ci_high,n,edf,alpha\n"));
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.len() > 1000 && bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
+    common::bin().args(["allan", &path, "--plot", "x.gif"]).assert().code(1);
+}
