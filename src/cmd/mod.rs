@@ -3,6 +3,7 @@
 
 pub mod allan;
 pub mod compass;
+pub mod continuous;
 pub mod ingest;
 pub mod simulate;
 pub mod survey;
@@ -27,6 +28,8 @@ pub enum Command {
     Ingest(ingest::Args),
     /// Point compassing from a raw log or a *.positions.csv.
     Compass(compass::Args),
+    /// Continuous-mode azimuth integration to stations.
+    Continuous(continuous::Args),
     /// Coordinates (north, east, TVD) from measured depth, inclination, azimuth.
     Trajectory(trajectory::Args),
     /// Allan deviation and noise terms of one column.
@@ -62,6 +65,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Survey(a) => survey::run(a),
         Command::Ingest(a) => ingest::run(a),
         Command::Compass(a) => compass::run(a),
+        Command::Continuous(a) => continuous::run(a),
         Command::Trajectory(a) => trajectory::run(a),
         Command::Allan(a) => allan::run(a),
         Command::Simulate(w) => simulate::run(w),

@@ -2,6 +2,7 @@
 
 pub mod allan;
 pub mod compass;
+pub mod continuous;
 pub mod earth;
 pub mod frames;
 pub mod sample;

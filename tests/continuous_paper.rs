@@ -1,0 +1,181 @@
+//! The paper's simulated continuous survey (METHOD.md section 10; issue #3 item 3) over
+//! Monte Carlo seeds: a Vystrinskoye-like well (`data/vystrinskoye.profile.csv`), 690 m at
+//! 1 m/s, latitude 61 deg N; gyro constant drift 0.1 deg/h (3 sigma), accelerometer
+//! constant error 4e-4 g (3 sigma), accelerometer noise 1e-4 g (1 sigma per sample at
+//! 100 Hz). The paper claims an azimuth error accumulated over the run of at most
+//! 0.23 deg and a plan position error at 690 m of at most 1.1 m.
+//!
+//! The full table (200 seeds, docs/CONTINUOUS.md):
+//! `cargo test --release --test continuous_paper -- --ignored --nocapture`
+
+use gyrosurvey::core::compass::CompassOptions;
+use gyrosurvey::core::continuous::{ContinuousOptions, ContinuousProcessor, ContinuousResult};
+use gyrosurvey::core::earth::Site;
+use gyrosurvey::core::sensor::SensorSpec;
+use gyrosurvey::core::simulate::{perfect_sensor, ContinuousPlan, ContinuousSimulator, WellProfile};
+use gyrosurvey::core::trajectory::{compute, Method, SurveyStation};
+use gyrosurvey::units::{dph_to_rps, g_to_mps2, wrap_pi};
+use rayon::prelude::*;
+
+fn vystrinskoye() -> WellProfile {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/vystrinskoye.profile.csv");
+    let f = std::fs::File::open(path).expect("the shipped profile");
+    let t = gyrosurvey::io::stations_file::read_stations(std::io::BufReader::new(f), path).expect("a stations file");
+    let pts: Vec<(f64, f64, f64)> = t
+        .rows
+        .iter()
+        .map(|r| (r.md_m, r.inclination_rad, r.azimuth_rad))
+        .collect();
+    WellProfile::new(&pts).expect("a valid profile")
+}
+
+/// The paper's error assumptions and nothing else.
+fn paper_spec() -> SensorSpec {
+    SensorSpec {
+        gyro_bias_rps: dph_to_rps(3.0),
+        accel_bias_mps2: g_to_mps2(4e-4 / 3.0),
+        // 1e-4 g per sample at 100 Hz.
+        accel_noise_mps2_rhz: g_to_mps2(1e-4 / 10.0),
+        ..perfect_sensor()
+    }
+}
+
+fn plan(seed: u64, end_station: bool) -> ContinuousPlan {
+    let mut p = ContinuousPlan::new(vystrinskoye(), Site::at_latitude(61f64.to_radians()));
+    p.spec = paper_spec();
+    p.acquisition.sample_rate_hz = 100.0;
+    p.run_bias_shift_rps = dph_to_rps(0.1 / 3.0);
+    p.end_station = end_station;
+    p.seed = seed;
+    p
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Outcome {
+    /// Azimuth error at 690 m, and its growth over the run (end minus start), deg.
+    az_end_deg: f64,
+    az_growth_deg: f64,
+    /// Plan distance between the computed and the true position at 690 m, m.
+    plan_m: f64,
+}
+
+fn process(p: &ContinuousPlan, station_accel_bias: bool, closure: bool) -> ContinuousResult {
+    let opts = ContinuousOptions {
+        station_accel_bias,
+        closure,
+        compass: CompassOptions {
+            spec: p.spec.clone(),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut proc = ContinuousProcessor::new(p.site, opts);
+    for s in ContinuousSimulator::new(p) {
+        proc.push(&s);
+    }
+    proc.finish().expect("the run is processed")
+}
+
+fn outcome(p: &ContinuousPlan, r: &ContinuousResult) -> Outcome {
+    let err = |s: &gyrosurvey::core::continuous::ContinuousStation| {
+        wrap_pi(s.azimuth_rad - p.profile.at(s.md_m).azimuth_rad).to_degrees()
+    };
+    let (first, last) = (&r.stations[0], &r.stations[r.stations.len() - 1]);
+    let est: Vec<SurveyStation> = r
+        .stations
+        .iter()
+        .map(|s| SurveyStation {
+            md_m: s.md_m,
+            inclination_rad: s.inclination_rad,
+            azimuth_rad: s.azimuth_rad,
+        })
+        .collect();
+    let truth: Vec<SurveyStation> = r
+        .stations
+        .iter()
+        .map(|s| {
+            let t = p.profile.at(s.md_m);
+            SurveyStation {
+                md_m: s.md_m,
+                inclination_rad: t.inclination_rad,
+                azimuth_rad: t.azimuth_rad,
+            }
+        })
+        .collect();
+    let a = compute(&est, Method::MinimumCurvature, None, 0.0).expect("trajectory");
+    let b = compute(&truth, Method::MinimumCurvature, None, 0.0).expect("trajectory");
+    let (ea, eb) = (a[a.len() - 1], b[b.len() - 1]);
+    Outcome {
+        az_end_deg: err(last),
+        az_growth_deg: err(last) - err(first),
+        plan_m: (ea.north_m - eb.north_m).hypot(ea.east_m - eb.east_m),
+    }
+}
+
+/// Median and 95th percentile of |x|.
+fn stats(mut v: Vec<f64>) -> (f64, f64) {
+    for x in &mut v {
+        *x = x.abs();
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    (q(0.5), q(0.95))
+}
+
+/// The four processings: (name, end station simulated, station accel bias, closure).
+const VARIANTS: [(&str, bool, bool, bool); 4] = [
+    ("paper (start station, integration)", false, false, false),
+    ("+ accelerometer x/y bias from the start station", false, true, false),
+    ("+ closure on an end station", true, false, true),
+    ("both", true, true, true),
+];
+
+fn table(seeds: u64) -> Vec<(&'static str, [(f64, f64); 3])> {
+    VARIANTS
+        .iter()
+        .map(|&(name, end, bias, closure)| {
+            let out: Vec<Outcome> = (0..seeds)
+                .into_par_iter()
+                .map(|seed| {
+                    let p = plan(seed, end);
+                    outcome(&p, &process(&p, bias, closure))
+                })
+                .collect();
+            let col = |f: fn(&Outcome) -> f64| stats(out.iter().map(f).collect());
+            (
+                name,
+                [col(|o| o.az_end_deg), col(|o| o.az_growth_deg), col(|o| o.plan_m)],
+            )
+        })
+        .collect()
+}
+
+fn print(rows: &[(&str, [(f64, f64); 3])], seeds: u64) {
+    println!("{seeds} seeds | azimuth error at 690 m, deg (median / p95) | azimuth growth over the run, deg | plan error at 690 m, m");
+    for (name, [a, g, p]) in rows {
+        println!(
+            "| {name} | {:.3} / {:.3} | {:.3} / {:.3} | {:.2} / {:.2} |",
+            a.0, a.1, g.0, g.1, p.0, p.1
+        );
+    }
+}
+
+#[test]
+fn paper_survey_few_seeds_meets_the_papers_figures() {
+    let seeds = 12;
+    let rows = table(seeds);
+    print(&rows, seeds);
+    let paper = rows[0].1;
+    // The paper's bounds, at its assumptions, hold at the median.
+    assert!(paper[0].0 < 0.23, "azimuth {:?}", paper[0]);
+    assert!(paper[2].0 < 1.1, "plan {:?}", paper[2]);
+    // Removing the station-found accelerometer bias beats the paper's processing.
+    assert!(rows[1].1[0].0 < paper[0].0, "{:?} vs {:?}", rows[1].1[0], paper[0]);
+}
+
+#[test]
+#[ignore = "200 Monte Carlo seeds: the table of docs/CONTINUOUS.md"]
+fn paper_survey_monte_carlo_table() {
+    let seeds = 200;
+    print(&table(seeds), seeds);
+}

@@ -1,0 +1,242 @@
+//! Continuous mode through the simulator and the processor (issue #3): analytic cases with
+//! a perfect sensor, round trips within the predicted sigmas, the closure on a run with a
+//! known drift, and the degenerate cases (flags, never NaN).
+
+use gyrosurvey::core::compass::CompassOptions;
+use gyrosurvey::core::continuous::{ContinuousOptions, ContinuousProcessor, ContinuousResult, Flag};
+use gyrosurvey::core::earth::Site;
+use gyrosurvey::core::sample::Sample;
+use gyrosurvey::core::simulate::{perfect_sensor, ContinuousPlan, ContinuousSimulator, WellProfile};
+use gyrosurvey::units::{dph_to_rps, wrap_pi};
+
+fn profile(points: &[(f64, f64, f64)]) -> WellProfile {
+    let rad: Vec<(f64, f64, f64)> = points
+        .iter()
+        .map(|&(md, i, a)| (md, i.to_radians(), a.to_radians()))
+        .collect();
+    WellProfile::new(&rad).expect("valid profile")
+}
+
+fn plan(points: &[(f64, f64, f64)], seed: u64) -> ContinuousPlan {
+    let mut p = ContinuousPlan::new(profile(points), Site::at_latitude(61f64.to_radians()));
+    p.acquisition.sample_rate_hz = 50.0;
+    p.acquisition.tau_s = 20.0;
+    p.seed = seed;
+    p
+}
+
+fn options(p: &ContinuousPlan) -> ContinuousOptions {
+    ContinuousOptions {
+        compass: CompassOptions {
+            spec: p.spec.clone(),
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+fn process(samples: impl Iterator<Item = Sample>, p: &ContinuousPlan, opts: ContinuousOptions) -> ContinuousResult {
+    let mut proc = ContinuousProcessor::new(p.site, opts);
+    for s in samples {
+        proc.push(&s);
+    }
+    proc.finish().expect("processed")
+}
+
+fn run(p: &ContinuousPlan) -> ContinuousResult {
+    process(ContinuousSimulator::new(p), p, options(p))
+}
+
+/// Every output value is finite and in range.
+fn assert_finite(r: &ContinuousResult) {
+    for s in &r.stations {
+        for v in [
+            s.md_m,
+            s.inclination_rad,
+            s.azimuth_rad,
+            s.toolface_rad,
+            s.sigma_azimuth_rad,
+            s.sigma_inclination_rad,
+        ] {
+            assert!(v.is_finite(), "{s:?}");
+        }
+        assert!((0.0..std::f64::consts::TAU).contains(&s.azimuth_rad));
+    }
+}
+
+/// Largest |azimuth error| in degrees and largest |error| / sigma.
+fn errors(r: &ContinuousResult, p: &ContinuousPlan) -> (f64, f64) {
+    assert_finite(r);
+    let mut worst = (0.0f64, 0.0f64);
+    for s in &r.stations {
+        let e = wrap_pi(s.azimuth_rad - p.profile.at(s.md_m).azimuth_rad);
+        worst.0 = worst.0.max(e.abs().to_degrees());
+        worst.1 = worst.1.max(e.abs() / s.sigma_azimuth_rad.max(1e-15));
+    }
+    worst
+}
+
+fn perfect(mut p: ContinuousPlan) -> ContinuousPlan {
+    p.spec = perfect_sensor();
+    p
+}
+
+#[test]
+fn straight_hole_keeps_its_azimuth() {
+    let p = perfect(plan(&[(100.0, 40.0, 250.0), (400.0, 40.0, 250.0)], 1));
+    let r = run(&p);
+    let (e, _) = errors(&r, &p);
+    assert!(e < 1e-3, "{e} deg");
+    assert_eq!(r.stations.len(), 31);
+    assert!(r.stations.iter().all(|s| s.flags.is_empty()), "{:?}", r.stations);
+}
+
+#[test]
+fn constant_azimuth_turn_rate_is_integrated() {
+    // Two points: the Hermite profile is linear, so A' = 0.2 deg/m * 1 m/s.
+    let p = perfect(plan(&[(100.0, 30.0, 40.0), (400.0, 30.0, 100.0)], 2));
+    let r = run(&p);
+    let (e, _) = errors(&r, &p);
+    assert!(e < 0.01, "{e} deg");
+    let last = r.stations.last().expect("stations");
+    assert!((last.md_m - 400.0).abs() < 1e-6 && (last.azimuth_rad.to_degrees() - 100.0).abs() < 0.01);
+}
+
+#[test]
+fn housing_spinning_many_turns_is_held_off() {
+    // 20 deg/s over a 300 s run: more than 16 turns of the housing.
+    let mut p = perfect(plan(
+        &[(100.0, 20.0, 300.0), (250.0, 25.0, 330.0), (400.0, 22.0, 10.0)],
+        3,
+    ));
+    p.twist_rate_rps = 20f64.to_radians();
+    p.twist_noise_rps = 5f64.to_radians();
+    let mut sim = ContinuousSimulator::new(&p);
+    let samples: Vec<Sample> = sim.by_ref().collect();
+    let turns = samples.last().and_then(|s| s.frame_rad).unwrap_or(0.0).abs() / std::f64::consts::TAU;
+    assert!(turns > 15.0, "the frame turned {turns} times against the housing");
+    let r = process(samples.into_iter(), &p, options(&p));
+    let (e, _) = errors(&r, &p);
+    assert!(e < 0.02, "{e} deg");
+}
+
+#[test]
+fn round_trips_at_inclinations_10_to_80_are_within_the_predicted_sigma() {
+    for (k, inc) in [10.0, 30.0, 50.0, 80.0].into_iter().enumerate() {
+        for seed in 0..3 {
+            let mut p = plan(
+                &[(100.0, inc, 40.0), (200.0, inc + 3.0, 60.0), (300.0, inc + 5.0, 70.0)],
+                seed,
+            );
+            p.run_bias_shift_rps = dph_to_rps(0.1 / 3.0);
+            p.seed = 10 * k as u64 + seed;
+            let r = run(&p);
+            let (e, z) = errors(&r, &p);
+            assert!(z < 3.0, "inc {inc} seed {seed}: {e} deg, {z} sigma");
+            for s in &r.stations {
+                let di = (s.inclination_rad - p.profile.at(s.md_m).inclination_rad).abs();
+                assert!(di < 4.0 * s.sigma_inclination_rad, "inc {inc} md {}: {di} rad", s.md_m);
+            }
+        }
+    }
+}
+
+#[test]
+fn out_of_the_hole_runs_upward() {
+    let mut p = plan(&[(100.0, 35.0, 120.0), (300.0, 40.0, 150.0)], 4);
+    p.into_hole = false;
+    let r = run(&p);
+    let (_, z) = errors(&r, &p);
+    assert!(z < 3.0, "{z}");
+    assert!(r.stations.windows(2).all(|w| w[1].md_m < w[0].md_m));
+    assert_eq!(r.stations.first().map(|s| s.md_m), Some(300.0));
+}
+
+#[test]
+fn closure_recovers_a_known_drift() {
+    let mut p = perfect(plan(
+        &[(100.0, 20.0, 100.0), (300.0, 25.0, 130.0), (500.0, 30.0, 140.0)],
+        5,
+    ));
+    p.spec.gyro_bias_rps = dph_to_rps(3.0);
+    p.run_bias_shift_rps = dph_to_rps(2.0);
+    p.end_station = true;
+    let shift = ContinuousSimulator::new(&p).truth().run_bias_shift_rps;
+    assert!(shift.abs() > dph_to_rps(0.3), "seed draws a usable drift: {shift}");
+    let without = run(&p);
+    let (e_without, _) = errors(&without, &p);
+    let r = process(
+        ContinuousSimulator::new(&p),
+        &p,
+        ContinuousOptions {
+            closure: true,
+            ..options(&p)
+        },
+    );
+    let (e_with, _) = errors(&r, &p);
+    let c = r.closures.first().expect("one closure at the end station");
+    assert!(
+        (c.drift_rps - shift).abs() < 0.02 * shift.abs(),
+        "{} vs {shift}",
+        c.drift_rps
+    );
+    assert!(
+        e_without > 0.05 && e_with < 0.05 * e_without,
+        "{e_without} -> {e_with} deg"
+    );
+    assert!(r.stations.iter().skip(1).all(|s| s.flags.contains(&Flag::Closure)));
+}
+
+#[test]
+fn near_vertical_sections_are_held_and_flagged() {
+    let p = plan(&[(100.0, 1.0, 50.0), (200.0, 1.5, 60.0), (300.0, 10.0, 70.0)], 6);
+    let mut o = options(&p);
+    o.initial_azimuth_rad = Some(50f64.to_radians());
+    let r = process(ContinuousSimulator::new(&p), &p, o);
+    assert_finite(&r);
+    let flagged: Vec<f64> = r
+        .stations
+        .iter()
+        .filter(|s| s.flags.contains(&Flag::NearVertical))
+        .map(|s| s.md_m)
+        .collect();
+    assert!(flagged.contains(&110.0) && flagged.contains(&200.0), "{flagged:?}");
+    assert!(!flagged.contains(&300.0), "{flagged:?}");
+}
+
+#[test]
+fn a_frame_that_cannot_follow_is_flagged_and_bridged() {
+    let mut p = plan(&[(100.0, 30.0, 10.0), (400.0, 30.0, 70.0)], 7);
+    p.twist_rate_rps = 40f64.to_radians();
+    p.twist_noise_rps = 0.0;
+    p.motor_max_rps = 10f64.to_radians();
+    let r = run(&p);
+    assert_finite(&r);
+    assert!(r.stations.iter().any(|s| s.flags.contains(&Flag::FrameOffApsidal)));
+}
+
+#[test]
+fn gaps_and_reversals_are_flagged() {
+    let p = plan(&[(100.0, 30.0, 10.0), (400.0, 35.0, 70.0)], 8);
+    let sim = ContinuousSimulator::new(&p);
+    let (t0, _) = (sim.truth().t_run_start_s, sim.truth().t_run_end_s);
+    // A 5 s gap 100 s into the run, and the depth wound back by up to 2 m around 200 s.
+    let samples = sim
+        .filter(|s| !(s.t_s > t0 + 100.0 && s.t_s < t0 + 105.0))
+        .map(|mut s| {
+            let u = s.t_s - (t0 + 200.0);
+            if (0.0..4.0).contains(&u) {
+                s.depth_m = s.depth_m.map(|d| d - 2.0 * u.min(4.0 - u));
+            }
+            s
+        });
+    let r = process(samples, &p, options(&p));
+    assert_finite(&r);
+    let has = |f: Flag| r.stations.iter().filter(|s| s.flags.contains(&f)).count();
+    assert_eq!(has(Flag::Gap), 1);
+    assert_eq!(has(Flag::DepthReversal), 1);
+    // Each depth once, in order.
+    assert!(r.stations.windows(2).all(|w| w[1].md_m > w[0].md_m));
+    let (e, _) = errors(&r, &p);
+    assert!(e < 1.0, "{e}");
+}
