@@ -1,5 +1,6 @@
 //! `gyrosurvey survey LOG...`: the main job. Each log is ingested, compassed and turned
-//! into a trajectory with its QC; several logs are processed in parallel. Prints the
+//! into a trajectory with its QC (a continuous-mode log, `mode = continuous`, is
+//! integrated by `continuous` instead of compassed); several logs are processed in parallel. Prints the
 //! station and trajectory table and a QC summary (or CSV / JSON).
 
 use super::compass::{compass_file, Compassed, SolutionRow, SolveArgs, SOLUTION_COLUMNS, TABLE_COLUMNS};
@@ -84,7 +85,13 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
-    let compassed = compass_file(log, &args.solve, &args.common)?;
+    // A continuous-mode log (`mode = continuous`) takes the continuous path, with its
+    // defaults (`gyrosurvey continuous` has the options); the output shape is the same.
+    let compassed = if super::continuous::is_continuous_log(log) {
+        super::continuous::continuous_file(log, &super::continuous::RunArgs::default(), &args.solve, &args.common)?
+    } else {
+        compass_file(log, &args.solve, &args.common)?
+    };
     let points = trajectory_of(&compassed, args.tie_in.as_ref(), args.vs_azimuth.to_radians())?;
     Ok(Survey { compassed, points })
 }
