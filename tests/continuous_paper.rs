@@ -40,9 +40,21 @@ fn paper_spec() -> SensorSpec {
     }
 }
 
-fn plan(seed: u64, end_station: bool) -> ContinuousPlan {
+/// The paper's errors plus the default sensor's gyro noise (ARW 0.01 deg/sqrt(h), bias
+/// instability 0.02 deg/h, in-station drift 1 deg/h per h) and frame stops within 0.05 deg:
+/// what a real MEMS probe adds to the paper's assumptions.
+fn realistic_spec() -> SensorSpec {
+    SensorSpec {
+        accel_bias_mps2: g_to_mps2(4e-4 / 3.0),
+        accel_noise_mps2_rhz: g_to_mps2(1e-4 / 10.0),
+        accel_scale: 0.0,
+        ..SensorSpec::default()
+    }
+}
+
+fn plan(seed: u64, end_station: bool, spec: &SensorSpec) -> ContinuousPlan {
     let mut p = ContinuousPlan::new(vystrinskoye(), Site::at_latitude(61f64.to_radians()));
-    p.spec = paper_spec();
+    p.spec = spec.clone();
     p.acquisition.sample_rate_hz = 100.0;
     p.run_bias_shift_rps = dph_to_rps(0.1 / 3.0);
     p.end_station = end_station;
@@ -130,14 +142,14 @@ const VARIANTS: [(&str, bool, bool, bool); 4] = [
     ("both", true, true, true),
 ];
 
-fn table(seeds: u64) -> Vec<(&'static str, [(f64, f64); 3])> {
+fn table(seeds: u64, spec: &SensorSpec) -> Vec<(&'static str, [(f64, f64); 3])> {
     VARIANTS
         .iter()
         .map(|&(name, end, bias, closure)| {
             let out: Vec<Outcome> = (0..seeds)
                 .into_par_iter()
                 .map(|seed| {
-                    let p = plan(seed, end);
+                    let p = plan(seed, end, spec);
                     outcome(&p, &process(&p, bias, closure))
                 })
                 .collect();
@@ -163,7 +175,7 @@ fn print(rows: &[(&str, [(f64, f64); 3])], seeds: u64) {
 #[test]
 fn paper_survey_few_seeds_meets_the_papers_figures() {
     let seeds = 12;
-    let rows = table(seeds);
+    let rows = table(seeds, &paper_spec());
     print(&rows, seeds);
     let paper = rows[0].1;
     // The paper's bounds, at its assumptions, hold at the median.
@@ -171,11 +183,17 @@ fn paper_survey_few_seeds_meets_the_papers_figures() {
     assert!(paper[2].0 < 1.1, "plan {:?}", paper[2]);
     // Removing the station-found accelerometer bias beats the paper's processing.
     assert!(rows[1].1[0].0 < paper[0].0, "{:?} vs {:?}", rows[1].1[0], paper[0]);
+    // The aim: half the paper's error, azimuth and plan, with both improvements.
+    assert!(rows[3].1[0].0 < 0.5 * paper[0].0, "{:?} vs {:?}", rows[3].1[0], paper[0]);
+    assert!(rows[3].1[2].0 < 0.5 * paper[2].0, "{:?} vs {:?}", rows[3].1[2], paper[2]);
 }
 
 #[test]
 #[ignore = "200 Monte Carlo seeds: the table of docs/CONTINUOUS.md"]
 fn paper_survey_monte_carlo_table() {
     let seeds = 200;
-    print(&table(seeds), seeds);
+    println!("The paper's assumptions:");
+    print(&table(seeds, &paper_spec()), seeds);
+    println!("With a real gyro's noise too:");
+    print(&table(seeds, &realistic_spec()), seeds);
 }

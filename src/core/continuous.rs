@@ -41,12 +41,17 @@
 //! `I2 = int |t - t1| dt/|stheta spsi|`.
 //!
 //! # Closure (beyond the paper)
-//! Every later point station with an azimuth is an anchor: the mismatch
-//! `delta = A_integrated - A_station` at its time is taken as a constant drift over the
-//! stretch since the previous anchor, whose effect grows as I1, and removed in proportion:
-//! `A -= delta_prev + (delta - delta_prev) (I1 - I1_prev) / (I1_anchor - I1_prev)`; after
-//! the last anchor the last correction holds. The sigma becomes
-//! `sqrt((1 - r)^2 sigma_prev^2 + r^2 sigma_anchor^2)`, `r` that I1 fraction.
+//! Every later point station with an azimuth is an anchor. Over the stretch from the
+//! previous anchor (or the start) the integration error is `e(t) = e_a + u (I1 - I1_a)`:
+//! the error left at that anchor (sigma `s_a`) plus a constant residual drift (`u = -dw`,
+//! sigma `sigma_dw`), and the mismatch `delta = A_integrated - A_station` at the anchor is
+//! `e(I1_b) - eps_b`, `eps_b` the anchor's own compassing error (its predicted sigma).
+//! Each station's azimuth is corrected by the least-squares (conditional mean) estimate
+//! `E[e(t) | delta] = Cov(e(t), delta) / Var(delta) delta` and its sigma is the posterior
+//! one. When the stations are much better than the drift this is the classic linear
+//! redistribution (the whole mismatch, in proportion to I1); when they are as noisy as
+//! the drift it averages the two stations instead of trusting the last. After the last
+//! anchor its estimate holds and the sigma grows again with the drift.
 //!
 //! Conventions: METHOD.md section 2; azimuths out in [0, 2 pi), inclination [0, pi],
 //! toolface psi of the gyro frame (psi = 90 deg puts x on the high side).
@@ -882,8 +887,16 @@ impl Integrator {
         &mut self,
         anchors: impl Iterator<Item = (&'a StationPositions, &'a StationSolution)>,
     ) -> Vec<Closure> {
-        // (I1, delta, sigma at the anchor) knots, starting at the run's start.
-        let mut knots = vec![(0.0, 0.0, self.sigma0)];
+        let q = self.sigma_dw * self.sigma_dw;
+        // Knots: (I1, the error estimate there, its posterior sigma, the mismatch's gain
+        // terms of the stretch that ends there); the run's start first.
+        let mut knots: Vec<Knot> = vec![Knot {
+            i1: 0.0,
+            error: 0.0,
+            sigma: self.sigma0,
+            delta: 0.0,
+            var_delta: 1.0,
+        }];
         let mut out = Vec::new();
         for (st, sol) in anchors {
             let (Some(a_st), Some(t1)) = (sol.azimuth_rad, st.positions.first().map(|p| p.t_s)) else {
@@ -892,30 +905,54 @@ impl Integrator {
             let Some((a_int, i1)) = self.at_time(t1) else {
                 continue;
             };
-            let last_i1 = knots.last().map_or(0.0, |k| k.0);
-            if i1 <= last_i1 {
+            let Some(&prev) = knots.last() else {
+                continue;
+            };
+            if i1 <= prev.i1 {
                 continue;
             }
-            let delta = wrap_pi(a_int - a_st);
-            let d_prev = knots.last().map_or(0.0, |k| k.1);
+            // e(t) = e_prev + u (I1 - I1_prev), u = -dw; the mismatch sees it plus the
+            // anchor's own error: delta = e(I1_b) - eps_b.
+            let di = i1 - prev.i1;
+            let delta = wrap_pi(a_int - a_st) - prev.error;
+            let sigma_b = sol.sigma_azimuth_rad.unwrap_or(0.0);
+            let var_e = prev.sigma * prev.sigma + q * di * di;
+            let var_delta = var_e + sigma_b * sigma_b;
+            let gain = if var_delta > 0.0 { var_e / var_delta } else { 1.0 };
             out.push(Closure {
                 md_m: sol.md_m,
-                mismatch_rad: delta,
-                drift_rps: -(delta - d_prev) / (i1 - last_i1),
+                mismatch_rad: wrap_pi(a_int - a_st),
+                drift_rps: if var_delta > 0.0 && q > 0.0 {
+                    -q * di * delta / var_delta
+                } else {
+                    -delta / di
+                },
             });
-            knots.push((i1, delta, sol.sigma_azimuth_rad.unwrap_or(0.0)));
+            knots.push(Knot {
+                i1,
+                error: prev.error + gain * delta,
+                sigma: (var_e - var_e * gain).max(0.0).sqrt(),
+                delta,
+                var_delta,
+            });
         }
         if knots.len() < 2 {
             return out;
         }
         for s in &mut self.stations {
-            let k = knots.partition_point(|k| k.0 <= s.i1_s);
-            let (corr, sigma) = if k >= knots.len() {
-                (knots[knots.len() - 1].1, s.sigma_azimuth_rad)
-            } else {
-                let (a, b) = (knots[k - 1], knots[k]);
-                let r = (s.i1_s - a.0) / (b.0 - a.0);
-                (a.1 + r * (b.1 - a.1), ((1.0 - r) * a.2).hypot(r * b.2))
+            let k = knots.partition_point(|k| k.i1 <= s.i1_s);
+            let (corr, sigma) = match (knots.get(k.wrapping_sub(1)), knots.get(k)) {
+                (Some(a), Some(b)) => {
+                    // E[e(t) | delta] = Cov(e(t), delta) / Var(delta) delta.
+                    let (dt, db) = (s.i1_s - a.i1, b.i1 - a.i1);
+                    let var_t = a.sigma * a.sigma + q * dt * dt;
+                    let cov = a.sigma * a.sigma + q * dt * db;
+                    let g = if b.var_delta > 0.0 { cov / b.var_delta } else { dt / db };
+                    let post = (var_t - cov * cov / b.var_delta.max(f64::MIN_POSITIVE)).max(0.0);
+                    (a.error + g * b.delta, post.sqrt())
+                }
+                (Some(a), None) => (a.error, a.sigma.hypot(q.sqrt() * (s.i1_s - a.i1))),
+                _ => (0.0, s.sigma_azimuth_rad),
             };
             s.azimuth_rad = wrap_2pi(s.azimuth_rad - corr);
             s.sigma_azimuth_rad = sigma;
@@ -926,4 +963,16 @@ impl Integrator {
         }
         out
     }
+}
+
+/// A closure anchor (see [`Integrator::apply_closure`]). Radians; `i1` in s.
+#[derive(Debug, Clone, Copy)]
+struct Knot {
+    i1: f64,
+    /// The azimuth error estimated at the anchor, and its posterior sigma.
+    error: f64,
+    sigma: f64,
+    /// The stretch's mismatch (less the previous knot's error) and its variance.
+    delta: f64,
+    var_delta: f64,
 }
