@@ -435,14 +435,28 @@ impl Segment {
 #[derive(Debug, Clone)]
 pub struct PointSimulator {
     truth: Vec<StationTruth>,
-    errors: SurveyErrors,
+    sensors: Sensors,
     segments: Vec<Segment>,
     segment: usize,
     site: Site,
-    spec: SensorSpec,
     sample_rate_hz: f64,
     next_index: u64,
     sample_count: u64,
+}
+
+/// A standard normal draw.
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    rng.sample(StandardNormal)
+}
+
+/// The survey's sensor errors and the per-sample noise state, shared by both simulators:
+/// the gyro reads `w + bias(t) + k . n + GM(t) + white`, the accelerometers
+/// `(1 + s) n + b + white` (module doc).
+#[derive(Debug, Clone)]
+struct Sensors {
+    errors: SurveyErrors,
+    spec: SensorSpec,
+    sample_rate_hz: f64,
     noise: ChaCha8Rng,
     /// Gauss-Markov state, rad/s, and its per-sample coefficients.
     gm_rps: f64,
@@ -450,9 +464,53 @@ pub struct PointSimulator {
     gm_step_sigma_rps: f64,
 }
 
-/// A standard normal draw.
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    rng.sample(StandardNormal)
+impl Sensors {
+    /// Draws the survey-constant errors from `params` and starts the noise stream 1 of `seed`.
+    fn new(spec: &SensorSpec, sample_rate_hz: f64, seed: u64, params: &mut ChaCha8Rng) -> Self {
+        let mut noise = ChaCha8Rng::seed_from_u64(seed);
+        noise.set_stream(1);
+        let mut draw3 = |sigma: f64| Vector3::from_fn(|_, _| sigma * normal(params));
+        let accel_bias_mps2 = draw3(spec.accel_bias_mps2);
+        let accel_scale = draw3(spec.accel_scale);
+        let k_residual = draw3(spec.gyro_g_sensitivity_residual_rps_per_mps2);
+        let errors = SurveyErrors {
+            gyro_g_sensitivity_rps_per_mps2: spec.gyro_g_sensitivity_rps_per_mps2 + k_residual,
+            accel_bias_mps2,
+            accel_scale,
+        };
+        let fs = sample_rate_hz;
+        let gm_phi = if fs > 0.0 {
+            (-1.0 / (fs * BIAS_INSTABILITY_CORRELATION_S)).exp()
+        } else {
+            0.0
+        };
+        let b = spec.gyro_bias_instability_rps;
+        let gm_rps = b * normal(&mut noise);
+        Sensors {
+            errors,
+            spec: spec.clone(),
+            sample_rate_hz,
+            noise,
+            gm_rps,
+            gm_phi,
+            gm_step_sigma_rps: b * (1.0 - gm_phi * gm_phi).max(0.0).sqrt(),
+        }
+    }
+
+    /// The gyro (rad/s) and accelerometer (m/s^2) readings of one sample from the true
+    /// rate along x, the true specific force in F and the deterministic bias.
+    fn read(&mut self, w_true_rps: f64, n_true: Vector3<f64>, bias_rps: f64) -> (f64, Vector3<f64>) {
+        let fs = self.sample_rate_hz;
+        let g_sensitive = self.errors.gyro_g_sensitivity_rps_per_mps2.dot(&n_true);
+        let white = self.spec.gyro_arw_rprs * fs.sqrt() * normal(&mut self.noise);
+        let gyro_rps = w_true_rps + bias_rps + g_sensitive + self.gm_rps + white;
+        self.gm_rps = self.gm_phi * self.gm_rps + self.gm_step_sigma_rps * normal(&mut self.noise);
+        let accel_sigma = self.spec.accel_noise_mps2_rhz * fs.sqrt();
+        let accel_noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
+        let accel_mps2 =
+            n_true.component_mul(&self.errors.accel_scale.add_scalar(1.0)) + self.errors.accel_bias_mps2 + accel_noise;
+        (gyro_rps, accel_mps2)
+    }
 }
 
 impl PointSimulator {
@@ -462,40 +520,17 @@ impl PointSimulator {
     /// stream and no truth (never a panic or an endless stream).
     pub fn new(plan: &PointSurveyPlan) -> Self {
         let mut params = ChaCha8Rng::seed_from_u64(plan.seed);
-        let mut noise = ChaCha8Rng::seed_from_u64(plan.seed);
-        noise.set_stream(1);
-        let spec = &plan.spec;
-        let mut draw3 = |sigma: f64| Vector3::from_fn(|_, _| sigma * normal(&mut params));
-        let accel_bias_mps2 = draw3(spec.accel_bias_mps2);
-        let accel_scale = draw3(spec.accel_scale);
-        let k_residual = draw3(spec.gyro_g_sensitivity_residual_rps_per_mps2);
-        let errors = SurveyErrors {
-            gyro_g_sensitivity_rps_per_mps2: spec.gyro_g_sensitivity_rps_per_mps2 + k_residual,
-            accel_bias_mps2,
-            accel_scale,
-        };
         let fs = plan.acquisition.sample_rate_hz;
-        let gm_phi = if fs > 0.0 {
-            (-1.0 / (fs * BIAS_INSTABILITY_CORRELATION_S)).exp()
-        } else {
-            0.0
-        };
-        let b = spec.gyro_bias_instability_rps;
-        let gm_rps = b * normal(&mut noise);
+        let sensors = Sensors::new(&plan.spec, fs, plan.seed, &mut params);
         let mut sim = PointSimulator {
             truth: Vec::new(),
-            errors,
+            sensors,
             segments: Vec::new(),
             segment: 0,
             site: plan.site,
-            spec: spec.clone(),
             sample_rate_hz: fs,
             next_index: 0,
             sample_count: 0,
-            noise,
-            gm_rps,
-            gm_phi,
-            gm_step_sigma_rps: b * (1.0 - gm_phi * gm_phi).max(0.0).sqrt(),
         };
         if plan.validate().is_err() {
             return sim;
@@ -639,7 +674,7 @@ impl PointSimulator {
 
     /// The survey-constant errors drawn from the seed.
     pub fn errors(&self) -> &SurveyErrors {
-        &self.errors
+        &self.sensors.errors
     }
 
     /// Total number of samples the stream yields.
@@ -685,16 +720,8 @@ impl Iterator for PointSimulator {
         }
         let seg = *self.segments.get(self.segment)?;
         let (w_true, n_true, pose) = self.signals(&seg, t_s);
-        let fs = self.sample_rate_hz;
         let bias = seg.bias_t0_rps + seg.bias_slope_rps_per_s * (t_s - seg.t0_s);
-        let g_sensitive = self.errors.gyro_g_sensitivity_rps_per_mps2.dot(&n_true);
-        let white = self.spec.gyro_arw_rprs * fs.sqrt() * normal(&mut self.noise);
-        let gyro_rps = w_true + bias + g_sensitive + self.gm_rps + white;
-        self.gm_rps = self.gm_phi * self.gm_rps + self.gm_step_sigma_rps * normal(&mut self.noise);
-        let accel_sigma = self.spec.accel_noise_mps2_rhz * fs.sqrt();
-        let accel_noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
-        let accel_mps2 =
-            n_true.component_mul(&self.errors.accel_scale.add_scalar(1.0)) + self.errors.accel_bias_mps2 + accel_noise;
+        let (gyro_rps, accel_mps2) = self.sensors.read(w_true, n_true, bias);
         Some(Sample {
             t_s,
             depth_m: Some(pose.md_m),
@@ -988,18 +1015,14 @@ enum Phase {
 pub struct ContinuousSimulator {
     plan: ContinuousPlan,
     truth: ContinuousTruth,
-    errors: SurveyErrors,
+    sensors: Sensors,
     travel: TravelProfile,
     /// dw0 and dw1 of the survey (one bias model, point-mode draws), rad/s and rad/s^2.
     dw0_rps: f64,
     dw1_rps_per_s: f64,
     next_index: u64,
     sample_count: u64,
-    noise: ChaCha8Rng,
     twist: ChaCha8Rng,
-    gm_rps: f64,
-    gm_phi: f64,
-    gm_step_sigma_rps: f64,
     twist_rps: f64,
     twist_phi: f64,
     housing_rad: f64,
@@ -1015,20 +1038,11 @@ impl ContinuousSimulator {
     /// [`ContinuousPlan::validate`]) gives an empty stream.
     pub fn new(plan: &ContinuousPlan) -> Self {
         let mut params = ChaCha8Rng::seed_from_u64(plan.seed);
-        let mut noise = ChaCha8Rng::seed_from_u64(plan.seed);
-        noise.set_stream(1);
         let mut twist = ChaCha8Rng::seed_from_u64(plan.seed);
         twist.set_stream(2);
         let spec = &plan.spec;
-        let mut draw3 = |sigma: f64| Vector3::from_fn(|_, _| sigma * normal(&mut params));
-        let accel_bias_mps2 = draw3(spec.accel_bias_mps2);
-        let accel_scale = draw3(spec.accel_scale);
-        let k_residual = draw3(spec.gyro_g_sensitivity_residual_rps_per_mps2);
-        let errors = SurveyErrors {
-            gyro_g_sensitivity_rps_per_mps2: spec.gyro_g_sensitivity_rps_per_mps2 + k_residual,
-            accel_bias_mps2,
-            accel_scale,
-        };
+        let fs = plan.acquisition.sample_rate_hz;
+        let sensors = Sensors::new(spec, fs, plan.seed, &mut params);
         let toolface_draw = params.gen_range(0.0..TAU);
         let frame_err: [[f64; 5]; 2] =
             std::array::from_fn(|_| std::array::from_fn(|_| spec.frame_position_error_rad * normal(&mut params)));
@@ -1036,14 +1050,6 @@ impl ContinuousSimulator {
         let dw1 = spec.gyro_drift_rps_per_s * normal(&mut params);
         let shift = plan.run_bias_shift_rps * normal(&mut params);
 
-        let fs = plan.acquisition.sample_rate_hz;
-        let gm_phi = if fs > 0.0 {
-            (-1.0 / (fs * BIAS_INSTABILITY_CORRELATION_S)).exp()
-        } else {
-            0.0
-        };
-        let b = spec.gyro_bias_instability_rps;
-        let gm_rps = b * normal(&mut noise);
         let twist_phi = if fs > 0.0 && plan.twist_correlation_s > 0.0 {
             (-1.0 / (fs * plan.twist_correlation_s)).exp()
         } else {
@@ -1102,17 +1108,13 @@ impl ContinuousSimulator {
         let mut sim = ContinuousSimulator {
             plan: plan.clone(),
             truth,
-            errors,
+            sensors,
             travel,
             dw0_rps: dw0 - dw1 * t_mid1,
             dw1_rps_per_s: dw1,
             next_index: 0,
             sample_count: 0,
-            noise,
             twist,
-            gm_rps,
-            gm_phi,
-            gm_step_sigma_rps: b * (1.0 - gm_phi * gm_phi).max(0.0).sqrt(),
             twist_rps,
             twist_phi,
             housing_rad: housing,
@@ -1147,7 +1149,7 @@ impl ContinuousSimulator {
     }
 
     pub fn errors(&self) -> &SurveyErrors {
-        &self.errors
+        &self.sensors.errors
     }
 
     pub fn sample_count(&self) -> u64 {
@@ -1292,14 +1294,7 @@ impl Iterator for ContinuousSimulator {
         let n_true = m * (Vector3::new(0.0, 0.0, self.plan.site.gravity_mps2) + acc_enu);
 
         let bias = self.deterministic_bias_rps(t_s);
-        let g_sensitive = self.errors.gyro_g_sensitivity_rps_per_mps2.dot(&n_true);
-        let white = self.plan.spec.gyro_arw_rprs * fs.sqrt() * normal(&mut self.noise);
-        let gyro_rps = w_true + bias + g_sensitive + self.gm_rps + white;
-        self.gm_rps = self.gm_phi * self.gm_rps + self.gm_step_sigma_rps * normal(&mut self.noise);
-        let accel_sigma = self.plan.spec.accel_noise_mps2_rhz * fs.sqrt();
-        let accel_noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
-        let accel_mps2 =
-            n_true.component_mul(&self.errors.accel_scale.add_scalar(1.0)) + self.errors.accel_bias_mps2 + accel_noise;
+        let (gyro_rps, accel_mps2) = self.sensors.read(w_true, n_true, bias);
         // The controller sees the toolface the accelerometers give.
         self.psi_measured_rad = accel_mps2.x.atan2(accel_mps2.y);
         Some(Sample {
