@@ -56,46 +56,15 @@ pub struct PointArgs {
     /// The one station's housing toolface, deg (default: drawn from the seed).
     #[arg(long, value_name = "T", requires = "md", allow_hyphen_values = true, value_parser = finite)]
     pub toolface_deg: Option<f64>,
-    /// Latitude of the site, deg (north positive).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = finite)]
-    pub latitude: f64,
-    /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
-    #[arg(long, value_name = "MPS2", value_parser = positive)]
-    pub gravity_mps2: Option<f64>,
-    /// The raw log to write (atomically).
-    #[arg(short = 'o', long = "output", value_name = "LOG")]
-    pub output: PathBuf,
-    /// Also write the truth per station (CSV).
-    #[arg(long, value_name = "FILE")]
-    pub truth: Option<PathBuf>,
-    /// Sensor model (*.sensor.json, data-sheet units); the flags below override it.
-    #[arg(long, value_name = "FILE")]
-    pub sensor: Option<PathBuf>,
-    /// The sensor model's flags (boxed: they are many, and the command enum stays small).
-    #[command(flatten)]
-    pub sensor_flags: Box<SensorFlags>,
-    /// Rest at a station before the first position, s.
-    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = non_negative)]
-    pub settle: f64,
-    /// Rest beyond tau at every position, s (room for a station finder's settling time).
-    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = non_negative)]
-    pub rest_margin: f64,
     /// Cable speed between stations, m/s.
     #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = positive)]
     pub speed: f64,
-    /// Seed of the random errors: the same seed gives the same log, byte for byte.
-    #[arg(long, value_name = "N", default_value_t = 1)]
-    pub seed: u64,
     /// Write the factory calibration matching the simulated g-sensitivity (*.cal.json);
     /// the log's `calibration` metadata names it.
     #[arg(long, value_name = "FILE")]
     pub write_calibration: Option<PathBuf>,
-    /// Write JSON Lines instead of CSV (also when the output ends in .jsonl or .ndjson).
-    #[arg(long)]
-    pub jsonl: bool,
-    /// No progress bar or notes on stderr.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub log: LogArgs,
 }
 
 /// `simulate continuous`: the run of issue #3 (see [`ContinuousPlan`] for the model).
@@ -105,12 +74,6 @@ pub struct ContinuousArgs {
     /// least two points; interpolated smoothly.
     #[arg(long, value_name = "FILE")]
     pub profile: PathBuf,
-    /// Latitude of the site, deg (north positive).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = finite)]
-    pub latitude: f64,
-    /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
-    #[arg(long, value_name = "MPS2", value_parser = positive)]
-    pub gravity_mps2: Option<f64>,
     /// Running speed, m/s.
     #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = positive)]
     pub speed: f64,
@@ -138,28 +101,45 @@ pub struct ContinuousArgs {
     /// The housing toolface at the start, deg (default: drawn from the seed).
     #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = finite)]
     pub toolface_deg: Option<f64>,
+    #[command(flatten)]
+    pub log: LogArgs,
+}
+
+/// What both simulations take: site, output, sensor model, station timing, seed.
+#[derive(Debug, clap::Args)]
+pub struct LogArgs {
+    /// Latitude of the site, deg (north positive).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = finite)]
+    pub latitude: f64,
+    /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
+    #[arg(long, value_name = "MPS2", value_parser = positive)]
+    pub gravity_mps2: Option<f64>,
     /// The raw log to write (atomically).
     #[arg(short = 'o', long = "output", value_name = "LOG")]
     pub output: PathBuf,
-    /// Also write the truth (CSV: the hole every metre, the stations and the drawn errors).
+    /// Also write the truth (CSV: per station in point mode; the hole every metre and the
+    /// drawn errors in continuous mode).
     #[arg(long, value_name = "FILE")]
     pub truth: Option<PathBuf>,
     /// Sensor model (*.sensor.json, data-sheet units); the flags below override it.
     #[arg(long, value_name = "FILE")]
     pub sensor: Option<PathBuf>,
+    /// The sensor model's flags (boxed: they are many, and the command enum stays small).
     #[command(flatten)]
     pub sensor_flags: Box<SensorFlags>,
     /// Rest at a station before the first position, s.
     #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = non_negative)]
     pub settle: f64,
-    /// Rest beyond tau at every position, s.
+    /// Rest beyond tau at every position, s (room for a station finder's settling time).
     #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = non_negative)]
     pub rest_margin: f64,
+    /// Seed of the random errors: the same seed gives the same log, byte for byte.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
     /// Write JSON Lines instead of CSV (also when the output ends in .jsonl or .ndjson).
     #[arg(long)]
     pub jsonl: bool,
+    /// No progress bar or notes on stderr.
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -243,16 +223,16 @@ pub fn run(w: Which) -> Result<()> {
 
 fn run_point(a: PointArgs) -> Result<()> {
     // Validate everything the user gave before doing any work.
-    if !(-90.0..=90.0).contains(&a.latitude) {
-        bail!("--latitude {}: must be within [-90, 90] deg", a.latitude);
+    if !(-90.0..=90.0).contains(&a.log.latitude) {
+        bail!("--latitude {}: must be within [-90, 90] deg", a.log.latitude);
     }
-    let inputs: Vec<&Path> = [a.stations.as_deref(), a.sensor.as_deref()]
+    let inputs: Vec<&Path> = [a.stations.as_deref(), a.log.sensor.as_deref()]
         .into_iter()
         .flatten()
         .collect();
     let outputs: Vec<&Path> = [
-        Some(a.output.as_path()),
-        a.truth.as_deref(),
+        Some(a.log.output.as_path()),
+        a.log.truth.as_deref(),
         a.write_calibration.as_deref(),
     ]
     .into_iter()
@@ -273,10 +253,10 @@ fn run_point(a: PointArgs) -> Result<()> {
     let sim = PointSimulator::new(&plan);
 
     // All outputs are written under temporary names and renamed only when all succeeded.
-    let truth_file = match &a.truth {
+    let truth_file = match &a.log.truth {
         Some(p) => {
             let mut f = AtomicFile::create(p)?;
-            write_truth(&mut f, &plan, a.latitude, sim.truth())
+            write_truth(&mut f, &plan, a.log.latitude, sim.truth())
                 .with_context(|| format!("cannot write {}", p.display()))?;
             Some(f)
         }
@@ -290,36 +270,36 @@ fn run_point(a: PointArgs) -> Result<()> {
         }
         None => None,
     };
-    let mut meta = log_metadata(a.latitude, &plan.site, "point", &plan.acquisition, plan.seed);
+    let mut meta = log_metadata(a.log.latitude, &plan.site, "point", &plan.acquisition, plan.seed);
     if let Some(p) = &a.write_calibration {
-        meta.set("calibration", relative_to_log(p, &a.output)?);
+        meta.set("calibration", relative_to_log(p, &a.log.output)?);
     }
     let count = sim.sample_count();
     let stations = sim.truth().len();
     let duration_s = sim.duration_s();
-    let log_name = write_log(sim, count, &meta, &a.output, a.jsonl, a.quiet)?;
+    let log_name = write_log(sim, count, &meta, &a.log.output, a.log.jsonl, a.log.quiet)?;
     for f in [truth_file, cal_file].into_iter().flatten() {
         f.commit()?;
     }
     super::note(
-        a.quiet,
+        a.log.quiet,
         format!("{log_name}: {count} samples, {stations} stations, {duration_s:.1} s"),
     );
     Ok(())
 }
 
 fn run_continuous(a: ContinuousArgs) -> Result<()> {
-    if !(-90.0..=90.0).contains(&a.latitude) {
-        bail!("--latitude {}: must be within [-90, 90] deg", a.latitude);
+    if !(-90.0..=90.0).contains(&a.log.latitude) {
+        bail!("--latitude {}: must be within [-90, 90] deg", a.log.latitude);
     }
-    let inputs: Vec<&Path> = [Some(a.profile.as_path()), a.sensor.as_deref()]
+    let inputs: Vec<&Path> = [Some(a.profile.as_path()), a.log.sensor.as_deref()]
         .into_iter()
         .flatten()
         .collect();
-    ensure_not_input(&a.output, &inputs)?;
-    if let Some(t) = &a.truth {
+    ensure_not_input(&a.log.output, &inputs)?;
+    if let Some(t) = &a.log.truth {
         ensure_not_input(t, &inputs)?;
-        ensure_not_input(t, &[&a.output])?;
+        ensure_not_input(t, &[&a.log.output])?;
     }
     let name = a.profile.display().to_string();
     let f = std::fs::File::open(&a.profile).with_context(|| format!("cannot open {name}"))?;
@@ -330,9 +310,9 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
         .map(|r| (r.md_m, r.inclination_rad, r.azimuth_rad))
         .collect();
     let profile = WellProfile::new(&points).with_context(|| format!("{name}: not a usable profile"))?;
-    let sensor = sensor_of(a.sensor.as_deref(), &a.sensor_flags)?;
-    let mut site = Site::at_latitude(a.latitude.to_radians());
-    if let Some(g) = a.gravity_mps2 {
+    let sensor = sensor_of(a.log.sensor.as_deref(), &a.log.sensor_flags)?;
+    let mut site = Site::at_latitude(a.log.latitude.to_radians());
+    if let Some(g) = a.log.gravity_mps2 {
         site.gravity_mps2 = g;
     }
     let plan = ContinuousPlan {
@@ -340,8 +320,8 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
         acquisition: sensor.acquisition(),
         speed_mps: a.speed,
         into_hole: !a.out_of_hole,
-        settle_s: a.settle,
-        rest_margin_s: a.rest_margin,
+        settle_s: a.log.settle,
+        rest_margin_s: a.log.rest_margin,
         end_station: a.end_station,
         housing_toolface_rad: a.toolface_deg.map(f64::to_radians),
         twist_rate_rps: a.twist_rate_dps.to_radians(),
@@ -349,7 +329,7 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
         frame_gain_per_s: a.frame_gain,
         motor_max_rps: a.motor_max_dps.to_radians(),
         run_bias_shift_rps: crate::units::dph_to_rps(a.run_bias_shift_dph),
-        seed: a.seed,
+        seed: a.log.seed,
         ..ContinuousPlan::new(profile, site)
     };
     if plan.acquisition.sample_rate_hz > MAX_RATE_HZ {
@@ -360,19 +340,19 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
     }
     plan.validate()?;
     let sim = ContinuousSimulator::new(&plan);
-    let meta = log_metadata(a.latitude, &plan.site, "continuous", &plan.acquisition, plan.seed);
+    let meta = log_metadata(a.log.latitude, &plan.site, "continuous", &plan.acquisition, plan.seed);
     let count = sim.sample_count();
     // The end station's truth is complete only once the stream has passed it.
     let mut run = sim.clone();
-    let log_name = write_log(run.by_ref(), count, &meta, &a.output, a.jsonl, a.quiet)?;
-    if let Some(p) = &a.truth {
+    let log_name = write_log(run.by_ref(), count, &meta, &a.log.output, a.log.jsonl, a.log.quiet)?;
+    if let Some(p) = &a.log.truth {
         let mut f = AtomicFile::create(p)?;
-        write_continuous_truth(&mut f, &plan, a.latitude, run.truth())
+        write_continuous_truth(&mut f, &plan, a.log.latitude, run.truth())
             .with_context(|| format!("cannot write {}", p.display()))?;
         f.commit()?;
     }
     super::note(
-        a.quiet,
+        a.log.quiet,
         format!(
             "{log_name}: {count} samples, run {:.1} s from md {:.2} to {:.2} m",
             run.truth().t_run_end_s - run.truth().t_run_start_s,
@@ -540,19 +520,19 @@ fn build_plan(a: &PointArgs) -> Result<PointSurveyPlan> {
         }
         (None, None) => bail!("give --stations FILE or --md M --inclination-deg I --azimuth-deg A"),
     };
-    let sensor = sensor_of(a.sensor.as_deref(), &a.sensor_flags)?;
-    let latitude_rad = a.latitude.to_radians();
+    let sensor = sensor_of(a.log.sensor.as_deref(), &a.log.sensor_flags)?;
+    let latitude_rad = a.log.latitude.to_radians();
     let mut site = Site::at_latitude(latitude_rad);
-    if let Some(g) = a.gravity_mps2 {
+    if let Some(g) = a.log.gravity_mps2 {
         site.gravity_mps2 = g;
     }
     Ok(PointSurveyPlan {
         spec: sensor.spec(),
         acquisition: sensor.acquisition(),
         travel_speed_mps: a.speed,
-        settle_s: a.settle,
-        rest_margin_s: a.rest_margin,
-        seed: a.seed,
+        settle_s: a.log.settle,
+        rest_margin_s: a.log.rest_margin,
+        seed: a.log.seed,
         ..PointSurveyPlan::new(stations, site)
     })
 }
