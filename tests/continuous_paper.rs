@@ -184,8 +184,18 @@ fn paper_survey_few_seeds_meets_the_papers_figures() {
     // Removing the station-found accelerometer bias beats the paper's processing.
     assert!(rows[1].1[0].0 < paper[0].0, "{:?} vs {:?}", rows[1].1[0], paper[0]);
     // The aim: half the paper's error, azimuth and plan, with both improvements.
-    assert!(rows[3].1[0].0 < 0.5 * paper[0].0, "{:?} vs {:?}", rows[3].1[0], paper[0]);
-    assert!(rows[3].1[2].0 < 0.5 * paper[2].0, "{:?} vs {:?}", rows[3].1[2], paper[2]);
+    assert!(
+        rows[3].1[0].0 < 0.5 * paper[0].0,
+        "{:?} vs {:?}",
+        rows[3].1[0],
+        paper[0]
+    );
+    assert!(
+        rows[3].1[2].0 < 0.5 * paper[2].0,
+        "{:?} vs {:?}",
+        rows[3].1[2],
+        paper[2]
+    );
 }
 
 #[test]
