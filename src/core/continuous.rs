@@ -204,6 +204,8 @@ pub enum ContinuousError {
     StartUnsolved { md_m: f64, why: String },
     #[error("the run never moved: no stations")]
     NoRun,
+    #[error("option {0}: must be a finite number > 0")]
+    Options(&'static str),
 }
 
 /// The mean of the samples of one block.
@@ -307,7 +309,18 @@ pub struct ContinuousProcessor {
 }
 
 impl ContinuousProcessor {
+    /// A processor for a run at `site`. Options that are not finite and positive
+    /// (`step_m`, `block_s`, `gap_s`, `ring_s`) make [`ContinuousProcessor::finish`] fail.
     pub fn new(site: Site, opts: ContinuousOptions) -> Self {
+        let error = [
+            ("step_m", opts.step_m),
+            ("block_s", opts.block_s),
+            ("gap_s", opts.gap_s),
+            ("ring_s", opts.ring_s),
+        ]
+        .into_iter()
+        .find(|(_, v)| !(v.is_finite() && *v > 0.0))
+        .map(|(what, _)| ContinuousError::Options(what));
         ContinuousProcessor {
             site,
             finder: StationFinder::new(opts.finder.clone()),
@@ -326,7 +339,7 @@ impl ContinuousProcessor {
             center: 0,
             integ: None,
             samples: 0,
-            error: None,
+            error,
         }
     }
 
@@ -350,6 +363,9 @@ impl ContinuousProcessor {
 
     /// Ends the run and returns the stations.
     pub fn finish(mut self) -> Result<ContinuousResult, ContinuousError> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
         let finder = std::mem::replace(&mut self.finder, StationFinder::new(self.opts.finder.clone()));
         if let Some(st) = finder.finish() {
             self.on_point_station(st);
@@ -975,4 +991,85 @@ struct Knot {
     /// The stretch's mismatch (less the previous knot's error) and its variance.
     delta: f64,
     var_delta: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(t_s: f64, depth_m: f64) -> Sample {
+        Sample {
+            t_s,
+            depth_m: Some(depth_m),
+            frame_rad: None,
+            gyro_rps: 0.0,
+            accel_mps2: Vector3::new(0.0, 0.0, 9.8),
+            temp_c: None,
+        }
+    }
+
+    #[test]
+    fn bad_options_fail_instead_of_looping() {
+        let site = Site::at_latitude(0.5);
+        for opts in [
+            ContinuousOptions {
+                step_m: 0.0,
+                ..Default::default()
+            },
+            ContinuousOptions {
+                block_s: f64::NAN,
+                ..Default::default()
+            },
+        ] {
+            let mut p = ContinuousProcessor::new(
+                site,
+                ContinuousOptions {
+                    initial_azimuth_rad: Some(0.0),
+                    ..opts
+                },
+            );
+            for i in 0..100 {
+                p.push(&sample(f64::from(i), f64::from(i)));
+            }
+            assert!(matches!(p.finish(), Err(ContinuousError::Options(_))));
+        }
+    }
+
+    #[test]
+    fn no_samples_and_no_start_station_are_errors() {
+        let site = Site::at_latitude(0.5);
+        let p = ContinuousProcessor::new(site, ContinuousOptions::default());
+        assert_eq!(p.finish(), Err(ContinuousError::NoStartStation));
+        let mut p = ContinuousProcessor::new(site, ContinuousOptions::default());
+        for i in 0..100 {
+            p.push(&sample(f64::from(i), f64::from(i)));
+        }
+        assert_eq!(p.finish(), Err(ContinuousError::NoStartStation));
+    }
+
+    #[test]
+    fn azimuth_rate_inverts_eq16() {
+        // wx of METHOD.md eq. 16 for a known A', back through the formula.
+        let site = Site::at_latitude(61f64.to_radians());
+        let om = crate::core::earth::EARTH_RATE_RPS;
+        let (sphi, cphi) = site.latitude_rad.sin_cos();
+        for (a, th, psi, thr, ar) in [(0.3, 0.4, 1.5, 1e-3, 2e-3), (4.0, 1.2, -1.7, -2e-4, -5e-3)] {
+            let (sa, ca, st, ct, sp, cp) = (
+                f64::sin(a),
+                f64::cos(a),
+                f64::sin(th),
+                f64::cos(th),
+                f64::sin(psi),
+                f64::cos(psi),
+            );
+            let wx = thr * cp + (om * sphi - ar) * st * sp - om * cphi * (sa * cp - ca * ct * sp);
+            let s = Signals {
+                theta_rad: th,
+                psi_rad: psi,
+                theta_rate_rps: thr,
+                wx_rps: wx,
+            };
+            assert!((azimuth_rate(&site, a, &s) - ar).abs() < 1e-15);
+        }
+    }
 }
