@@ -185,7 +185,13 @@ fn sample_interval(col: &Column, rate: Option<f64>, file: &str) -> Result<f64> {
         }
         let mid = steps.len() / 2;
         let (_, med, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
-        return Ok(*med);
+        let med = *med;
+        // Without gaps the span over the count is the step with the rounding of the
+        // printed times averaged away (0.01, not 0.009999999999999787).
+        let (first, last) = (t[0], t[t.len() - 1]);
+        let mean = (last - first) / (t.len() - 1) as f64;
+        let regular = t.windows(2).all(|w| (w[1] - w[0]) < 1.5 * med);
+        return Ok(if regular { mean } else { med });
     }
     match col.metadata.get_f64("sample_rate_hz", file)? {
         Some(hz) if hz > 0.0 => Ok(1.0 / hz),
@@ -492,14 +498,6 @@ fn reading_json(r: &Reading, unit: &str) -> Value {
 
 fn write_json(w: &mut dyn Write, file: &str, a: &Analysis, gaps: Value, budget: (f64, u32, f64)) -> Result<()> {
     let unit = unit_of(&a.column);
-    let points: Vec<Value> = a
-        .points
-        .iter()
-        .map(|p| {
-            json!({"tau_s": p.tau_s, "dev": p.dev, "ci_low": p.ci.map(|c| c.0), "ci_high": p.ci.map(|c| c.1),
-                   "n": p.n, "edf": finite(p.edf), "alpha": p.alpha})
-        })
-        .collect();
     let value = |t: Term| {
         let r = a.noise.slope.iter().find(|r| r.term == t)?;
         Some(r.value? * term_unit(t, unit).1)
@@ -522,15 +520,27 @@ fn write_json(w: &mut dyn Write, file: &str, a: &Analysis, gaps: Value, budget: 
     let doc = json!({
         "file": file, "column": a.column, "kind": a.kind.name(),
         "data": match a.data { DataArg::Rate => "rate", DataArg::Phase => "phase" },
-        "tau0_s": a.tau0_s, "gaps": gaps, "points": points, "noise": noise,
+        "tau0_s": a.tau0_s, "gaps": gaps, "noise": noise,
         "noise_terms": {
             "slope": a.noise.slope.iter().map(|r| reading_json(r, unit)).collect::<Vec<_>>(),
             "fit": a.noise.fit.iter().map(|r| reading_json(r, unit)).collect::<Vec<_>>(),
         },
         "recommendation": rec,
     });
-    serde_json::to_writer_pretty(&mut *w, &doc)?;
-    writeln!(w)?;
+    // The points stream one a line (a --taus all curve has N/2 of them); the rest follows.
+    writeln!(w, "{{\"points\": [")?;
+    for (k, p) in a.points.iter().enumerate() {
+        let v = json!({"tau_s": p.tau_s, "dev": p.dev, "ci_low": p.ci.map(|c| c.0), "ci_high": p.ci.map(|c| c.1),
+                       "n": p.n, "edf": finite(p.edf), "alpha": p.alpha});
+        writeln!(w, "  {v}{}", if k + 1 < a.points.len() { "," } else { "" })?;
+    }
+    write!(w, "]")?;
+    if let Value::Object(map) = doc {
+        for (k, v) in map {
+            write!(w, ",\n{}: {}", Value::String(k), serde_json::to_string_pretty(&v)?)?;
+        }
+    }
+    writeln!(w, "\n}}")?;
     Ok(())
 }
 

@@ -126,7 +126,7 @@ fn second_differences(x: &[f64], gaps: Option<&Gaps>, m: usize, stride: usize) -
             let (mut s, mut n) = (0.0, 0usize);
             for i in (0..len).step_by(stride) {
                 if gaps.map_or(true, |g| g.clean(i, i + 2 * m)) {
-                    let d = x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+                    let d = (x[i + 2 * m] + x[i]) - 2.0 * x[i + m];
                     s += d * d;
                     n += 1;
                 }
@@ -136,25 +136,96 @@ fn second_differences(x: &[f64], gaps: Option<&Gaps>, m: usize, stride: usize) -
     }
 }
 
-/// The overlapping second-difference sum on a gap-free record, four lanes wide.
+/// The overlapping second-difference sum on a gap-free record.
 fn overlapping_d2(x: &[f64], m: usize) -> f64 {
-    let len = x.len() - 2 * m;
-    let (a, b, c) = (&x[..len], &x[m..m + len], &x[2 * m..2 * m + len]);
-    let mut acc = [0.0f64; 4];
-    let (ac, bc, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
-    let (ar, br, cr) = (ac.remainder(), bc.remainder(), cc.remainder());
-    for ((a4, b4), c4) in ac.zip(bc).zip(cc) {
-        for k in 0..4 {
-            let d = c4[k] - 2.0 * b4[k] + a4[k];
-            acc[k] += d * d;
+    d2_range(x, m, 0, x.len() - 2 * m)
+}
+
+/// `sum_{i=lo}^{hi-1} (x[i+2m] - 2 x[i+m] + x[i])^2`. On x86-64 with AVX2 and FMA (checked
+/// at run time) the same loop is compiled for them: 4-wide vectors, fused multiply-adds.
+fn d2_range(x: &[f64], m: usize, lo: usize, hi: usize) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA, checked on the line above.
+            return unsafe { d2_range_avx2_fma(x, m, lo, hi) };
         }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    d2_body::<false>(x, m, lo, hi)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn d2_range_avx2_fma(x: &[f64], m: usize, lo: usize, hi: usize) -> f64 {
+    d2_body::<true>(x, m, lo, hi)
+}
+
+/// The loop itself, 16 lanes of accumulators so the compiler keeps several vector sums in
+/// flight; `FMA` fuses the multiply-adds (only where the CPU has them: `mul_add`
+/// without hardware FMA is a slow library call).
+#[inline(always)]
+fn d2_body<const FMA: bool>(x: &[f64], m: usize, lo: usize, hi: usize) -> f64 {
+    const W: usize = 16;
+    let (a, b, c) = (&x[lo..hi], &x[lo + m..hi + m], &x[lo + 2 * m..hi + 2 * m]);
+    let mut acc = [0.0f64; W];
+    let (ac, bc, cc) = (a.chunks_exact(W), b.chunks_exact(W), c.chunks_exact(W));
+    let (ar, br, cr) = (ac.remainder(), bc.remainder(), cc.remainder());
+    for ((aw, bw), cw) in ac.zip(bc).zip(cc) {
+        for k in 0..W {
+            let d = (cw[k] + aw[k]) - 2.0 * bw[k];
+            acc[k] = if FMA { d.mul_add(d, acc[k]) } else { acc[k] + d * d };
+        }
+    }
+    let mut s = acc.iter().sum::<f64>();
     for ((a, b), c) in ar.iter().zip(br).zip(cr) {
-        let d = c - 2.0 * b + a;
+        let d = (c + a) - 2.0 * b;
         s += d * d;
     }
     s
+}
+
+/// Overlapping Allan deviations at many factors of a gap-free record: the record is
+/// walked in blocks of 4096 points and each block serves a group of 8 neighbouring
+/// factors while it sits in cache; groups run in parallel. The sums are the exact sums of
+/// [`deviation`] (added up block by block).
+///
+/// # Units
+/// As [`deviation`].
+pub fn oadev_many(x: &[f64], ms: &[usize], tau0_s: f64) -> Vec<Option<Estimate>> {
+    use rayon::prelude::*;
+    const BLOCK: usize = 4096;
+    let max = max_factor(Kind::Oadev, x.len());
+    ms.par_chunks(8)
+        .flat_map_iter(|group| {
+            let mut sums = vec![0.0f64; group.len()];
+            let longest = group
+                .iter()
+                .filter(|&&m| m >= 1 && m <= max)
+                .map(|&m| x.len() - 2 * m)
+                .max()
+                .unwrap_or(0);
+            for lo in (0..longest).step_by(BLOCK) {
+                for (s, &m) in sums.iter_mut().zip(group) {
+                    if m >= 1 && m <= max {
+                        let hi = (lo + BLOCK).min(x.len() - 2 * m);
+                        if lo < hi {
+                            *s += d2_range(x, m, lo, hi);
+                        }
+                    }
+                }
+            }
+            group.iter().zip(sums).map(move |(&m, s)| {
+                (m >= 1 && m <= max).then(|| {
+                    let n = x.len() - 2 * m;
+                    let tau = m as f64 * tau0_s;
+                    Estimate {
+                        dev: (s / (2.0 * n as f64 * tau * tau)).sqrt(),
+                        n,
+                    }
+                })
+            })
+        })
+        .collect()
 }
 
 /// Sum of squared third differences `x[i+3m] - 3 x[i+2m] + 3 x[i+m] - x[i]` (Hadamard).
@@ -241,4 +312,49 @@ fn total_sum(x: &[f64], m: usize) -> f64 {
             d * d
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The blocked, vectorised route must give the plain sum (the bound for any
+    /// faster route is 1e-8 relative; summation order alone stays near 1e-13).
+    #[test]
+    fn blocked_oadev_equals_the_plain_sum() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut x = vec![0.0f64];
+        for _ in 0..20_000 {
+            let last = *x.last().unwrap_or(&0.0);
+            x.push(last + rng.gen_range(-1.0..1.0) + 0.3);
+        }
+        let ms: Vec<usize> = (1..=max_factor(Kind::Oadev, x.len()))
+            .step_by(37)
+            .chain([4095, 4096, 4097])
+            .collect();
+        let fast = oadev_many(&x, &ms, 0.5);
+        for (&m, f) in ms.iter().zip(fast) {
+            let n = x.len() - 2 * m;
+            let plain: f64 = (0..n).map(|i| (x[i + 2 * m] - 2.0 * x[i + m] + x[i]).powi(2)).sum();
+            let tau = m as f64 * 0.5;
+            let want = (plain / (2.0 * n as f64 * tau * tau)).sqrt();
+            let f = f.unwrap();
+            assert_eq!(f.n, n);
+            assert!((f.dev - want).abs() <= 1e-12 * want, "m={m}: {} vs {want}", f.dev);
+        }
+        assert!(oadev_many(&x, &[0, x.len()], 1.0).iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn a_gap_leaves_out_exactly_the_terms_that_touch_it() {
+        let x: Vec<f64> = (0..50).map(|k| f64::from(k * k % 7)).collect();
+        // Interval 20 (points 20-21) bad: an m = 3 overlapping term i spans i ..= i + 6.
+        let gaps = Gaps::from_bad_intervals((0..49).map(|j| j == 20)).unwrap();
+        let got = deviation(Kind::Oadev, &x, Some(&gaps), 3, 1.0).unwrap();
+        let kept: Vec<usize> = (0..44).filter(|&i| !(i <= 20 && 20 < i + 6)).collect();
+        assert_eq!(got.n, kept.len());
+        let s: f64 = kept.iter().map(|&i| (x[i + 6] - 2.0 * x[i + 3] + x[i]).powi(2)).sum();
+        assert!((got.dev - (s / (2.0 * kept.len() as f64 * 9.0)).sqrt()).abs() < 1e-12);
+    }
 }

@@ -358,8 +358,11 @@ fn normal_quantile(p: f64) -> f64 {
 /// the phase decimated by m with its quadratic trend removed, differenced until
 /// `rho = r1/(1 + r1) < 0.25` or `dmax` times (Riley & Greenhall 2004):
 /// `alpha = 2 - round(2 rho) - 2 d`. None when fewer than 30 decimated points remain.
+/// At most the first 2^17 decimated points are used: r1 is then known to about 0.003,
+/// far inside the 0.25-wide steps of the rule, and a 10^7-sample record stays quick.
 pub fn noise_alpha(x: &[f64], m: usize, dmax: u32) -> Option<i32> {
-    let n = x.len().checked_sub(1)? / m.max(1) + 1;
+    const MAX_POINTS: usize = 1 << 17;
+    let n = (x.len().checked_sub(1)? / m.max(1) + 1).min(MAX_POINTS);
     if m == 0 || n < 30 {
         return None;
     }

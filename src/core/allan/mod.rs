@@ -206,7 +206,11 @@ impl Default for CiOptions {
 /// # Units
 /// `x` phase in u s, `tau0_s` in s; deviations in u.
 pub fn analyse(kind: Kind, x: &[f64], gaps: Option<&Gaps>, tau0_s: f64, ms: &[usize], ci: CiOptions) -> Vec<Point> {
-    let devs: Vec<Option<Estimate>> = ms.par_iter().map(|&m| deviation(kind, x, gaps, m, tau0_s)).collect();
+    let devs: Vec<Option<Estimate>> = if kind == Kind::Oadev && gaps.is_none() {
+        deviation::oadev_many(x, ms, tau0_s)
+    } else {
+        ms.par_iter().map(|&m| deviation(kind, x, gaps, m, tau0_s)).collect()
+    };
     let d = kind.order();
     let alphas: Vec<Option<i32>> = match ci.alpha {
         Some(a) => vec![Some(a); ms.len()],
