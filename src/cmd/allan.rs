@@ -473,17 +473,24 @@ fn analysis_plot(a: &Analysis) -> crate::io::plot::AllanPlot {
 /// The unit of a term's value for a column in `unit`, and the factor from the core's
 /// (unit x s^k) to it: deg/h columns report N in deg/sqrt(h) and K in deg/h/sqrt(h).
 fn term_unit(t: Term, unit: &str) -> (String, f64) {
-    let dph = unit == "dph";
-    match t {
-        Term::Quantization if dph => ("deg".into(), 1.0 / 3600.0),
-        Term::Quantization => (format!("{unit}_s"), 1.0),
-        Term::AngleRandomWalk if dph => ("dprh".into(), 1.0 / 60.0),
-        Term::AngleRandomWalk => (format!("{unit}_rs"), 1.0),
-        Term::BiasInstability => (unit.into(), 1.0),
-        Term::RateRandomWalk if dph => ("dph_rh".into(), 60.0),
-        Term::RateRandomWalk => (format!("{unit}_per_rs"), 1.0),
-        Term::RateRamp if dph => ("dph_per_h".into(), 3600.0),
-        Term::RateRamp => (format!("{unit}_per_s"), 1.0),
+    // `u` joined to a suffix, or the suffix alone for a column without a unit.
+    let with = |suffix: &str| match (unit.is_empty(), suffix.is_empty()) {
+        (true, _) => suffix.to_string(),
+        (false, true) => unit.to_string(),
+        (false, false) => format!("{unit}_{suffix}"),
+    };
+    match (t, unit) {
+        (Term::Quantization, "dph") => ("deg".into(), 1.0 / 3600.0),
+        (Term::AngleRandomWalk, "dph") => ("dprh".into(), 1.0 / 60.0),
+        (Term::RateRandomWalk, "dph") => ("dph_rh".into(), 60.0),
+        (Term::RateRamp, "dph") => ("dph_per_h".into(), 3600.0),
+        // An accelerometer's white noise: g sqrt(s) is g/sqrt(Hz).
+        (Term::AngleRandomWalk, "g") => ("g_per_rhz".into(), 1.0),
+        (Term::Quantization, _) => (with("s"), 1.0),
+        (Term::AngleRandomWalk, _) => (with("rs"), 1.0),
+        (Term::BiasInstability, _) => (with(""), 1.0),
+        (Term::RateRandomWalk, _) => (with("per_rs"), 1.0),
+        (Term::RateRamp, _) => (with("per_s"), 1.0),
     }
 }
 
@@ -576,7 +583,12 @@ fn write_csv(w: &mut dyn Write, a: &Analysis) -> Result<()> {
 
 fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
     let unit = unit_of(&a.column);
-    writeln!(w, "{} of {} ({}), tau0 = {} s", a.kind.name(), a.column, unit, a.tau0_s)?;
+    let shown = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" ({unit})")
+    };
+    writeln!(w, "{} of {}{shown}, tau0 = {} s", a.kind.name(), a.column, a.tau0_s)?;
     let rows: Vec<Vec<String>> = a.points.iter().map(point_row).collect();
     write!(w, "{}", render_table(&POINT_HEADERS, &rows))?;
     writeln!(w)?;

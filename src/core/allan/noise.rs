@@ -170,7 +170,7 @@ fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
         Term::BiasInstability => span_decades >= 1.5 && slope.is_some_and(|s| s.abs() < 0.2),
         _ => inside.len() >= 2 && slope.is_some_and(|s| (s - f64::from(p) / 2.0).abs() < 0.2),
     };
-    let note = (!ok).then(|| reason(pts, fit_c, t, at));
+    let note = (!ok).then(|| reason(pts, fit_c, t, at, true));
     Reading {
         term: t,
         value: Some(value),
@@ -180,19 +180,22 @@ fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
     }
 }
 
-fn reason(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term, at: f64) -> String {
+/// Why a term is not resolved; `bound` when a value is still given (an upper bound).
+fn reason(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term, at: f64, bound: bool) -> String {
     let d = dominant(fit_c, at);
     let first = pts.first().map_or(at, |p| p.tau_s);
     let last = pts.last().map_or(at, |p| p.tau_s);
-    if d != t {
-        format!("not resolved: masked by {} (value is an upper bound)", d.name())
+    let why = if d != t {
+        format!("masked by {}", d.name())
     } else if t.power() > 0 && at >= last {
-        "not resolved: the record is too short (value is an upper bound)".into()
+        "the record is too short".into()
     } else if t.power() < 0 && at <= first {
-        "not resolved: the sampling is too slow (value is an upper bound)".into()
+        "the sampling is too slow".into()
     } else {
-        "not resolved: the curve does not follow the term's slope over enough taus".into()
-    }
+        "the curve does not follow the term's slope over enough taus".into()
+    };
+    let tail = if bound { " (value is an upper bound)" } else { "" };
+    format!("not resolved: {why}{tail}")
 }
 
 /// Least-squares slope of log dev against log tau.
@@ -284,7 +287,7 @@ fn fit_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term, c: f64) -> Reading
         } else {
             pts.first().map_or(0.0, |p| p.tau_s)
         };
-        reason(pts, fit_c, t, at)
+        reason(pts, fit_c, t, at, c > 0.0)
     });
     Reading {
         term: t,
