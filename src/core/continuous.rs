@@ -37,8 +37,10 @@
 //! `dA' = -dw / (stheta spsi)`: with a residual drift of sigma `sigma_dw` (the start
 //! station's bias estimate and `residual_drift_rps`, fully correlated over the run) and a
 //! drift-rate estimate error `sigma_dw1`,
-//! `sigma_A^2 = sigma_A0^2 + (sigma_dw I1)^2 + (sigma_dw1 I2)^2`, `I1 = int dt/|stheta spsi|`,
-//! `I2 = int |t - t1| dt/|stheta spsi|`.
+//! `sigma_A^2 = sigma_A0^2 + (sigma_dw I1)^2 + (sigma_dw1 I2)^2 + I_acc^2`, `I1 = int dt/|stheta spsi|`,
+//! `I2 = int |t - t1| dt/|stheta spsi|`, and `I_acc = int (|dA'/dpsi| sigma_psi + |dA'/dtheta| sigma_theta) dt`
+//! the accelerometer biases' share (eqs. 8-9's toolface and inclination errors; summed as
+//! if fully correlated, a bound).
 //!
 //! # Closure (beyond the paper)
 //! Every later point station with an azimuth is an anchor. Over the stretch from the
@@ -276,6 +278,12 @@ struct Integrator {
     sigma_dw: f64,
     sigma_dw1: f64,
     sigma_inc: f64,
+    /// 1-sigma accelerometer bias left in the run: x and y (across the probe), z, m/s^2.
+    sigma_accel_xy: f64,
+    sigma_accel_z: f64,
+    /// The azimuth error the accelerometer biases integrate to (taken fully correlated:
+    /// a bound), rad.
+    i_acc: f64,
     stations: Vec<ContinuousStation>,
     last: Option<ContinuousStation>,
     /// Inclination and toolface while standing at the frontier, rad.
@@ -535,6 +543,14 @@ impl ContinuousProcessor {
             sigma_dw,
             sigma_dw1,
             sigma_inc,
+            sigma_accel_xy: if self.opts.station_accel_bias {
+                // What the carousel's mean leaves: the white noise of four positions.
+                spec.accel_position_sigma_mps2(self.opts.compass.default_tau_s * 4.0)
+            } else {
+                spec.accel_bias_mps2
+            },
+            sigma_accel_z: spec.accel_bias_mps2,
+            i_acc: 0.0,
             stations: Vec::new(),
             last: None,
             rest_at_frontier: None,
@@ -609,7 +625,16 @@ impl ContinuousProcessor {
                 fit.add(w.t_s - b.t_s, n, theta);
             }
         }
-        let (n, theta_rate) = fit.solve();
+        let (mut n, theta_rate) = fit.solve();
+        // The centripetal acceleration of the curved path, v^2 dt/ds = v theta' e_high +
+        // v A' stheta e_right, with e_high = (spsi, cpsi, 0) and e_right = (cpsi, -spsi, 0)
+        // in F: about 1e-4 g at 1 m/s in 1 deg/10 m, as large as an accelerometer bias.
+        let (theta0, psi0) = crate::core::frames::inclination_toolface(&n);
+        let v = self.speed_at(c);
+        let a_rate = self.integ.as_ref().map_or(0.0, |i| i.dads) * v;
+        let (sp, cp) = psi0.sin_cos();
+        let (hi_side, right) = (v * theta_rate, v * a_rate * theta0.sin());
+        n -= Vector3::new(hi_side * sp + right * cp, hi_side * cp - right * sp, 0.0);
         let (theta, psi) = crate::core::frames::inclination_toolface(&n);
         let p = Point {
             t_s: b.t_s,
@@ -627,6 +652,15 @@ impl ContinuousProcessor {
         while self.center > k + ACCEL_HALF_BLOCKS {
             self.window.pop_front();
             self.center -= 1;
+        }
+    }
+
+    /// The depth rate at block `j` from its neighbours, m/s.
+    fn speed_at(&self, j: usize) -> f64 {
+        let (a, b) = (self.window.get(j.saturating_sub(1)), self.window.get(j + 1));
+        match (a, b) {
+            (Some(a), Some(b)) if b.t_s > a.t_s => (b.md_m - a.md_m) / (b.t_s - a.t_s),
+            _ => 0.0,
         }
     }
 
@@ -788,6 +822,7 @@ impl Integrator {
             let k3 = f(a + 0.5 * h * k2, &mid);
             let k4 = f(a + h * k3, &p);
             self.azimuth_rad = a + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            self.i_acc += h * self.accel_sensitivity(a, &mid);
             let w = 1.0 / (st_mid * sp_mid);
             self.i1 += h * w;
             self.i2 += h * w * (mid.t_s - self.t1_s).abs();
@@ -840,11 +875,35 @@ impl Integrator {
         }
     }
 
+    /// |dA'/dpsi| sigma_psi + |dA'/dtheta| sigma_theta at one point, rad/s: the rate error
+    /// the accelerometer biases cause through the toolface and inclination errors
+    /// (METHOD.md section 6: `dpsi = dn_xpsi / (g stheta)`, `dtheta = (dn_ypsi ctheta - dn_z stheta) / g`).
+    fn accel_sensitivity(&self, a_rad: f64, p: &Point) -> f64 {
+        let g = self.site.gravity_mps2;
+        let (st, ct) = p.theta.sin_cos();
+        let sigma_psi = self.sigma_accel_xy / (g * st.max(1e-3));
+        let sigma_theta = (self.sigma_accel_xy * ct).hypot(self.sigma_accel_z * st) / g;
+        let eps = 1e-6;
+        let rate = |theta: f64, psi: f64| {
+            let sig = Signals {
+                theta_rad: theta,
+                psi_rad: psi,
+                theta_rate_rps: p.theta_rate,
+                wx_rps: p.gyro_rps,
+            };
+            azimuth_rate(&self.site, a_rad, &sig)
+        };
+        let d_psi = (rate(p.theta, p.psi + eps) - rate(p.theta, p.psi - eps)) / (2.0 * eps);
+        let d_theta = (rate(p.theta + eps, p.psi) - rate(p.theta - eps, p.psi)) / (2.0 * eps);
+        d_psi.abs() * sigma_psi + d_theta.abs() * sigma_theta
+    }
+
     fn station(&self, md_m: f64, t_s: f64, theta: f64, psi: f64) -> ContinuousStation {
         let sa = self
             .sigma0
             .hypot(self.sigma_dw * self.i1)
-            .hypot(self.sigma_dw1 * self.i2);
+            .hypot(self.sigma_dw1 * self.i2)
+            .hypot(self.i_acc);
         let mut flags = self.flags.clone();
         flags.sort();
         ContinuousStation {
