@@ -5,7 +5,7 @@
 use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Term};
 use crate::core::allan::recommend::{recommend, Recommendation};
 use crate::core::allan::{self, analyse, averaging_factors, CiOptions, Gaps, Kind, Point, TauSpec};
-use crate::io::column::{read_column, Column};
+use crate::io::column::{read_column_from, Column};
 use crate::io::output::{emit, ensure_not_input, render_table, Format};
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
@@ -352,7 +352,12 @@ pub fn run(args: Args) -> Result<()> {
     }
     let file = args.log.display().to_string();
     let reader = std::fs::File::open(&args.log).with_context(|| format!("cannot open {file}"))?;
-    let col = read_column(std::io::BufReader::with_capacity(1 << 20, reader), &file, &args.column)?;
+    let col = read_column_from(
+        std::io::BufReader::with_capacity(1 << 20, reader),
+        &args.log,
+        &file,
+        &args.column,
+    )?;
     let tau0_s = sample_interval(&col, args.rate, &file)?;
     let latitude_deg = match common.latitude {
         Some(l) => Some(l),
