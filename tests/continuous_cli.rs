@@ -218,3 +218,40 @@ fn bad_arguments_are_refused() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
 }
+
+#[test]
+fn mid_run_stations_are_rows_of_their_own() {
+    let tmp = tempfile::tempdir().unwrap();
+    let log = tmp.path().join("run.csv");
+    let truth_path = tmp.path().join("run.truth.csv");
+    let profile = root().join("data/vystrinskoye.profile.csv");
+    let sim = |at: &str| {
+        bin()
+            .args(["simulate", "continuous", "--profile", profile.to_str().unwrap()])
+            .args(["--latitude", "61", "--rate", "20", "-q", "--station-at", at])
+            .args(["-o", log.to_str().unwrap(), "--truth", truth_path.to_str().unwrap()])
+            .assert()
+    };
+    sim("700")
+        .failure()
+        .stderr(predicates::str::contains("mid-run station 1 at md 700"));
+    sim("455,250").success();
+    let t = truth(&truth_path);
+    let doc = json(&["continuous", log.to_str().unwrap(), "--format", "json", "-q"]);
+    // The grid's 70 rows; the station at 250 m takes the grid row's place, 455 m is one more.
+    assert_eq!(check_against_truth(&doc, &t, 3.0), 71);
+    let rows = doc["stations"].as_array().unwrap();
+    let md: Vec<f64> = rows.iter().map(|s| s["md_m"].as_f64().unwrap()).collect();
+    assert!(md.windows(2).all(|w| w[1] > w[0]), "{md:?}");
+    let flagged: Vec<f64> = rows
+        .iter()
+        .filter(|s| s["qc"].as_array().unwrap().iter().any(|q| q == "point_station"))
+        .map(|s| s["md_m"].as_f64().unwrap())
+        .collect();
+    assert_eq!(flagged, vec![md[0], 250.0, 455.0]);
+    let csv = bin()
+        .args(["continuous", log.to_str().unwrap(), "--format", "csv", "-q"])
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8(csv.stdout).unwrap().to_lowercase().contains("nan"));
+}

@@ -88,7 +88,16 @@ fn straight_hole_keeps_its_azimuth() {
     let (e, _) = errors(&r, &p);
     assert!(e < 1e-3, "{e} deg");
     assert_eq!(r.stations.len(), 31);
-    assert!(r.stations.iter().all(|s| s.flags.is_empty()), "{:?}", r.stations);
+    // The start station's row is its own; nothing else to flag.
+    assert_eq!(
+        r.stations.first().map(|s| s.flags.clone()),
+        Some(vec![Flag::PointStation])
+    );
+    assert!(
+        r.stations.iter().skip(1).all(|s| s.flags.is_empty()),
+        "{:?}",
+        r.stations
+    );
 }
 
 #[test]
@@ -239,4 +248,123 @@ fn gaps_and_reversals_are_flagged() {
     assert!(r.stations.windows(2).all(|w| w[1].md_m > w[0].md_m));
     let (e, _) = errors(&r, &p);
     assert!(e < 1.0, "{e}");
+}
+
+/// Rows in strictly increasing MD, finite, each point station once with its flag.
+fn assert_rows(r: &ContinuousResult, station_md: f64) {
+    assert_finite(r);
+    assert!(r.stations.windows(2).all(|w| w[1].md_m > w[0].md_m), "{:?}", r.stations);
+    let near: Vec<_> = r
+        .stations
+        .iter()
+        .filter(|s| (s.md_m - station_md).abs() < 1.0)
+        .collect();
+    assert_eq!(near.len(), 1, "{near:?}");
+    assert!(near[0].flags.contains(&Flag::PointStation), "{near:?}");
+}
+
+#[test]
+fn a_mid_run_station_restarts_the_bias_and_the_azimuth() {
+    // A bias shift the start station cannot see: the mid station at 300 m measures it.
+    let mut p = plan(&[(100.0, 20.0, 100.0), (300.0, 25.0, 130.0), (500.0, 30.0, 140.0)], 5);
+    p.run_bias_shift_rps = dph_to_rps(10.0);
+    let shift = ContinuousSimulator::new(&p).truth().run_bias_shift_rps;
+    assert!(shift.abs() > dph_to_rps(3.0), "seed draws a usable shift: {shift}");
+    let without = run(&p);
+    p.mid_stations_m = vec![300.0];
+    let sim = ContinuousSimulator::new(&p);
+    let mid = sim.truth().mid_stations.first().expect("a mid station").clone();
+    assert_eq!(mid.md_m, 300.0);
+    let with = process(sim, &p, options(&p));
+    assert_rows(&with, 300.0);
+    assert_eq!(with.point_stations.len(), 2);
+    let err = |s: &gyrosurvey::core::continuous::ContinuousStation| {
+        wrap_pi(s.azimuth_rad - p.profile.at(s.md_m).azimuth_rad).abs()
+    };
+    let row = with
+        .stations
+        .iter()
+        .find(|s| s.flags.contains(&Flag::PointStation) && s.md_m > 200.0);
+    let sigma_mid = row.expect("the mid station's row").sigma_azimuth_rad;
+    let after = |r: &ContinuousResult| -> Vec<(f64, f64, f64)> {
+        r.stations
+            .iter()
+            .filter(|s| s.md_m > 300.5)
+            .map(|s| (s.md_m, err(s), s.sigma_azimuth_rad))
+            .collect()
+    };
+    let (a_with, a_without) = (after(&with), after(&without));
+    // After the station: within 3 of its predicted sigmas, which start at the station's
+    // own sigma; without it, the shift's error grows along the run past that bound.
+    for &(md, e, s) in &a_with {
+        assert!(e < 3.0 * s && s >= sigma_mid * 0.999, "md {md}: {e} rad, sigma {s}");
+    }
+    let worst = |v: &[(f64, f64, f64)]| v.iter().map(|x| x.1).fold(0.0, f64::max);
+    let end_without = a_without.last().map_or(0.0, |x| x.1);
+    let at_station_without = without
+        .stations
+        .iter()
+        .find(|s| (s.md_m - 300.0).abs() < 1e-6)
+        .map_or(0.0, err);
+    assert!(
+        end_without > at_station_without + 2.0 * sigma_mid,
+        "{end_without} vs {at_station_without}"
+    );
+    // With it, the error after the station stays at the station's own (no growth to speak of).
+    let spread = a_with.iter().map(|x| x.1).fold(0.0, f64::max) - a_with.iter().map(|x| x.1).fold(1.0, f64::min);
+    assert!(spread < 0.1 * sigma_mid, "{spread} rad");
+    assert!(
+        worst(&a_with) < 0.5 * worst(&a_without),
+        "{} vs {}",
+        worst(&a_with),
+        worst(&a_without)
+    );
+}
+
+#[test]
+fn a_near_vertical_start_takes_the_mid_station_azimuth() {
+    // Too close to vertical to compass at the start (the given start azimuth is far off)
+    // or to integrate; the mid station at 300 m is inclined enough and gives the answer.
+    let mut p = plan(
+        &[
+            (100.0, 1.0, 50.0),
+            (200.0, 1.5, 60.0),
+            (260.0, 15.0, 70.0),
+            (400.0, 20.0, 80.0),
+        ],
+        6,
+    );
+    let mut o = options(&p);
+    o.initial_azimuth_rad = Some(200f64.to_radians());
+    let without = process(ContinuousSimulator::new(&p), &p, o.clone());
+    p.mid_stations_m = vec![300.0];
+    let with = process(ContinuousSimulator::new(&p), &p, o);
+    assert_rows(&with, 300.0);
+    let after = |r: &ContinuousResult| -> Vec<(f64, f64)> {
+        r.stations
+            .iter()
+            .filter(|s| s.md_m > 299.5)
+            .map(|s| {
+                (
+                    wrap_pi(s.azimuth_rad - p.profile.at(s.md_m).azimuth_rad).abs(),
+                    s.sigma_azimuth_rad,
+                )
+            })
+            .collect()
+    };
+    let a = after(&with);
+    assert_eq!(a.len(), 11);
+    for (e, s) in &a {
+        assert!(
+            e < &(3.0 * s) && s.to_degrees() < 2.0,
+            "{} deg, sigma {} deg",
+            e.to_degrees(),
+            s.to_degrees()
+        );
+    }
+    assert!(after(&without).iter().all(|(e, _)| e.to_degrees() > 30.0));
+    assert!(with
+        .stations
+        .iter()
+        .any(|s| s.md_m < 200.0 && s.flags.contains(&Flag::NearVertical)));
 }

@@ -3,7 +3,7 @@
 //! [`crate::core::continuous`]). The log is streamed (memory does not grow with it); the
 //! output has the shape of `compass` (CLI.md), so its CSV feeds `trajectory`. Degenerate
 //! sections are named in `qc` (`near_vertical`, `frame_off_apsidal`, `depth_reversal`,
-//! `gap`, `closure`), never written as NaN.
+//! `gap`, `closure`), never written as NaN; point stations' own rows carry `point_station`.
 //!
 //! ```text
 //! gyrosurvey continuous run.csv --step-m 10 --format csv -o run.stations.csv

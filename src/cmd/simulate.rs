@@ -83,6 +83,10 @@ pub struct ContinuousArgs {
     /// End the run with a five-position point station too (for --closure).
     #[arg(long)]
     pub end_station: bool,
+    /// Stop for a five-position point station at these depths in the middle of the run, m
+    /// (comma-separated; strictly inside the profile's depth range).
+    #[arg(long, value_name = "MD[,MD...]", value_delimiter = ',', value_parser = finite)]
+    pub station_at: Vec<f64>,
     /// Housing twist rate while running, deg/s (at the running speed).
     #[arg(long, value_name = "DPS", default_value_t = 3.6, allow_hyphen_values = true, value_parser = finite)]
     pub twist_rate_dps: f64,
@@ -323,6 +327,7 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
         settle_s: a.log.settle,
         rest_margin_s: a.log.rest_margin,
         end_station: a.end_station,
+        mid_stations_m: a.station_at.clone(),
         housing_toolface_rad: a.toolface_deg.map(f64::to_radians),
         twist_rate_rps: a.twist_rate_dps.to_radians(),
         twist_noise_rps: a.twist_noise_dps.to_radians(),
@@ -382,6 +387,10 @@ fn write_continuous_truth(
         rps_to_dph(t.start_station.gyro_bias_rps)
     )?;
     writeln!(w, "# run_bias_shift_dph = {}", rps_to_dph(t.run_bias_shift_rps))?;
+    if !t.mid_stations.is_empty() {
+        let mds: Vec<String> = t.mid_stations.iter().map(|m| m.md_m.to_string()).collect();
+        writeln!(w, "# mid_stations_md_m = {}", mds.join(","))?;
+    }
     writeln!(w, "# t_run_start_s = {}", t.t_run_start_s)?;
     writeln!(w, "# t_run_end_s = {}", t.t_run_end_s)?;
     writeln!(w, "md_m,inclination_deg,azimuth_deg")?;

@@ -55,6 +55,20 @@
 //! the drift it averages the two stations instead of trusting the last. After the last
 //! anchor its estimate holds and the sigma grows again with the drift.
 //!
+//! # Mid-run point stations
+//! Every point station after the start is an output row of its own (flag `point_station`,
+//! at its MD, with its own inclination, azimuth and sigmas; a grid row within the finder's
+//! `depth_tol_m` of it gives way, its flags carried over; the start station's row is flagged
+//! too). Without the closure, each such station also restarts the run: the integrated
+//! azimuth is set to the station's compassed azimuth (when it has one: it is inclined
+//! enough), the gyro bias and drift it measured replace the previous station's for the rest
+//! of the run, and the predicted sigma grows again from the station's sigma (from the
+//! sigma reached, when the station has no azimuth). A near-vertical stretch before such a
+//! station therefore holds its azimuth up to the station and takes the station's answer
+//! there. With the closure, the stations are anchors as below and nothing restarts; their
+//! rows take the closure's estimate at the anchor (which combines the integrated and the
+//! station's azimuth) and the station's own inclination.
+//!
 //! Conventions: METHOD.md section 2; azimuths out in [0, 2 pi), inclination [0, pi],
 //! toolface psi of the gyro frame (psi = 90 deg puts x on the high side).
 
@@ -139,6 +153,8 @@ pub enum Flag {
     Gap,
     /// The station's azimuth was corrected by the closure.
     Closure,
+    /// The row is a point station's own answer (five positions at rest).
+    PointStation,
 }
 
 impl Flag {
@@ -149,6 +165,7 @@ impl Flag {
             Flag::DepthReversal => "depth_reversal",
             Flag::Gap => "gap",
             Flag::Closure => "closure",
+            Flag::PointStation => "point_station",
         }
     }
 }
@@ -252,10 +269,23 @@ struct Correction {
 }
 
 impl Correction {
+    /// The gyro bias removed at `t_s`, rad/s.
+    fn gyro_rps(&self, t_s: f64) -> f64 {
+        self.bias_rps + self.drift_rps_per_s * (t_s - self.t1_s)
+    }
+
     fn apply(&self, s: &mut Sample) {
-        s.gyro_rps -= self.bias_rps + self.drift_rps_per_s * (s.t_s - self.t1_s);
+        s.gyro_rps -= self.gyro_rps(s.t_s);
         s.accel_mps2 -= self.accel_bias_mps2;
     }
+}
+
+/// The end of a station's last position (the middle of its rest plus half of it), s.
+fn station_end_s(st: &StationPositions) -> f64 {
+    let t1 = st.positions.first().map_or(0.0, |p| p.t_s);
+    st.positions
+        .last()
+        .map_or(t1, |p| p.t_s + 0.5 * p.duration_s.unwrap_or(0.0))
 }
 
 /// The running integration.
@@ -290,6 +320,27 @@ struct Integrator {
     rest_at_frontier: Option<(f64, f64)>,
     /// (t, A, I1) per point, for the closure's look-up of the integrated azimuth.
     trace: Vec<(f64, f64, f64)>,
+    /// A mid-run station's restart, applied at the first point after its end.
+    restart: Option<Restart>,
+    /// The rows of the mid-run point stations (true: with the station's own azimuth),
+    /// merged into `stations` at the end.
+    point_rows: Vec<(ContinuousStation, bool)>,
+}
+
+/// What a mid-run point station restarts the integration with (module doc).
+///
+/// # Units
+/// Seconds; radians; `sigma_dw_rps` rad/s, `sigma_dw1_rps_per_s` rad/s^2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Restart {
+    /// The station's end: the run after it uses the new estimates.
+    t_end_s: f64,
+    /// Time of position 1, the new drift's origin.
+    t1_s: f64,
+    /// The station's azimuth and its sigma, when it has one.
+    azimuth: Option<(f64, f64)>,
+    sigma_dw_rps: f64,
+    sigma_dw1_rps_per_s: f64,
 }
 
 /// The streaming continuous-mode processor.
@@ -392,10 +443,17 @@ impl ContinuousProcessor {
         self.flush_window();
         let mut integ = self.integ.take().ok_or(ContinuousError::NoRun)?;
         integ.finish();
+        let tol = self.opts.finder.depth_tol_m;
+        let rows = std::mem::take(&mut integ.point_rows);
+        // Rows without an azimuth of their own carry the integrated one: the closure corrects
+        // them like the grid rows; the others are the stations' own answers.
+        let (own, integrated): (Vec<_>, Vec<_>) = rows.into_iter().partition(|r| r.1);
+        integ.merge_rows(integrated.into_iter().map(|r| r.0), tol);
         let mut closures = Vec::new();
         if self.opts.closure {
             closures = integ.apply_closure(self.point_stations.iter().skip(1).map(|(p, s)| (p, s)));
         }
+        integ.merge_rows(own.into_iter().map(|r| r.0), tol);
         if integ.stations.len() < 2 {
             return Err(ContinuousError::NoRun);
         }
@@ -409,6 +467,8 @@ impl ContinuousProcessor {
             ) {
                 first.inclination_rad = inc;
                 first.sigma_inclination_rad = sig;
+                first.flags.push(Flag::PointStation);
+                first.flags.sort();
             }
         }
         Ok(ContinuousResult {
@@ -432,7 +492,68 @@ impl ContinuousProcessor {
         self.point_stations.push((positions, sol.clone()));
         if first {
             self.start_from_station(&st, &sol);
+        } else if self.integ.is_some() {
+            self.mid_run_station(&st, &sol);
         }
+    }
+
+    /// A point station after the start (module doc, "Mid-run point stations"): its row, and
+    /// without the closure the restart from its compassing.
+    fn mid_run_station(&mut self, st: &StationPositions, sol: &StationSolution) {
+        let t1 = st.positions.first().map_or(0.0, |p| p.t_s);
+        let t_end = station_end_s(st);
+        let (sigma_dw, sigma_dw1) = self.station_sigmas(st);
+        let restart = Restart {
+            t_end_s: t_end,
+            t1_s: t1,
+            azimuth: sol.azimuth_rad.zip(sol.sigma_azimuth_rad),
+            sigma_dw_rps: sigma_dw,
+            sigma_dw1_rps_per_s: sigma_dw1,
+        };
+        let closure = self.opts.closure;
+        if let (false, Some(old), Some(bias)) = (closure, self.correction, sol.bias_rps) {
+            let new = Correction {
+                bias_rps: bias,
+                drift_rps_per_s: sol.drift_rps_per_s.unwrap_or(0.0),
+                t1_s: t1,
+                ..old
+            };
+            // Samples after the station already went through the old correction: the
+            // corrections are linear in t, so a block's mean takes the difference at its
+            // mean time.
+            let delta = |t: f64| old.gyro_rps(t) - new.gyro_rps(t);
+            for b in self.window.iter_mut().filter(|b| b.t_s > t_end) {
+                b.gyro_rps += delta(b.t_s);
+            }
+            if self.acc.n > 0 {
+                let n = f64::from(self.acc.n);
+                self.acc.gyro += n * delta(self.acc.t / n);
+            }
+            self.correction = Some(new);
+        }
+        if let Some(integ) = self.integ.as_mut() {
+            integ.point_row(st, sol, closure);
+            if !closure {
+                integ.restart = Some(restart);
+                if integ.prev.is_some_and(|p| p.t_s >= t_end) {
+                    integ.apply_restart();
+                }
+            }
+        }
+    }
+
+    /// The predicted 1-sigma bias and drift-rate errors of a station's estimates (rad/s,
+    /// rad/s^2): bias from the five positions about s/sqrt(2), drift (w02 - w01)/(4 tau).
+    fn station_sigmas(&self, st: &StationPositions) -> (f64, f64) {
+        let spec = &self.opts.compass.spec;
+        let tau = st
+            .positions
+            .first()
+            .and_then(|p| p.duration_s)
+            .unwrap_or(self.opts.compass.default_tau_s);
+        let s_pos = spec.gyro_position_sigma_rps(tau);
+        let sigma_dw = (s_pos / 2f64.sqrt()).hypot(self.opts.residual_drift_rps);
+        (sigma_dw, 2f64.sqrt() * s_pos / (4.0 * tau))
     }
 
     fn align(&mut self, s: Sample) {
@@ -481,10 +602,7 @@ impl ContinuousProcessor {
             }
         };
         let t1 = st.positions.first().map_or(0.0, |p| p.t_s);
-        let t_end = st
-            .positions
-            .last()
-            .map_or(t1, |p| p.t_s + 0.5 * p.duration_s.unwrap_or(0.0));
+        let t_end = station_end_s(st);
         // The carousel: the true specific force turns with the frame, so the mean over
         // the four directions (1 and 5 share one) is the x, y bias.
         if self.opts.station_accel_bias && st.is_complete() {
@@ -499,16 +617,7 @@ impl ContinuousProcessor {
             t1_s: t1,
             accel_bias_mps2: self.accel_bias,
         });
-        let spec = &self.opts.compass.spec;
-        let tau = st
-            .positions
-            .first()
-            .and_then(|p| p.duration_s)
-            .unwrap_or(self.opts.compass.default_tau_s);
-        let s_pos = spec.gyro_position_sigma_rps(tau);
-        // Bias from the five positions about s/sqrt(2); drift (w02 - w01)/(4 tau).
-        let sigma_dw = (s_pos / 2f64.sqrt()).hypot(self.opts.residual_drift_rps);
-        let sigma_dw1 = 2f64.sqrt() * s_pos / (4.0 * tau);
+        let (sigma_dw, sigma_dw1) = self.station_sigmas(st);
         let sigma0 = if self.opts.initial_azimuth_rad.is_some() {
             0.0
         } else {
@@ -555,6 +664,8 @@ impl ContinuousProcessor {
             last: None,
             rest_at_frontier: None,
             trace: Vec::new(),
+            restart: None,
+            point_rows: Vec::new(),
         }
     }
 
@@ -778,6 +889,9 @@ impl Integrator {
             self.trace.push((p.t_s, self.azimuth_rad, self.i1));
             return;
         };
+        if self.restart.is_some_and(|r| p.t_s >= r.t_end_s) {
+            self.apply_restart();
+        }
         let h = p.t_s - q.t_s;
         let dmd = p.md_m - q.md_m;
         let a_before = self.azimuth_rad;
@@ -898,12 +1012,80 @@ impl Integrator {
         d_psi.abs() * sigma_psi + d_theta.abs() * sigma_theta
     }
 
-    fn station(&self, md_m: f64, t_s: f64, theta: f64, psi: f64) -> ContinuousStation {
-        let sa = self
-            .sigma0
+    /// The predicted 1-sigma azimuth error reached (METHOD.md eqs. 18-20), rad.
+    fn sigma_azimuth(&self) -> f64 {
+        self.sigma0
             .hypot(self.sigma_dw * self.i1)
             .hypot(self.sigma_dw1 * self.i2)
-            .hypot(self.i_acc);
+            .hypot(self.i_acc)
+    }
+
+    /// Restarts the azimuth and its sigma from a mid-run station (module doc).
+    fn apply_restart(&mut self) {
+        let Some(r) = self.restart.take() else {
+            return;
+        };
+        self.sigma0 = match r.azimuth {
+            Some((a, sigma)) => {
+                // Unwrapped, continuous with the trace.
+                self.azimuth_rad += wrap_pi(a - self.azimuth_rad);
+                sigma
+            }
+            None => self.sigma_azimuth(),
+        };
+        (self.i1, self.i2, self.i_acc) = (0.0, 0.0, 0.0);
+        self.t1_s = r.t1_s;
+        self.sigma_dw = r.sigma_dw_rps;
+        self.sigma_dw1 = r.sigma_dw1_rps_per_s;
+    }
+
+    /// Records a mid-run point station's row: its own answers where it has them, else the
+    /// integration's state (the probe stands at the station: nothing has changed since).
+    /// A row with its own azimuth is marked so (the closure leaves it alone). With the
+    /// closure the azimuth stays the integrated one: the closure's conditional mean at the
+    /// anchor combines it with the station's (module doc).
+    fn point_row(&mut self, st: &StationPositions, sol: &StationSolution, closure: bool) {
+        let t1 = st.positions.first().map_or(0.0, |p| p.t_s);
+        let (theta, psi) = self.prev.map_or((0.0, 0.0), |p| (p.theta, p.psi));
+        let mut row = self.station(sol.md_m, t1, sol.inclination_rad.unwrap_or(theta), psi);
+        row.flags = vec![Flag::PointStation];
+        if let Some(sig) = sol.sigma_inclination_rad.filter(|_| sol.inclination_rad.is_some()) {
+            row.sigma_inclination_rad = sig;
+        }
+        if let Some(tf) = sol.toolface_rad {
+            row.toolface_rad = tf;
+        }
+        if let (Some(a), Some(sig), false) = (sol.azimuth_rad, sol.sigma_azimuth_rad, closure) {
+            row.azimuth_rad = wrap_2pi(a);
+            row.sigma_azimuth_rad = sig;
+            self.point_rows.push((row, true));
+            return;
+        }
+        if sol.azimuth_rad.is_none() {
+            // A station without an azimuth is too close to vertical (or unsolved).
+            row.flags.push(Flag::NearVertical);
+        }
+        self.point_rows.push((row, false));
+    }
+
+    /// Puts point-station rows among the stations in the run's order; a row within `tol_m`
+    /// of one already there replaces it and takes its flags.
+    fn merge_rows(&mut self, rows: impl Iterator<Item = ContinuousStation>, tol_m: f64) {
+        let dir = if self.dir == 0.0 { 1.0 } else { self.dir };
+        for mut row in rows {
+            for s in self.stations.iter().filter(|s| (s.md_m - row.md_m).abs() < tol_m) {
+                row.flags.extend(s.flags.iter().copied());
+            }
+            row.flags.sort();
+            row.flags.dedup();
+            self.stations.retain(|s| (s.md_m - row.md_m).abs() >= tol_m);
+            let k = self.stations.partition_point(|s| (s.md_m - row.md_m) * dir < 0.0);
+            self.stations.insert(k, row);
+        }
+    }
+
+    fn station(&self, md_m: f64, t_s: f64, theta: f64, psi: f64) -> ContinuousStation {
+        let sa = self.sigma_azimuth();
         let mut flags = self.flags.clone();
         flags.sort();
         ContinuousStation {

@@ -863,6 +863,10 @@ impl WellProfile {
 /// the other end of the profile (accelerating at [`TRAVEL_ACCEL_MPS2`], cruising at
 /// `speed_mps`); then, with `end_station`, a five-position station relative to the frame
 /// angle the probe arrived with, else `lead_s` more at rest with the frame still held.
+/// With `mid_stations_m`, the run stops at each of those depths (in the run's order): the
+/// winch brakes to rest, a five-position station exactly like the start station follows
+/// (same settle and timing, frame angles relative to the frame angle it arrived with),
+/// then the frame motor takes over again, the winch waits `lead_s` and runs on.
 ///
 /// # Housing and frame
 /// While the probe moves, the housing turns about its axis at
@@ -894,6 +898,9 @@ pub struct ContinuousPlan {
     /// its holding angle meanwhile).
     pub lead_s: f64,
     pub end_station: bool,
+    /// Depths of point stations in the middle of the run, m (strictly inside the profile's
+    /// range, distinct; any order).
+    pub mid_stations_m: Vec<f64>,
     /// Housing toolface at the start, rad; None: drawn uniformly from the seed.
     pub housing_toolface_rad: Option<f64>,
     pub twist_rate_rps: f64,
@@ -926,6 +933,7 @@ impl ContinuousPlan {
             rest_margin_s: 2.0,
             lead_s: 5.0,
             end_station: false,
+            mid_stations_m: Vec::new(),
             housing_toolface_rad: None,
             twist_rate_rps: 3.6f64.to_radians(),
             twist_noise_rps: 1f64.to_radians(),
@@ -975,6 +983,15 @@ impl ContinuousPlan {
                 return Err(PlanError(format!("{what} = {v}: must be a finite number > 0")));
             }
         }
+        for (i, &md) in self.mid_stations_m.iter().enumerate() {
+            let dup = self.mid_stations_m[..i].iter().any(|&o| (o - md).abs() < 1e-6);
+            if !(md.is_finite() && md > a && md < b) || dup {
+                return Err(PlanError(format!(
+                    "mid-run station {} at md {md} m: must be a distinct depth strictly between {a} and {b} m",
+                    i + 1
+                )));
+            }
+        }
         if !self.twist_rate_rps.is_finite() {
             return Err(PlanError(format!(
                 "twist_rate_rps = {}: must be finite",
@@ -993,7 +1010,11 @@ impl ContinuousPlan {
 pub struct ContinuousTruth {
     pub start_station: StationTruth,
     pub end_station: Option<StationTruth>,
-    /// The winch starts and stops, s.
+    /// The mid-run stations in the run's order (numbered from 2; the end station, if any,
+    /// comes after them). Frame angles, housing toolface, toolface and heading are final once
+    /// the stream has reached each station.
+    pub mid_stations: Vec<StationTruth>,
+    /// The winch starts (first leg) and stops (last leg), s.
     pub t_run_start_s: f64,
     pub t_run_end_s: f64,
     pub md_start_m: f64,
@@ -1005,9 +1026,26 @@ pub struct ContinuousTruth {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
     /// A point station: frame angles relative to `frame_ref_rad`, timeline of `truth`.
-    Station { end: bool },
-    /// Frame under the motor's control; the winch moves from `t_run_start_s`.
+    Station(Which),
+    /// Frame under the motor's control; the winch moves on its legs.
     Run,
+}
+
+/// Which point station of a continuous run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Which {
+    Start,
+    Mid(usize),
+    End,
+}
+
+/// One move of the winch between two stops: it starts at `t0_s` from `md_from_m`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Leg {
+    t0_s: f64,
+    md_from_m: f64,
+    md_to_m: f64,
+    travel: TravelProfile,
 }
 
 /// The streaming continuous-mode simulator: an iterator of [`Sample`]s (SI), constant memory.
@@ -1016,7 +1054,7 @@ pub struct ContinuousSimulator {
     plan: ContinuousPlan,
     truth: ContinuousTruth,
     sensors: Sensors,
-    travel: TravelProfile,
+    legs: Vec<Leg>,
     /// dw0 and dw1 of the survey (one bias model, point-mode draws), rad/s and rad/s^2.
     dw0_rps: f64,
     dw1_rps_per_s: f64,
@@ -1031,6 +1069,8 @@ pub struct ContinuousSimulator {
     psi_measured_rad: f64,
     /// The end station's frame angles are fixed (relative to the arrival's frame angle).
     end_frozen: bool,
+    /// The same for each mid-run station.
+    mid_frozen: Vec<bool>,
 }
 
 impl ContinuousSimulator {
@@ -1049,6 +1089,12 @@ impl ContinuousSimulator {
         let dw0 = spec.gyro_bias_rps + BIAS_STATION_VARIATION * spec.gyro_bias_rps.abs() * normal(&mut params);
         let dw1 = spec.gyro_drift_rps_per_s * normal(&mut params);
         let shift = plan.run_bias_shift_rps * normal(&mut params);
+        // Drawn after everything else, so a plan without mid-run stations keeps its draws.
+        let mid_err: Vec<[f64; 5]> = plan
+            .mid_stations_m
+            .iter()
+            .map(|_| std::array::from_fn(|_| spec.frame_position_error_rad * normal(&mut params)))
+            .collect();
 
         let twist_phi = if fs > 0.0 && plan.twist_correlation_s > 0.0 {
             (-1.0 / (fs * plan.twist_correlation_s)).exp()
@@ -1094,11 +1140,35 @@ impl ContinuousSimulator {
         let t_mid1 = start.position_mid_s(0);
         start.gyro_bias_rps = dw0;
         let t_run_start_s = start.t_end_s + plan.lead_s;
-        let travel = TravelProfile::new((md_end_m - md_start_m).abs(), plan.speed_mps, TRAVEL_ACCEL_MPS2);
-        let t_run_end_s = t_run_start_s + travel.duration_s;
+        let sign = if plan.into_hole { 1.0 } else { -1.0 };
+        let mut stops: Vec<(f64, [f64; 5])> = plan.mid_stations_m.iter().copied().zip(mid_err).collect();
+        stops.sort_by(|a, b| (sign * a.0).total_cmp(&(sign * b.0)));
+        let (mut legs, mut mids) = (Vec::new(), Vec::new());
+        let (mut t0, mut from) = (t_run_start_s, md_start_m);
+        for (to, err) in stops.iter().map(|(md, e)| (*md, Some(e))).chain([(md_end_m, None)]) {
+            let travel = TravelProfile::new((to - from).abs(), plan.speed_mps, TRAVEL_ACCEL_MPS2);
+            legs.push(Leg {
+                t0_s: t0,
+                md_from_m: from,
+                md_to_m: to,
+                travel,
+            });
+            if let Some(err) = err {
+                let mut st = station_at(t0 + travel.duration_s, to, 0.0, err, 0.0);
+                st.station = mids.len() + 2;
+                st.gyro_bias_rps = dw0 + dw1 * (st.position_mid_s(0) - t_mid1) + shift;
+                t0 = st.t_end_s + plan.lead_s;
+                mids.push(st);
+            } else {
+                t0 += travel.duration_s;
+            }
+            from = to;
+        }
+        let t_run_end_s = t0;
         let truth = ContinuousTruth {
             start_station: start.clone(),
             end_station: None,
+            mid_stations: mids,
             t_run_start_s,
             t_run_end_s,
             md_start_m,
@@ -1109,7 +1179,7 @@ impl ContinuousSimulator {
             plan: plan.clone(),
             truth,
             sensors,
-            travel,
+            legs,
             dw0_rps: dw0 - dw1 * t_mid1,
             dw1_rps_per_s: dw1,
             next_index: 0,
@@ -1121,6 +1191,7 @@ impl ContinuousSimulator {
             frame_rad: start.frame_angles_rad[0],
             psi_measured_rad: housing + start.frame_angles_rad[0],
             end_frozen: false,
+            mid_frozen: vec![false; plan.mid_stations_m.len()],
         };
         if !valid {
             return sim;
@@ -1130,7 +1201,7 @@ impl ContinuousSimulator {
             // known only while streaming, so the truth holds the nominal layout (frame
             // angles relative to 0) until the run reaches it.
             let mut end = station_at(t_run_end_s, md_end_m, 0.0, &frame_err[1], 0.0);
-            end.station = 2;
+            end.station = sim.truth.mid_stations.len() + 2;
             let t = end.t_end_s;
             sim.truth.end_station = Some(end);
             t
@@ -1169,23 +1240,30 @@ impl ContinuousSimulator {
 
     /// Measured depth, its rate and acceleration at `t_s`.
     fn depth_at(&self, t_s: f64) -> (f64, f64, f64) {
-        let tr = &self.truth;
         let sign = if self.plan.into_hole { 1.0 } else { -1.0 };
-        if t_s <= tr.t_run_start_s {
-            return (tr.md_start_m, 0.0, 0.0);
+        let k = self.legs.partition_point(|l| l.t0_s <= t_s);
+        let Some(leg) = k.checked_sub(1).and_then(|k| self.legs.get(k)) else {
+            return (self.truth.md_start_m, 0.0, 0.0);
+        };
+        if t_s >= leg.t0_s + leg.travel.duration_s {
+            return (leg.md_to_m, 0.0, 0.0);
         }
-        let (s, v, a) = self.travel.at(t_s - tr.t_run_start_s);
-        if t_s >= tr.t_run_end_s {
-            return (tr.md_end_m, 0.0, 0.0);
-        }
-        (tr.md_start_m + sign * s, sign * v, sign * a)
+        let (s, v, a) = leg.travel.at(t_s - leg.t0_s);
+        (leg.md_from_m + sign * s, sign * v, sign * a)
     }
 
     fn phase(&self, t_s: f64) -> Phase {
-        if t_s < self.truth.start_station.t_end_s {
-            Phase::Station { end: false }
-        } else if self.truth.end_station.is_some() && t_s >= self.truth.t_run_end_s {
-            Phase::Station { end: true }
+        let tr = &self.truth;
+        if t_s < tr.start_station.t_end_s {
+            Phase::Station(Which::Start)
+        } else if tr.end_station.is_some() && t_s >= tr.t_run_end_s {
+            Phase::Station(Which::End)
+        } else if let Some(k) = tr
+            .mid_stations
+            .iter()
+            .position(|m| t_s >= m.t_start_s && t_s < m.t_end_s)
+        {
+            Phase::Station(Which::Mid(k))
         } else {
             Phase::Run
         }
@@ -1238,27 +1316,30 @@ impl Iterator for ContinuousSimulator {
         // The housing twists only while the probe moves (module doc of the plan).
         let moving = (md_rate / self.plan.speed_mps).abs();
         match self.phase(t_s) {
-            Phase::Station { end } => {
-                if end {
-                    // Freeze the end station's frame reference at its first sample.
-                    if let Some(st) = self.truth.end_station.as_mut() {
-                        if !self.end_frozen {
-                            self.end_frozen = true;
-                            for f in st.frame_angles_rad.iter_mut() {
-                                *f += self.frame_rad;
-                            }
-                            st.housing_toolface_rad = wrap_2pi(self.housing_rad);
-                            let psi01 = self.housing_rad + st.frame_angles_rad[0];
-                            st.toolface_rad = wrap_2pi(psi01);
-                            let m = f_from_g(p.azimuth_rad, p.inclination_rad, psi01);
-                            st.heading_rad = heading_of(&m.transpose());
+            Phase::Station(which) => {
+                // Freeze a later station's frame reference at its first sample.
+                let (st, frozen) = match which {
+                    Which::Start => (None, None),
+                    Which::Mid(k) => (self.truth.mid_stations.get_mut(k), self.mid_frozen.get_mut(k)),
+                    Which::End => (self.truth.end_station.as_mut(), Some(&mut self.end_frozen)),
+                };
+                if let (Some(st), Some(frozen)) = (st, frozen) {
+                    if !*frozen {
+                        *frozen = true;
+                        for f in st.frame_angles_rad.iter_mut() {
+                            *f += self.frame_rad;
                         }
+                        st.housing_toolface_rad = wrap_2pi(self.housing_rad);
+                        let psi01 = self.housing_rad + st.frame_angles_rad[0];
+                        st.toolface_rad = wrap_2pi(psi01);
+                        let m = f_from_g(p.azimuth_rad, p.inclination_rad, psi01);
+                        st.heading_rad = heading_of(&m.transpose());
                     }
                 }
-                let st = if end {
-                    self.truth.end_station.as_ref()
-                } else {
-                    Some(&self.truth.start_station)
+                let st = match which {
+                    Which::Start => Some(&self.truth.start_station),
+                    Which::Mid(k) => self.truth.mid_stations.get(k),
+                    Which::End => self.truth.end_station.as_ref(),
                 };
                 if let Some(st) = st {
                     self.frame_rad = Self::station_frame(st, &self.plan.acquisition, t_s);
@@ -1717,6 +1798,46 @@ mod tests {
             };
             assert!((p.duration_s - want).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn mid_run_stations_stop_the_probe_for_five_positions() {
+        let pts = [(100.0, 0.3, 1.0), (300.0, 0.4, 1.2)];
+        let mut p = ContinuousPlan::new(
+            WellProfile::new(&pts).expect("profile"),
+            Site::at_latitude(LAT_DEG.to_radians()),
+        );
+        p.acquisition.sample_rate_hz = 10.0;
+        p.spec = perfect_sensor();
+        p.mid_stations_m = vec![250.0, 150.0];
+        let mut sim = ContinuousSimulator::new(&p);
+        let samples: Vec<Sample> = sim.by_ref().collect();
+        let mids = sim.truth().mid_stations.clone();
+        assert_eq!(
+            mids.iter().map(|m| (m.md_m, m.station)).collect::<Vec<_>>(),
+            [(150.0, 2), (250.0, 3)]
+        );
+        let start = sim.truth().start_station.clone();
+        for m in &mids {
+            // The start station's timing, shifted to the arrival.
+            assert!((m.t_end_s - m.t_start_s - (start.t_end_s - start.t_start_s)).abs() < 1e-9);
+            for (k, w) in m.position_windows_s.iter().enumerate() {
+                for s in samples.iter().filter(|s| s.t_s >= w.0 && s.t_s < w.1) {
+                    assert_eq!(s.depth_m, Some(m.md_m));
+                    let f = s.frame_rad.expect("frame");
+                    assert!(
+                        (f - m.frame_angles_rad[k]).abs() < 1e-9,
+                        "{f} vs {}",
+                        m.frame_angles_rad[k]
+                    );
+                }
+            }
+        }
+        // Depth never goes back and reaches the end; mid stations are between the legs.
+        assert!(samples.windows(2).all(|w| w[1].depth_m >= w[0].depth_m));
+        assert_eq!(samples.last().and_then(|s| s.depth_m), Some(300.0));
+        p.mid_stations_m = vec![300.0];
+        assert!(p.validate().is_err());
     }
 
     #[test]
