@@ -65,7 +65,8 @@
 //! of the run, and the predicted sigma grows again from the station's sigma (from the
 //! sigma reached, when the station has no azimuth). A near-vertical stretch before such a
 //! station therefore holds its azimuth up to the station and takes the station's answer
-//! there. With the closure, the stations are anchors as below and nothing restarts; their
+//! there. An incomplete station (a position missing) restarts nothing and gets its row only.
+//! With the closure, the stations are anchors as below and nothing restarts; their
 //! rows take the closure's estimate at the anchor (which combines the integrated and the
 //! station's azimuth) and the station's own inclination.
 //!
@@ -510,8 +511,9 @@ impl ContinuousProcessor {
             sigma_dw_rps: sigma_dw,
             sigma_dw1_rps_per_s: sigma_dw1,
         };
-        let closure = self.opts.closure;
-        if let (false, Some(old), Some(bias)) = (closure, self.correction, sol.bias_rps) {
+        // An incomplete station (a position missing) gives no bias and drift to trust.
+        let no_restart = self.opts.closure || !st.is_complete();
+        if let (false, Some(old), Some(bias)) = (no_restart, self.correction, sol.bias_rps) {
             let new = Correction {
                 bias_rps: bias,
                 drift_rps_per_s: sol.drift_rps_per_s.unwrap_or(0.0),
@@ -532,8 +534,8 @@ impl ContinuousProcessor {
             self.correction = Some(new);
         }
         if let Some(integ) = self.integ.as_mut() {
-            integ.point_row(st, sol, closure);
-            if !closure {
+            integ.point_row(st, sol, self.opts.closure);
+            if !no_restart {
                 integ.restart = Some(restart);
                 if integ.prev.is_some_and(|p| p.t_s >= t_end) {
                     integ.apply_restart();
@@ -1061,8 +1063,8 @@ impl Integrator {
             self.point_rows.push((row, true));
             return;
         }
-        if sol.azimuth_rad.is_none() {
-            // A station without an azimuth is too close to vertical (or unsolved).
+        if sol.azimuth_rad.is_none() && sol.inclination_rad.is_some() && st.is_complete() {
+            // A solved station without an azimuth is too close to vertical.
             row.flags.push(Flag::NearVertical);
         }
         self.point_rows.push((row, false));
