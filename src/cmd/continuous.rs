@@ -214,28 +214,12 @@ fn notes(file: &str, res: &ContinuousResult, quiet: bool) {
 /// A depth station in the compass shape.
 fn solution(station: usize, s: &ContinuousStation, site: &Site, solve: &SolveArgs) -> StationSolution {
     StationSolution {
-        station,
-        md_m: s.md_m,
-        method: solve.method,
-        formula: None,
         inclination_rad: Some(s.inclination_rad),
         azimuth_rad: Some(s.azimuth_rad),
         toolface_rad: Some(s.toolface_rad),
-        heading_rad: None,
-        wx1_rps: None,
-        wx2_rps: None,
-        bias_rps: None,
-        drift_rps_per_s: None,
-        earth_rate_rps: None,
-        earth_rate_expected_rps: site.horizontal_earth_rate_rps(),
-        gravity_mps2: None,
-        gravity_expected_mps2: site.gravity_mps2,
         sigma_azimuth_rad: Some(s.sigma_azimuth_rad),
         sigma_inclination_rad: Some(s.sigma_inclination_rad),
-        sigma_heading_rad: None,
-        sigma_earth_rate_rps: None,
-        sigma_gravity_mps2: None,
         qc: s.flags.iter().map(|f| f.name().to_string()).collect(),
-        note: None,
+        ..StationSolution::empty(station, s.md_m, solve.method, site)
     }
 }

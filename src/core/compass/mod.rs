@@ -162,36 +162,45 @@ pub struct StationSolution {
     pub note: Option<String>,
 }
 
+impl StationSolution {
+    /// A station at `md_m` with nothing measured yet: every answer None, the site's
+    /// expected earth rate and gravity, no QC entries.
+    pub fn empty(station: usize, md_m: f64, method: Method, site: &Site) -> Self {
+        StationSolution {
+            station,
+            md_m,
+            method,
+            formula: None,
+            inclination_rad: None,
+            azimuth_rad: None,
+            toolface_rad: None,
+            heading_rad: None,
+            wx1_rps: None,
+            wx2_rps: None,
+            bias_rps: None,
+            drift_rps_per_s: None,
+            earth_rate_rps: None,
+            earth_rate_expected_rps: site.horizontal_earth_rate_rps(),
+            gravity_mps2: None,
+            gravity_expected_mps2: site.gravity_mps2,
+            sigma_azimuth_rad: None,
+            sigma_inclination_rad: None,
+            sigma_heading_rad: None,
+            sigma_earth_rate_rps: None,
+            sigma_gravity_mps2: None,
+            qc: Vec::new(),
+            note: None,
+        }
+    }
+}
+
 /// Solves one station.
 ///
 /// # Units
 /// SI in, SI out; see [`StationSolution`] for ranges.
 pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) -> StationSolution {
-    let mut sol = StationSolution {
-        station: st.station,
-        md_m: st.md_m,
-        method: opts.method,
-        formula: None,
-        inclination_rad: None,
-        azimuth_rad: None,
-        toolface_rad: None,
-        heading_rad: None,
-        wx1_rps: None,
-        wx2_rps: None,
-        bias_rps: None,
-        drift_rps_per_s: None,
-        earth_rate_rps: None,
-        earth_rate_expected_rps: site.horizontal_earth_rate_rps(),
-        gravity_mps2: None,
-        gravity_expected_mps2: site.gravity_mps2,
-        sigma_azimuth_rad: None,
-        sigma_inclination_rad: None,
-        sigma_heading_rad: None,
-        sigma_earth_rate_rps: None,
-        sigma_gravity_mps2: None,
-        qc: st.problems.iter().map(|p| p.qc_name().to_string()).collect(),
-        note: None,
-    };
+    let mut sol = StationSolution::empty(st.station, st.md_m, opts.method, site);
+    sol.qc = st.problems.iter().map(|p| p.qc_name().to_string()).collect();
     sol.qc.dedup();
     let est = match estimate(&st.positions, site, opts) {
         Ok(e) => e,
