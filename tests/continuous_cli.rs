@@ -255,3 +255,34 @@ fn mid_run_stations_are_rows_of_their_own() {
         .unwrap();
     assert!(!String::from_utf8(csv.stdout).unwrap().to_lowercase().contains("nan"));
 }
+
+#[test]
+fn point_station_rows_are_not_qc_failures() {
+    // `point_station` marks a row; the survey's QC summary must not count it as failed.
+    let golden = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/continuous/golden.csv");
+    let out = assert_cmd::Command::cargo_bin("gyrosurvey")
+        .unwrap()
+        .args(["survey", golden.to_str().unwrap(), "--format", "json", "-q"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &doc["surveys"][0];
+    let marked = s["stations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["qc"].to_string().contains("point_station"))
+        .count();
+    assert!(marked >= 2, "{s}");
+    assert!(
+        s["qc_summary"]["failed"].get("point_station").is_none(),
+        "{}",
+        s["qc_summary"]
+    );
+    assert_eq!(
+        s["qc_summary"]["passed"], s["qc_summary"]["stations"],
+        "{}",
+        s["qc_summary"]
+    );
+}

@@ -142,9 +142,11 @@ pub struct QcSummary {
 }
 
 pub fn qc_summary(c: &Compassed) -> QcSummary {
+    // Row markers of continuous runs (`point_station`, `closure`) are not failures.
+    let fails = |q: &String| !crate::core::continuous::is_marker_name(q);
     let mut failed = BTreeMap::new();
     for s in &c.solutions {
-        for q in &s.qc {
+        for q in s.qc.iter().filter(|q| fails(q)) {
             *failed.entry(q.clone()).or_insert(0) += 1;
         }
     }
@@ -157,7 +159,7 @@ pub fn qc_summary(c: &Compassed) -> QcSummary {
             .filter(|s| s.inclination_rad.is_some() && s.azimuth_rad.is_none())
             .count(),
         failed,
-        passed: c.solutions.iter().filter(|s| s.qc.is_empty()).count(),
+        passed: c.solutions.iter().filter(|s| !s.qc.iter().any(fails)).count(),
         max_sigma_azimuth_deg: c
             .solutions
             .iter()

@@ -169,6 +169,20 @@ impl Flag {
             Flag::PointStation => "point_station",
         }
     }
+
+    /// True for the flags that mark a row rather than fail a check (`point_station`: the
+    /// row is a point station; `closure`: the row was corrected by the closure). The QC
+    /// summary does not count these as failures.
+    pub fn is_marker(self) -> bool {
+        matches!(self, Flag::PointStation | Flag::Closure)
+    }
+}
+
+/// True when a `qc` name is one of the row markers of [`Flag::is_marker`].
+pub fn is_marker_name(name: &str) -> bool {
+    [Flag::PointStation, Flag::Closure]
+        .iter()
+        .any(|f| f.is_marker() && f.name() == name)
 }
 
 /// One output station of the run.
