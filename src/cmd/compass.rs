@@ -35,7 +35,7 @@ pub struct Args {
 pub struct SolveArgs {
     /// paper: the paper's formulas (reproduces its table); closed: corrected closed form;
     /// lsq: least squares over all positions.
-    #[arg(long, value_enum, default_value_t = Method::Lsq)]
+    #[arg(long, value_name = "paper|closed|lsq", default_value = "lsq", value_parser = parse_method)]
     pub method: Method,
     /// Sensor specification (*.sensor.json) for the predicted sigmas and QC tolerances.
     #[arg(long, value_name = "FILE")]
@@ -54,6 +54,14 @@ pub struct SolveArgs {
     /// Skip (and count) rows that do not parse instead of stopping.
     #[arg(long)]
     pub skip_bad_rows: bool,
+}
+
+/// `--method` (the core's [`Method`] knows nothing of clap).
+fn parse_method(s: &str) -> Result<Method, String> {
+    Method::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        format!("`{s}` is not a method (one of: {})", names.join(", "))
+    })
 }
 
 pub fn run(args: Args) -> Result<()> {

@@ -27,7 +27,7 @@ use crate::core::sensor::SensorSpec;
 use nalgebra::{Matrix3, Vector3};
 
 /// The compassing method (`--method`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
     /// The paper's printed formulas, to reproduce its table.
     Paper,
@@ -39,6 +39,14 @@ pub enum Method {
 }
 
 impl Method {
+    /// Every method, in the order of the help text.
+    pub const ALL: [Method; 3] = [Method::Paper, Method::Closed, Method::Lsq];
+
+    /// The method called `name` (`paper`, `closed`, `lsq`).
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Method::Paper => "paper",

@@ -372,3 +372,12 @@ fn qc_flags_wrong_latitude_and_gravity() {
     let sol = solve_station(&st, &heavy, &opts(Method::Lsq));
     assert!(sol.qc.contains(&"gravity".to_string()), "{:?}", sol.qc);
 }
+
+#[test]
+fn methods_by_name() {
+    for m in Method::ALL {
+        assert_eq!(Method::from_name(m.name()), Some(m));
+    }
+    assert_eq!(Method::from_name("LSQ"), None);
+    assert_eq!(Method::default(), Method::Lsq);
+}
