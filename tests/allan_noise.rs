@@ -57,14 +57,7 @@ fn white_flicker_random_walk_terms_from_a_million_samples() {
     rate_to_phase_in_place(&mut y, dt);
     let ms = averaging_factors(&TauSpec::PerDecade(10), Kind::Oadev, y.len(), dt).unwrap();
     let pts = analyse(Kind::Oadev, &y, None, dt, &ms, CiOptions::default());
-    let curve: Vec<CurvePoint> = pts
-        .iter()
-        .map(|p| CurvePoint {
-            tau_s: p.tau_s,
-            dev: p.dev,
-            edf: p.edf,
-        })
-        .collect();
+    let curve: Vec<CurvePoint> = pts.iter().map(CurvePoint::from).collect();
     let terms = noise_terms(&curve);
     let truth = [
         (Term::AngleRandomWalk, n_true),

@@ -389,14 +389,7 @@ pub fn run(args: Args) -> Result<()> {
         noise_ms.dedup();
     }
     let curve = analyse(Kind::Oadev, &series.phase, gaps, tau0_s, &noise_ms, ci);
-    let noise_curve: Vec<CurvePoint> = curve
-        .iter()
-        .map(|q| CurvePoint {
-            tau_s: q.tau_s,
-            dev: q.dev,
-            edf: q.edf,
-        })
-        .collect();
+    let noise_curve: Vec<CurvePoint> = curve.iter().map(CurvePoint::from).collect();
     let noise = noise_terms(&noise_curve);
     let recommendation = match (args.data, rps_per_unit(&args.column)) {
         (DataArg::Rate, Some(k)) => {

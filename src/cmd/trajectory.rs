@@ -123,15 +123,7 @@ pub fn run(args: Args) -> Result<()> {
     let file = std::fs::File::open(&args.stations).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(std::io::BufReader::with_capacity(1 << 16, file), &name)?;
     let unit = table.unit;
-    let stations: Vec<SurveyStation> = table
-        .rows
-        .iter()
-        .map(|r| SurveyStation {
-            md_m: r.md_m,
-            inclination_rad: r.inclination_rad,
-            azimuth_rad: r.azimuth_rad,
-        })
-        .collect();
+    let stations: Vec<SurveyStation> = table.rows.iter().map(SurveyStation::from).collect();
     // The reader refuses a file without rows.
     let first_md = table.rows.first().map_or(0.0, |r| r.md_m) / unit.metres();
     let u = unit.suffix();

@@ -49,6 +49,16 @@ pub struct StationRow {
     pub extra: Vec<String>,
 }
 
+impl From<&StationRow> for crate::core::trajectory::SurveyStation {
+    fn from(r: &StationRow) -> Self {
+        crate::core::trajectory::SurveyStation {
+            md_m: r.md_m,
+            inclination_rad: r.inclination_rad,
+            azimuth_rad: r.azimuth_rad,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct StationsTable {
     pub metadata: Metadata,

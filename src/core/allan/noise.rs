@@ -72,6 +72,17 @@ pub struct CurvePoint {
     pub edf: f64,
 }
 
+impl From<&super::Point> for CurvePoint {
+    /// The part of an analysed point the noise reading needs.
+    fn from(p: &super::Point) -> Self {
+        CurvePoint {
+            tau_s: p.tau_s,
+            dev: p.dev,
+            edf: p.edf,
+        }
+    }
+}
+
 /// One term as read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reading {
