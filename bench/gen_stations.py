@@ -20,7 +20,8 @@ def main():
         f.write("md_m,inclination_deg,azimuth_deg\n")
         lines = []
         for i in range(n):
-            lines.append(f"{i:.1f},{inc:.2f},{azi % 360.0:.2f}\n")
+            # Round first, then wrap: 359.999 must be written 0.00, not 360.00 (peers refuse 360).
+            lines.append(f"{i:.1f},{inc:.2f},{round(azi % 360.0, 2) % 360.0:.2f}\n")
             # Curvature changes slowly: a random walk in the build and turn rates.
             d_inc = max(-0.2, min(0.2, d_inc + rng.gauss(0.0, 0.01)))
             d_azi = max(-0.3, min(0.3, d_azi + rng.gauss(0.0, 0.01)))
