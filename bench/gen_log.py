@@ -36,6 +36,10 @@ def main():
         a.stations = 10
     rng = random.Random(a.seed)
     lat = math.radians(a.latitude)
+    # The accelerometers read local normal gravity (WGS-84 Somigliana) in units of standard
+    # gravity, so the survey's gravity QC (against the same model) passes, as on a real probe.
+    s2 = math.sin(lat) ** 2
+    g = 9.7803253359 * (1 + 0.00193185265241 * s2) / math.sqrt(1 - 0.00669437999013 * s2) / 9.80665
     dt = 1.0 / a.rate
     limit = a.mb * 1e6 if a.mb is not None else float("inf")
     out = open(a.output, "w", buffering=1 << 20)
@@ -51,7 +55,7 @@ def main():
         wx = OMEGA_DPH * (math.sin(lat) * st * sp - math.cos(lat) * (sA * cp - cA * ct * sp))
         row = "%.4f,%.3f,%.4f,%.4f,%.7f,%.7f,%.7f,%.2f\n" % (
             state["t"], depth, frame_deg % 360.0, wx + 3.0 + gauss(0.0, 0.6),
-            st * sp + gauss(0.0, 2e-4), st * cp + gauss(0.0, 2e-4), ct + gauss(0.0, 2e-4), 31.2)
+            g * st * sp + gauss(0.0, 2e-4), g * st * cp + gauss(0.0, 2e-4), g * ct + gauss(0.0, 2e-4), 31.2)
         out.write(row)
         state["bytes"] += len(row)
         state["t"] += dt
