@@ -20,6 +20,8 @@ pub mod cmd;
 pub mod core;
 pub mod device;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod io;
 pub mod report;
 pub mod units;
