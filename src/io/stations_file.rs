@@ -193,7 +193,11 @@ fn cell_text(rec: &csv::ByteRecord, c: usize) -> String {
 
 /// Parses one numeric cell: finite numbers only, the error names line, column and value.
 pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
-    let raw = rec.get(c).unwrap_or(b"");
+    parse_number(rec.get(c).unwrap_or(b""), c, name, file, line)
+}
+
+/// [`parse_cell`] on the cell's bytes: `raw` is column `c` (0-based) of `line`.
+pub(crate) fn parse_number(raw: &[u8], c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
     if let Some(x) = parse_plain_decimal(raw) {
         return Ok(x);
     }
