@@ -5,6 +5,7 @@
 #   fuzz/run.sh                       # every target, 600 s each
 #   SECONDS_PER_TARGET=30 fuzz/run.sh log_csv stations
 #   SANITIZER=none fuzz/run.sh        # without AddressSanitizer (cargo fuzz -s none)
+#   FUZZ_ARGS="-fork=1 -ignore_crashes=1" fuzz/run.sh   # go on after a crash (still one process)
 #
 # Needs cargo-fuzz (`cargo install cargo-fuzz`); RUSTC_BOOTSTRAP=1 lets the stable toolchain
 # take the nightly flags cargo fuzz passes. Crashes land in fuzz/artifacts/<target>/;
@@ -32,15 +33,17 @@ for t in "${targets[@]}"; do
   echo "== $t: ${seconds} s" >&2
   set +e
   cargo fuzz run -s "$sanitizer" --target-dir "$target_dir" "$t" "$corpus" -- \
-    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1
+    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ${FUZZ_ARGS:-} >"$log" 2>&1
   rc=$?
   set -e
   after=$(find "fuzz/artifacts/$t" -type f | wc -l)
-  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  secs=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log" | tail -1)
-  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
-  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
-  ft=$(grep -o 'ft: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
+  # The last value libFuzzer printed of each figure (absent ones print as ?).
+  last() { grep -o "$1" "$log" | tail -1 | grep -o '[0-9]*$' || true; }
+  runs=$(last 'stat::number_of_executed_units: *[0-9]*')
+  secs=$(last 'Done [0-9]* runs in [0-9]*')
+  rate=$(last 'stat::average_exec_per_sec: *[0-9]*')
+  cov=$(last 'cov: [0-9]*')
+  ft=$(last 'ft: [0-9]*')
   files=$(find "$corpus" -type f | wc -l)
   summary+=("$(printf '%-14s %12s %8s %8s %7s %7s %8s %8s %4s' "$t" "${runs:-?}" "${secs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$files" "$((after - before))" "$rc")")
 done

@@ -45,7 +45,8 @@ struct CalibrationFile {
 pub fn parse_calibration(text: &str, file: &str) -> Result<Calibration, DataError> {
     let f: CalibrationFile = serde_json::from_str(text).map_err(|e| {
         DataError::format(
-            Location::cell(file, e.line() as u64, e.column(), ""),
+            // serde_json puts an error at the start of a line (an empty file) in column 0.
+            Location::cell(file, e.line() as u64, e.column().max(1), ""),
             format!("calibration file: {e}"),
         )
     })?;

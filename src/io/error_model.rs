@@ -18,7 +18,8 @@ use std::path::{Path, PathBuf};
 pub fn parse_model(text: &str, file: &str) -> Result<ModelSpec, DataError> {
     serde_json::from_str(text).map_err(|e| {
         DataError::format(
-            Location::cell(file, e.line() as u64, e.column(), ""),
+            // serde_json puts an error at the start of a line (an empty file) in column 0.
+            Location::cell(file, e.line() as u64, e.column().max(1), ""),
             format!("error-model file: {e}"),
         )
     })

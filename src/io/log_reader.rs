@@ -221,6 +221,9 @@ fn resolve_columns(
     Ok((fields, header))
 }
 
+/// Why a finite number is refused: it overflows when converted to SI.
+const BEYOND_SI: &str = "out of range: not a finite number once converted to SI units";
+
 /// Largest line accepted; a longer one is not a log line (binary data, a wrong file).
 const MAX_LINE: usize = 1 << 20;
 /// How many skipped rows keep their error for the report.
@@ -337,18 +340,21 @@ struct RowValues {
 }
 
 impl RowValues {
-    /// Stores `x` (in the column's unit) as SI.
+    /// Stores `x` (in the column's unit) as SI. False when the SI value is not finite: a
+    /// finite number near the limit of an f64 times its unit's factor (1e308 g) overflows.
     #[inline]
-    fn set(&mut self, f: Field, x: f64) {
-        match f {
-            Field::Time => self.t = Some(x),
-            Field::Depth(k) => self.depth = Some(x * k),
-            Field::Frame => self.frame = Some(x.to_radians()),
-            Field::Gyro(k) => self.gyro = Some(x * k),
-            Field::Accel(i, k) => self.accel[i] = Some(x * k),
-            Field::Temp => self.temp = Some(x),
-            Field::Mark | Field::Extra(_) => {}
-        }
+    fn set(&mut self, f: Field, x: f64) -> bool {
+        let (slot, si) = match f {
+            Field::Time => (&mut self.t, x),
+            Field::Depth(k) => (&mut self.depth, x * k),
+            Field::Frame => (&mut self.frame, x.to_radians()),
+            Field::Gyro(k) => (&mut self.gyro, x * k),
+            Field::Accel(i, k) => (&mut self.accel[i], x * k),
+            Field::Temp => (&mut self.temp, x),
+            Field::Mark | Field::Extra(_) => return true,
+        };
+        *slot = Some(si);
+        si.is_finite()
     }
 }
 
@@ -741,6 +747,7 @@ impl Parser {
             // The common cell, a plain decimal number, is scanned and parsed in one pass.
             let fast = match f {
                 Some(Field::Mark | Field::Extra(_)) | None => None,
+                // Below 2^53 in magnitude (scan_decimal), so finite in SI too.
                 Some(f) => scan_decimal(text, start).map(|(x, end)| {
                     v.set(f, x);
                     end
@@ -785,11 +792,8 @@ impl Parser {
         if cell.is_empty() {
             return Ok(());
         }
-        match parse_f64(cell) {
-            Ok(x) => {
-                v.set(f, x);
-                Ok(())
-            }
+        match parse_f64(cell).and_then(|x| if v.set(f, x) { Ok(()) } else { Err(BEYOND_SI) }) {
+            Ok(()) => Ok(()),
             Err(why) => Err(DataError::value(
                 Location::cell(&self.file, line, c + 1, self.name(c)),
                 String::from_utf8_lossy(cell),
@@ -855,10 +859,8 @@ impl Parser {
             let why = match value {
                 serde_json::Value::Null => continue,
                 serde_json::Value::Number(n) => match n.as_f64() {
-                    Some(x) if x.is_finite() => {
-                        v.set(f, x);
-                        continue;
-                    }
+                    Some(x) if x.is_finite() && v.set(f, x) => continue,
+                    Some(x) if x.is_finite() => BEYOND_SI,
                     _ => "not a finite number",
                 },
                 _ => "not a number",
@@ -913,7 +915,8 @@ impl<'de> serde::Deserialize<'de> for JsonObject {
 fn parse_json_object(text: &[u8], file: &str, line: u64) -> Result<JsonObject, DataError> {
     serde_json::from_slice(text).map_err(|e| {
         DataError::value(
-            Location::cell(file, line, e.column(), ""),
+            // serde_json puts a wrong type at the line's start (`[...]`) in column 0.
+            Location::cell(file, line, e.column().max(1), ""),
             String::from_utf8_lossy(text),
             format!("not a JSON object: {e}"),
         )

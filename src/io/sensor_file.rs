@@ -62,7 +62,8 @@ impl SensorFile {
     pub fn parse(text: &str, file: &str) -> Result<SensorFile, DataError> {
         let f: SensorFile = serde_json::from_str(text).map_err(|e| {
             DataError::format(
-                Location::cell(file, e.line() as u64, e.column(), ""),
+                // serde_json puts an error at the start of a line (an empty file) in column 0.
+                Location::cell(file, e.line() as u64, e.column().max(1), ""),
                 format!("sensor file: {e}"),
             )
         })?;

@@ -1,0 +1,89 @@
+//! Every crash, hang or broken promise the fuzz targets found (docs/FUZZING.md), as the
+//! input libFuzzer reported (minimised), through the same harness, plus the behaviour the
+//! fix restored checked directly on the parser.
+
+use gyrosurvey::fuzzing;
+
+/// The 1-based column an error names, if any.
+fn column(e: &gyrosurvey::error::DataError) -> Option<usize> {
+    e.location().column.as_ref().map(|(c, _)| *c)
+}
+
+/// calibration, 30-s run of 2026-12-13: the empty file's error named column 0 (serde_json
+/// counts the start of a line as column 0; a location's columns are 1-based).
+#[test]
+fn calibration_crash_empty_file_names_column_0() {
+    fuzzing::calibration(b"");
+    let e = gyrosurvey::io::calibration::parse_calibration("", "a.cal.json").unwrap_err();
+    assert_eq!((e.location().line, column(&e)), (Some(1), Some(1)), "{e}");
+}
+
+/// sensor_file, 30-s run of 2026-12-13: as [`calibration_crash_empty_file_names_column_0`].
+#[test]
+fn sensor_file_crash_empty_file_names_column_0() {
+    fuzzing::sensor_file(b"");
+    let e = gyrosurvey::io::sensor_file::SensorFile::parse("", "a.sensor.json").unwrap_err();
+    assert_eq!((e.location().line, column(&e)), (Some(1), Some(1)), "{e}");
+}
+
+/// error_model, 30-s run of 2026-12-13: as [`calibration_crash_empty_file_names_column_0`].
+#[test]
+fn error_model_crash_empty_file_names_column_0() {
+    fuzzing::error_model(b"");
+    let e = gyrosurvey::io::error_model::compile_text("", "a.model.json").unwrap_err();
+    assert_eq!((e.location().line, column(&e)), (Some(1), Some(1)), "{e}");
+}
+
+/// Reads a whole raw log from memory, as the commands do.
+fn read_log(text: &str, format: gyrosurvey::io::log_reader::LogFormat) -> Result<usize, gyrosurvey::error::DataError> {
+    use gyrosurvey::io::log_reader::{LogReader, ReadOptions};
+    let mut r = LogReader::new(text.as_bytes(), "log", format, ReadOptions::default())?;
+    let mut n = 0;
+    while r.next_sample()?.is_some() {
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// log_jsonl, found by the proptest smoke (tests/fuzz_smoke.rs) on 2026-12-13: a line that is
+/// JSON but not an object (`[...]`) was reported at column 0.
+#[test]
+fn log_jsonl_crash_array_line_names_column_0() {
+    use gyrosurvey::io::log_reader::LogFormat;
+    fuzzing::log_jsonl(b"[1]\n");
+    let e = read_log("[1]\n", LogFormat::JsonLines).unwrap_err();
+    assert_eq!((e.location().line, column(&e)), (Some(1), Some(1)), "{e}");
+    let head = "{\"t_s\": 0, \"gyro_dph\": 1, \"ax_g\": 0, \"ay_g\": 0, \"az_g\": 1}\n";
+    let e = read_log(&format!("{head}[{head}"), LogFormat::JsonLines).unwrap_err();
+    assert_eq!((e.location().line, column(&e)), (Some(2), Some(1)), "{e}");
+}
+
+/// log_csv, found by the proptest smoke on 2026-12-13: an accelerometer cell in g near the
+/// largest f64 (here -1e308) was accepted and became -infinity in m/s^2.
+#[test]
+fn log_csv_crash_accel_1e308_g_is_infinite_in_si() {
+    use gyrosurvey::io::log_reader::LogFormat;
+    let text = "t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,0,0,1\n1,1,-1e308,0,1\n";
+    fuzzing::log_csv(text.as_bytes());
+    let e = read_log(text, LogFormat::Csv).unwrap_err();
+    assert_eq!(e.location().line, Some(3), "{e}");
+    assert_eq!(e.location().column, Some((3, "ax_g".to_string())), "{e}");
+    assert!(e.to_string().contains("-1e308"), "{e}");
+    // The largest value that stays finite in m/s^2 is still data.
+    assert_eq!(
+        read_log("t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,1e307,0,1\n", LogFormat::Csv).unwrap(),
+        1
+    );
+}
+
+/// The JSON Lines form of [`log_csv_crash_accel_1e308_g_is_infinite_in_si`] (the same
+/// conversion, fixed with it).
+#[test]
+fn log_jsonl_crash_accel_1e308_g_is_infinite_in_si() {
+    use gyrosurvey::io::log_reader::LogFormat;
+    let text = "{\"t_s\": 0, \"gyro_dph\": 1, \"ax_g\": 0, \"ay_g\": 1e308, \"az_g\": 1}\n";
+    fuzzing::log_jsonl(text.as_bytes());
+    let e = read_log(text, LogFormat::JsonLines).unwrap_err();
+    assert_eq!(e.location().line, Some(1), "{e}");
+    assert_eq!(e.location().column, Some((4, "ay_g".to_string())), "{e}");
+}
