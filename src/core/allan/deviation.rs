@@ -1,8 +1,8 @@
 //! The deviation sums on phase data (NIST SP 1065 section 5.2; `../shared/data/allan/README.md`).
 //!
 //! Every estimator works on phase points `x[0..n]` spaced `tau0` apart, at an averaging
-//! factor `m` (tau = m tau0). The sums are exact (no FFT shortcut): the overlapping ones
-//! run over contiguous slices with several accumulators so the compiler vectorises them.
+//! factor `m` (tau = m tau0). The sums are exact (the FFT route for many OADEV factors at
+//! once is `super::fast`): the overlapping ones run over contiguous slices with several accumulators so the compiler vectorises them.
 //! Where the record has gaps ([`Gaps`]) a term whose span touches a gap is left out and
 //! the divisor counts only the terms kept (the gap-aware estimator of `--gaps fill`).
 
@@ -187,11 +187,37 @@ fn d2_body<const FMA: bool>(x: &[f64], m: usize, lo: usize, hi: usize) -> f64 {
 /// Overlapping Allan deviations at many factors of a gap-free record: the record is
 /// walked in blocks of 4096 points and each block serves a group of 8 neighbouring
 /// factors while it sits in cache; groups run in parallel. The sums are the exact sums of
-/// [`deviation`] (added up block by block).
+/// [`deviation`] (added up block by block), except for a list of many factors where
+/// [`super::fast`] is cheaper: its factors above 256 agree to 1e-10 relative.
 ///
 /// # Units
 /// As [`deviation`].
 pub fn oadev_many(x: &[f64], ms: &[usize], tau0_s: f64) -> Vec<Option<Estimate>> {
+    let max = max_factor(Kind::Oadev, x.len());
+    // Many factors (`--taus all`): the O(N log^2 N) route of `fast`, which hands the small
+    // factors and any it cannot do to 1e-10 back to the blocked sums.
+    let sums = if super::fast::worthwhile(x.len(), ms) {
+        super::fast::overlapping_d2_sums(x, ms, |list| blocked_sums(x, list))
+    } else {
+        blocked_sums(x, ms)
+    };
+    ms.iter()
+        .zip(sums)
+        .map(|(&m, s)| {
+            (m >= 1 && m <= max).then(|| {
+                let n = x.len() - 2 * m;
+                let tau = m as f64 * tau0_s;
+                Estimate {
+                    dev: (s / (2.0 * n as f64 * tau * tau)).sqrt(),
+                    n,
+                }
+            })
+        })
+        .collect()
+}
+
+/// The overlapping second-difference sums of [`oadev_many`] (0 where m is out of range).
+fn blocked_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
     use rayon::prelude::*;
     const BLOCK: usize = 4096;
     let max = max_factor(Kind::Oadev, x.len());
@@ -214,16 +240,7 @@ pub fn oadev_many(x: &[f64], ms: &[usize], tau0_s: f64) -> Vec<Option<Estimate>>
                     }
                 }
             }
-            group.iter().zip(sums).map(move |(&m, s)| {
-                (m >= 1 && m <= max).then(|| {
-                    let n = x.len() - 2 * m;
-                    let tau = m as f64 * tau0_s;
-                    Estimate {
-                        dev: (s / (2.0 * n as f64 * tau * tau)).sqrt(),
-                        n,
-                    }
-                })
-            })
+            sums
         })
         .collect()
 }

@@ -9,6 +9,7 @@
 
 pub mod deviation;
 pub mod edf;
+pub mod fast;
 pub mod noise;
 pub mod recommend;
 
