@@ -17,7 +17,7 @@
 //! - `sum_{i<L} x[i+m] x[i] = R(m) - T(m)`, the tail `T(m) = sum_{i=N-2m}^{N-m-1} x[i] x[i+m]`,
 //!   which is the head of the reversed record.
 //!
-//! The heads of every m form a triangle (pairs j < m); [`heads`] splits it by divide and
+//! The heads of every m form a triangle (pairs j < m); `heads` splits it by divide and
 //! conquer into rectangles, each one cross-correlation by FFT, hence the log^2.
 //!
 //! Accuracy: the expansion adds terms of the size of `E = sum x^2` to get `S(m)`, so its
