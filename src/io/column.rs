@@ -116,7 +116,7 @@ pub fn read_column_jsonl<R: BufRead>(mut reader: R, file: &str, column: &str) ->
 
 /// Streams `column` (and `t_s`) out of a CSV with a header line.
 ///
-/// Plain CSV (no `"`, no lone `\r`) is read in blocks of [`BLOCK`] bytes, cut at line ends and
+/// Plain CSV (no `"`, no lone `\r`) is read in blocks of 4 MiB, cut at line ends and
 /// parsed in parallel, a few blocks at a time: on 10^7 rows that is most of `allan`'s
 /// time otherwise. From the first block holding a quote or a lone `\r` on (quoted fields
 /// may hold commas and line ends), and for a header that is quoted, blank or starts with a byte-order
