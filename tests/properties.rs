@@ -187,20 +187,16 @@ fn truth_strategy() -> impl Strategy<Value = Truth> {
         })
 }
 
-/// Up to 3 sigma of this probe's 40-s averages (`SensorSpec::default()`): 0.3 deg/h on the
-/// gyro, 1e-5 g on each accelerometer.
-///
-/// Not more: at ten times this gyro noise, high inclination and latitude, least squares can
-/// stop short of its minimum (its Gauss-Newton iteration cycles where the residuals are
-/// large against the earth rate the gyro sees), and then rounding-level changes move the
-/// answer. Minimal case: azimuth 243.85 deg, inclination 78.11 deg, housing toolface 0,
-/// latitude -74.46 deg, gyro errors (4.709, 0, -4.588, 2.562, 3.354) x 1e-6 rad/s, no
-/// accelerometer error: lsq returns 269.40 deg, the sum of squares is least at 261.76 deg,
-/// and a 74 deg/h common bias moves the answer by 2.9e-9 rad, a frame-sensor zero of
-/// -7.41 rad (other errors) by 2.1e-6 rad.
+/// Up to 10 sigma of this probe's 40-s averages (`SensorSpec::default()`): 1 deg/h on the
+/// gyro, 1e-4 g on each accelerometer. At such noise, high inclination and latitude, the
+/// Gauss-Newton iteration least squares once had could stall short of its minimum, and
+/// rounding-level changes then moved the answer (azimuth 243.85 deg, inclination 78.11 deg,
+/// latitude -74.46 deg, gyro errors (4.709, 0, -4.588, 2.562, 3.354) x 1e-6 rad/s gave
+/// 269.40 deg where the minimum is at 261.76 deg); the heading is now searched over the
+/// whole circle (`core::compass::lsq`).
 fn noise_strategy() -> impl Strategy<Value = Noise> {
     let one = (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
-        .prop_map(|(w, x, y, z)| (dph_to_rps(0.3 * w), 1e-4 * Vector3::new(x, y, z)));
+        .prop_map(|(w, x, y, z)| (dph_to_rps(1.0 * w), 1e-3 * Vector3::new(x, y, z)));
     prop::array::uniform5(one)
 }
 
@@ -573,21 +569,29 @@ fn curves(x: &[f64], gaps: Option<&Gaps>, tau0_s: f64) -> Result<Vec<(Kind, Vec<
         .collect()
 }
 
-/// `y = k x` within `tol` relative.
-fn scaled_by(x: f64, y: f64, k: f64, tol: f64) -> bool {
-    (y - k * x).abs() <= tol * (k * x).abs()
+/// `y = k x` within `tol` relative, or within `k floor` absolute: rounding in the phase is
+/// a fraction of the phase, not of the deviation, so a deviation the differences cancel
+/// down to nearly nothing moves by more than `tol` of itself.
+fn scaled_by(x: f64, y: f64, k: f64, tol: f64, floor: f64) -> bool {
+    (y - k * x).abs() <= tol * (k * x).abs() + k * floor
+}
+
+/// The absolute rounding floor of a deviation of `y` (its unit): 1e-9 of the largest rate.
+/// (Seen: 1e-12 of it, at m = 316 of 3000, where the deviation was 6e-7 of the rate.)
+fn floor_of(y: &[f64]) -> f64 {
+    1e-9 * y.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
 /// Curve `b` is curve `a` with every deviation and bound times `k`: the same taus, term
 /// counts, noise types and EDFs.
-fn curve_scaled_by(kind: Kind, a: &[Point], b: &[Point], k: f64, tol: f64) -> Result<(), TestCaseError> {
+fn curve_scaled_by(kind: Kind, a: &[Point], b: &[Point], k: f64, tol: f64, floor: f64) -> Result<(), TestCaseError> {
     prop_assert_eq!(a.len(), b.len(), "{:?}", kind);
     for (p, q) in a.iter().zip(b) {
         prop_assert_eq!((p.m, p.n, p.alpha), (q.m, q.n, q.alpha), "{:?}", kind);
         prop_assert_eq!(p.tau_s.to_bits(), q.tau_s.to_bits());
         prop_assert_eq!(p.edf.to_bits(), q.edf.to_bits(), "{:?} m {}", kind, p.m);
         prop_assert!(
-            scaled_by(p.dev, q.dev, k, tol),
+            scaled_by(p.dev, q.dev, k, tol, floor),
             "{:?} m {}: {} -> {} (x{})",
             kind,
             p.m,
@@ -598,7 +602,7 @@ fn curve_scaled_by(kind: Kind, a: &[Point], b: &[Point], k: f64, tol: f64) -> Re
         match (p.ci, q.ci) {
             (Some((lo, hi)), Some((lo2, hi2))) => {
                 prop_assert!(
-                    scaled_by(lo, lo2, k, tol) && scaled_by(hi, hi2, k, tol),
+                    scaled_by(lo, lo2, k, tol, floor) && scaled_by(hi, hi2, k, tol, floor),
                     "{:?} m {}",
                     kind,
                     p.m
@@ -612,13 +616,13 @@ fn curve_scaled_by(kind: Kind, a: &[Point], b: &[Point], k: f64, tol: f64) -> Re
 }
 
 /// Both readings of the IEEE 952 terms, b's values `k` times a's, the same resolution.
-fn readings_scaled_by(a: &[Reading], b: &[Reading], k: f64, tol: f64) -> Result<(), TestCaseError> {
+fn readings_scaled_by(a: &[Reading], b: &[Reading], k: f64, tol: f64, floor: f64) -> Result<(), TestCaseError> {
     prop_assert_eq!(a.len(), b.len());
     for (r, s) in a.iter().zip(b) {
         prop_assert_eq!((r.term, r.resolved, &r.note), (s.term, s.resolved, &s.note));
         prop_assert_eq!(r.tau_range_s, s.tau_range_s, "{:?}", r.term);
         match (r.value, s.value) {
-            (Some(x), Some(y)) => prop_assert!(scaled_by(x, y, k, tol), "{:?}: {} -> {}", r.term, x, y),
+            (Some(x), Some(y)) => prop_assert!(scaled_by(x, y, k, tol, floor), "{:?}: {} -> {}", r.term, x, y),
             (None, None) => {}
             (x, y) => prop_assert!(false, "{:?}: {:?} vs {:?}", r.term, x, y),
         }
@@ -666,9 +670,9 @@ proptest! {
     /// Multiplying the rate by c (either sign) multiplies every deviation and confidence
     /// bound by |c|, and every IEEE 952 term too (each is the square root of a variance
     /// coefficient, so |c|, not c^2); taus, term counts, noise types and EDFs are unchanged.
-    /// 1e-10 relative: scaling by c rounds each phase point to 1e-16 of itself, and at long
-    /// taus the differences cancel the phase down to a small deviation, so a deviation
-    /// moves by up to about 1e-12 of itself (seen at m = 464).
+    /// 1e-10 relative, or 1e-9 of the largest rate absolute (`floor_of`): scaling by c rounds
+    /// each phase point to 1e-16 of itself, and at long taus the differences can cancel the
+    /// phase down to a deviation far below the rate, which then moves by more than 1e-10 of itself.
     #[test]
     fn allan_deviations_and_noise_terms_scale_with_the_data(
         (y, tau0_s, gaps) in record_strategy(),
@@ -680,11 +684,11 @@ proptest! {
         let yc: Vec<f64> = y.iter().map(|v| c * v).collect();
         let xc = phase_of(&yc, tau0_s);
         for ((kind, a), (_, b)) in curves(&x, gaps.as_ref(), tau0_s)?.iter().zip(curves(&xc, gaps.as_ref(), tau0_s)?) {
-            curve_scaled_by(*kind, a, &b, c.abs(), 1e-10)?;
+            curve_scaled_by(*kind, a, &b, c.abs(), 1e-10, floor_of(&y))?;
         }
         let (na, nb) = (noise_of(&x, gaps.as_ref(), tau0_s)?, noise_of(&xc, gaps.as_ref(), tau0_s)?);
-        readings_scaled_by(&na.slope, &nb.slope, c.abs(), 1e-9)?;
-        readings_scaled_by(&na.fit, &nb.fit, c.abs(), 1e-9)?;
+        readings_scaled_by(&na.slope, &nb.slope, c.abs(), 1e-9, floor_of(&y))?;
+        readings_scaled_by(&na.fit, &nb.fit, c.abs(), 1e-9, floor_of(&y))?;
     }
 
     /// A constant added to the rate changes no deviation (phase gains a straight line,
@@ -704,17 +708,18 @@ proptest! {
         // `ramp` sigma over the record.
         let ramped = phase_of(&y.iter().enumerate().map(|(k, v)| v + bias + ramp * k as f64 / n).collect::<Vec<_>>(), tau0_s);
         let plain = curves(&x, gaps.as_ref(), tau0_s)?;
+        let floor = floor_of(&y) + 1e-9 * (bias.abs() + ramp.abs());
         for ((kind, a), (_, b)) in plain.iter().zip(curves(&biased, gaps.as_ref(), tau0_s)?) {
-            curve_scaled_by(*kind, a, &b, 1.0, 1e-8)?;
+            curve_scaled_by(*kind, a, &b, 1.0, 1e-8, floor)?;
         }
         for ((kind, a), (_, b)) in plain.iter().zip(curves(&ramped, gaps.as_ref(), tau0_s)?) {
             if matches!(kind, Kind::Hdev | Kind::Ohdev) {
-                curve_scaled_by(*kind, a, &b, 1.0, 1e-8)?;
+                curve_scaled_by(*kind, a, &b, 1.0, 1e-8, floor)?;
             }
         }
         let (na, nb) = (noise_of(&x, gaps.as_ref(), tau0_s)?, noise_of(&biased, gaps.as_ref(), tau0_s)?);
-        readings_scaled_by(&na.slope, &nb.slope, 1.0, 1e-7)?;
-        readings_scaled_by(&na.fit, &nb.fit, 1.0, 1e-7)?;
+        readings_scaled_by(&na.slope, &nb.slope, 1.0, 1e-7, floor)?;
+        readings_scaled_by(&na.fit, &nb.fit, 1.0, 1e-7, floor)?;
     }
 }
 
@@ -776,7 +781,7 @@ proptest! {
         prop_assert!(pa.is_some_and(|p| !p.is_empty()), "{}", a);
         prop_assert_eq!(pa.map(Vec::len), pb.map(Vec::len));
         let close = |u: &serde_json::Value, v: &serde_json::Value| match (u.as_f64(), v.as_f64()) {
-            (Some(u), Some(v)) => scaled_by(u, v, 1.0, 1e-9),
+            (Some(u), Some(v)) => scaled_by(u, v, 1.0, 1e-9, 0.0),
             _ => u == v,
         };
         for (p, q) in pa.into_iter().flatten().zip(pb.into_iter().flatten()) {
