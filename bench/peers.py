@@ -41,9 +41,10 @@ CASES = [
     ("allan_octave_1e6", "allan", 10**6, "octave", ["allantools"], []),
     ("allan_octave_1e7", "allan", 10**7, "octave", ["allantools"], []),
     ("allan_all_1e5", "allan", 10**5, "all", ["allantools"], []),
-    ("allan_all_1e6", "allan", 10**6, "all", ["allantools"], ["allantools"]),
     ("trajectory_1e5", "trajectory", 10**5, None, ["wellpathpy", "welleng"], []),
     ("trajectory_1e6", "trajectory", 10**6, None, ["wellpathpy", "welleng"], []),
+    # Last: one allantools run here is about ten minutes.
+    ("allan_all_1e6", "allan", 10**6, "all", ["allantools"], ["allantools"]),
 ]
 
 SIZE_NAME = {10**5: "1e5", 10**6: "1e6", 10**7: "1e7"}
@@ -256,14 +257,14 @@ def main():
     for case in CASES:
         if not only or case[0] in only:
             results.extend(run_case(case, args, log))
-    table = markdown(results, meta)
-    print(table)
-    if args.md:
-        with open(args.md, "w") as f:
-            f.write(table)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"meta": meta, "results": results}, f, indent=1)
+            # Written after every case, so an interrupted run keeps what it measured.
+            if args.md:
+                with open(args.md, "w") as f:
+                    f.write(markdown(results, meta))
+            if args.json:
+                with open(args.json, "w") as f:
+                    json.dump({"meta": meta, "results": results}, f, indent=1)
+    print(markdown(results, meta))
 
 
 if __name__ == "__main__":
