@@ -268,22 +268,30 @@ impl Block {
             first_row: (0, Vec::new()),
         };
         let mut last_t = f64::NEG_INFINITY;
-        for line in bytes.split_inclusive(|&c| c == b'\n') {
+        // Line ends and commas found with memchr (vectorised); a closure-per-byte split was
+        // a fifth of the time on 10^7 rows.
+        let mut start = 0;
+        while start < bytes.len() {
+            let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |i| start + i);
+            let line = &bytes[start..end];
+            start = end + 1;
             b.lines += 1;
-            let line = line.strip_suffix(b"\n").unwrap_or(line);
             let line = line.strip_suffix(b"\r").unwrap_or(line);
             if line.is_empty() {
                 continue; // as the csv crate: a blank line is no record
             }
             let (mut v_cell, mut t_cell, mut n): (&[u8], &[u8], usize) = (b"", b"", 0);
-            for (i, cell) in line.split(|&c| c == b',').enumerate() {
-                if i == cols.v {
+            let mut from = 0;
+            for cut in memchr::memchr_iter(b',', line).chain(std::iter::once(line.len())) {
+                let cell = &line[from..cut];
+                if n == cols.v {
                     v_cell = cell;
                 }
-                if Some(i) == cols.t {
+                if Some(n) == cols.t {
                     t_cell = cell;
                 }
-                n = i + 1;
+                n += 1;
+                from = cut + 1;
             }
             if n != width {
                 b.fault = Some((b.lines, Fault::Ragged(n)));
