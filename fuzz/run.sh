@@ -8,7 +8,8 @@
 #   FUZZ_ARGS="-fork=1 -ignore_crashes=1" fuzz/run.sh   # go on after a crash (still one process)
 #
 # Needs cargo-fuzz (`cargo install cargo-fuzz`); RUSTC_BOOTSTRAP=1 lets the stable toolchain
-# take the nightly flags cargo fuzz passes. Crashes land in fuzz/artifacts/<target>/;
+# take the nightly flags cargo fuzz passes. fuzz/dicts/<target>.dict, where present, is passed
+# as libFuzzer's -dict. Crashes land in fuzz/artifacts/<target>/;
 # libFuzzer's full output in fuzz/logs/<target>.log.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,10 +31,13 @@ for t in "${targets[@]}"; do
   cp -n fuzz/seeds/"$t"/* "$corpus"/ 2>/dev/null || true
   before=$(find "fuzz/artifacts/$t" -type f | wc -l)
   log=fuzz/logs/$t.log
+  # A dictionary of the format's tokens (column names, keys, 1e308...), where there is one.
+  dict=()
+  if [ -f "fuzz/dicts/$t.dict" ]; then dict=(-dict="fuzz/dicts/$t.dict"); fi
   echo "== $t: ${seconds} s" >&2
   set +e
   cargo fuzz run -s "$sanitizer" --target-dir "$target_dir" "$t" "$corpus" -- \
-    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ${FUZZ_ARGS:-} >"$log" 2>&1
+    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 "${dict[@]}" ${FUZZ_ARGS:-} >"$log" 2>&1
   rc=$?
   set -e
   after=$(find "fuzz/artifacts/$t" -type f | wc -l)

@@ -33,7 +33,7 @@ use crate::io::positions::read_positions;
 use crate::io::sensor_file::SensorFile;
 use crate::io::stations_file::read_stations;
 use std::f64::consts::{PI, TAU};
-use std::io::{BufReader, Read};
+use std::io::{BufRead, BufReader, Read};
 
 /// The file name the harnesses give every input (errors must carry it).
 pub const FILE: &str = "fuzz-input";
@@ -110,6 +110,28 @@ fn trickle(data: &[u8]) -> BufReader<Trickle<'_>> {
     BufReader::with_capacity(7, Trickle { data, at: 0, step: 0 })
 }
 
+/// Reads `data` from one buffer and through small reads, which must give the same result,
+/// and checks the error's location; the accepted value, if any.
+fn read_both_ways<T: std::fmt::Debug>(
+    data: &[u8],
+    read: impl Fn(&mut dyn BufRead) -> Result<T, DataError>,
+) -> Option<T> {
+    let whole = read(&mut &data[..]);
+    let slow = read(&mut trickle(data));
+    assert_eq!(
+        format!("{whole:?}"),
+        format!("{slow:?}"),
+        "reading in small pieces changed the result"
+    );
+    match whole {
+        Ok(v) => Some(v),
+        Err(e) => {
+            check_error(&e, &Shape::of(data));
+            None
+        }
+    }
+}
+
 fn all_finite(xs: &[f64]) -> bool {
     xs.iter().all(|x| x.is_finite())
 }
@@ -126,7 +148,7 @@ struct LogOutcome {
     skipped: Vec<String>,
 }
 
-fn read_log<R: std::io::BufRead>(reader: R, format: LogFormat, opts: ReadOptions, shape: &Shape) -> LogOutcome {
+fn read_log<R: BufRead>(reader: R, format: LogFormat, opts: ReadOptions, shape: &Shape) -> LogOutcome {
     let mut out = LogOutcome {
         header: None,
         samples: Vec::new(),
@@ -229,17 +251,8 @@ pub fn log_jsonl(data: &[u8]) {
 
 /// Position summaries (`io::positions::read_positions`).
 pub fn positions(data: &[u8]) {
-    let shape = Shape::of(data);
-    let whole = read_positions(data, FILE);
-    let slow = read_positions(trickle(data), FILE);
-    assert_eq!(
-        format!("{whole:?}"),
-        format!("{slow:?}"),
-        "reading in small pieces changed the result"
-    );
-    let stations = match whole {
-        Ok((_, st)) => st,
-        Err(e) => return check_error(&e, &shape),
+    let Some((_, stations)) = read_both_ways(data, |r| read_positions(r, FILE)) else {
+        return;
     };
     assert!(!stations.is_empty(), "accepted without a station");
     for (i, st) in stations.iter().enumerate() {
@@ -289,17 +302,8 @@ fn check_station(st: &StationPositions) {
 
 /// Stations files (`io::stations_file::read_stations`).
 pub fn stations(data: &[u8]) {
-    let shape = Shape::of(data);
-    let whole = read_stations(data, FILE);
-    let slow = read_stations(trickle(data), FILE);
-    assert_eq!(
-        format!("{whole:?}"),
-        format!("{slow:?}"),
-        "reading in small pieces changed the result"
-    );
-    let table = match whole {
-        Ok(t) => t,
-        Err(e) => return check_error(&e, &shape),
+    let Some(table) = read_both_ways(data, |r| read_stations(r, FILE)) else {
+        return;
     };
     assert!(!table.rows.is_empty(), "accepted without a station");
     let mut last_md = f64::NEG_INFINITY;

@@ -59,31 +59,25 @@ fn log_jsonl_crash_array_line_names_column_0() {
 }
 
 /// log_csv, found by the proptest smoke on 2026-12-13: an accelerometer cell in g near the
-/// largest f64 (here -1e308) was accepted and became -infinity in m/s^2.
+/// largest f64 (here -1e308) was accepted and became -infinity in m/s^2; JSON Lines took
+/// the same conversion.
 #[test]
 fn log_csv_crash_accel_1e308_g_is_infinite_in_si() {
     use gyrosurvey::io::log_reader::LogFormat;
-    let text = "t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,0,0,1\n1,1,-1e308,0,1\n";
-    fuzzing::log_csv(text.as_bytes());
-    let e = read_log(text, LogFormat::Csv).unwrap_err();
-    assert_eq!(e.location().line, Some(3), "{e}");
-    assert_eq!(e.location().column, Some((3, "ax_g".to_string())), "{e}");
-    assert!(e.to_string().contains("-1e308"), "{e}");
+    let csv = "t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,0,0,1\n1,1,-1e308,0,1\n";
+    let jsonl = "{\"t_s\": 0, \"gyro_dph\": 1, \"ax_g\": 0, \"ay_g\": 0, \"az_g\": 1}\n\
+                 {\"t_s\": 1, \"gyro_dph\": 1, \"ax_g\": -1e308, \"ay_g\": 0, \"az_g\": 1}\n";
+    for (text, format, line) in [(csv, LogFormat::Csv, 3), (jsonl, LogFormat::JsonLines, 2)] {
+        fuzzing::raw_log(text.as_bytes(), format);
+        let e = read_log(text, format).unwrap_err();
+        assert_eq!(e.location().line, Some(line), "{e}");
+        assert_eq!(e.location().column, Some((3, "ax_g".to_string())), "{e}");
+        // The value as written (CSV) or as serde_json prints it (`-1e+308`).
+        assert!(e.to_string().contains("308") && e.to_string().contains("SI"), "{e}");
+    }
     // The largest value that stays finite in m/s^2 is still data.
     assert_eq!(
         read_log("t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,1e307,0,1\n", LogFormat::Csv).unwrap(),
         1
     );
-}
-
-/// The JSON Lines form of [`log_csv_crash_accel_1e308_g_is_infinite_in_si`] (the same
-/// conversion, fixed with it).
-#[test]
-fn log_jsonl_crash_accel_1e308_g_is_infinite_in_si() {
-    use gyrosurvey::io::log_reader::LogFormat;
-    let text = "{\"t_s\": 0, \"gyro_dph\": 1, \"ax_g\": 0, \"ay_g\": 1e308, \"az_g\": 1}\n";
-    fuzzing::log_jsonl(text.as_bytes());
-    let e = read_log(text, LogFormat::JsonLines).unwrap_err();
-    assert_eq!(e.location().line, Some(1), "{e}");
-    assert_eq!(e.location().column, Some((4, "ay_g".to_string())), "{e}");
 }

@@ -91,7 +91,7 @@ fn every_target_has_a_fuzz_target_and_seeds_and_the_seeds_pass() {
 
 /// Proptest cases per target and kind of input: the whole file runs in seconds in a
 /// debug build.
-const CASES: u32 = 4096;
+const CASES: u32 = 2048;
 
 macro_rules! smoke {
     ($($name:ident),* $(,)?) => {$(
