@@ -81,3 +81,21 @@ fn log_csv_crash_accel_1e308_g_is_infinite_in_si() {
         1
     );
 }
+
+/// calibration, 10-min run with the dictionary (fuzz/dicts) on 2026-12-13, after 5.4
+/// million inputs: `accel_bias_g` of 1.01e308 passed the finiteness check in g and became
+/// infinity in m/s^2 (the reported input, reduced to the key that matters).
+#[test]
+fn calibration_crash_accel_bias_1e308_g_is_infinite_in_si() {
+    let text = r#"{"gyro_bias_dph": 2.5, "accel_bias_g": [1000, 0.9998, 1.01e308], "frame_offset_deg": 0.3}"#;
+    fuzzing::calibration(text.as_bytes());
+    let e = gyrosurvey::io::calibration::parse_calibration(text, "a.cal.json").unwrap_err();
+    assert!(
+        e.to_string().contains("accel_bias_g") && e.to_string().contains("m/s^2"),
+        "{e}"
+    );
+    // Large but finite in m/s^2 is still a value (the harness checks the SI form).
+    let ok = r#"{"accel_bias_g": [0, 0, 1e307]}"#;
+    fuzzing::calibration(ok.as_bytes());
+    assert!(gyrosurvey::io::calibration::parse_calibration(ok, "a.cal.json").is_ok());
+}

@@ -91,6 +91,10 @@ impl CalibrationFile {
             if key.ends_with("_scale") && x <= 0.0 {
                 return Err(bad(key, x, "a scale factor must be > 0"));
             }
+            // The one conversion that grows a value: g to m/s^2 overflows above f64::MAX / g.
+            if key == "accel_bias_g" && !g_to_mps2(x).is_finite() {
+                return Err(bad(key, x, "out of range: not a finite number in m/s^2"));
+            }
         }
         if let Some(m) = self.accel_misalignment {
             let d = matrix(m).determinant();
