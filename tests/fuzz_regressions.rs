@@ -99,3 +99,16 @@ fn calibration_crash_accel_bias_1e308_g_is_infinite_in_si() {
     fuzzing::calibration(ok.as_bytes());
     assert!(gyrosurvey::io::calibration::parse_calibration(ok, "a.cal.json").is_ok());
 }
+
+/// positions, 10-min run with the dictionary on 2026-12-13, after 0.68 million inputs: an
+/// `az_g` of 1.0e308 became infinity in m/s^2 (the reported input, cut to one station).
+#[test]
+fn positions_crash_accel_1e308_g_is_infinite_in_si() {
+    let text = "# gyrosurvey-positions 1\nstation,md_m,position,t_s,frame_deg,gyro_dph,ax_g,ay_g,az_g\n\
+                1,0.0,1,40,0,5.468,0.0,0.0,1.0\n1,0.0,2,80,90,13.165,0.0,0.0,1.0e308\n";
+    fuzzing::positions(text.as_bytes());
+    let e = gyrosurvey::io::positions::read_positions(text.as_bytes(), "p.csv").unwrap_err();
+    assert_eq!(e.location().line, Some(4), "{e}");
+    assert_eq!(e.location().column, Some((9, "az_g".to_string())), "{e}");
+    assert!(e.to_string().contains("1.0e308"), "{e}");
+}

@@ -141,6 +141,12 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             }
             Ok(x as u64)
         };
+        // g to m/s^2 is the one conversion that grows a value: it overflows above f64::MAX / g.
+        let accel = |c: usize| -> Result<f64, DataError> {
+            Some(g_to_mps2(num(c)?))
+                .filter(|a| a.is_finite())
+                .ok_or_else(|| bad(c, "out of range: not a finite number in m/s^2"))
+        };
         let station = integer(station_col, 1.0, 1e9, "a station number is an integer >= 1")? as usize;
         let position = integer(position_col, 1.0, 5.0, "a position is 1, 2, 3, 4 or 5")? as u8;
         let md_m = match depth {
@@ -160,7 +166,7 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             t_s: num(t_col)?,
             frame_rad: opt(frame_col)?.map(f64::to_radians),
             gyro_rps: dph_to_rps(num(gyro_col)?),
-            accel_mps2: Vector3::new(num(a_cols[0])?, num(a_cols[1])?, num(a_cols[2])?).map(g_to_mps2),
+            accel_mps2: Vector3::new(accel(a_cols[0])?, accel(a_cols[1])?, accel(a_cols[2])?),
             samples,
             duration_s,
         };
