@@ -26,6 +26,14 @@ pub fn g_to_mps2(x_g: f64) -> f64 {
     x_g * STANDARD_GRAVITY_MPS2
 }
 
+/// [`g_to_mps2`] for input: None where the product is not finite. g to m/s^2 is the one
+/// conversion of the readers that grows a value, so a number finite in g (above f64::MAX / g,
+/// about 1.8e307) can overflow to infinity in SI; a reader reports that as out of range.
+#[inline]
+pub fn g_to_mps2_checked(x_g: f64) -> Option<f64> {
+    Some(g_to_mps2(x_g)).filter(|x| x.is_finite())
+}
+
 #[inline]
 pub fn mps2_to_g(x_mps2: f64) -> f64 {
     x_mps2 / STANDARD_GRAVITY_MPS2

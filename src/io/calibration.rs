@@ -18,7 +18,7 @@
 
 use crate::core::sensor::Calibration;
 use crate::error::{DataError, Location};
-use crate::units::{dph_to_rps, g_to_mps2, STANDARD_GRAVITY_MPS2};
+use crate::units::{dph_to_rps, g_to_mps2, g_to_mps2_checked, STANDARD_GRAVITY_MPS2};
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use std::path::Path;
@@ -91,8 +91,7 @@ impl CalibrationFile {
             if key.ends_with("_scale") && x <= 0.0 {
                 return Err(bad(key, x, "a scale factor must be > 0"));
             }
-            // The one conversion that grows a value: g to m/s^2 overflows above f64::MAX / g.
-            if key == "accel_bias_g" && !g_to_mps2(x).is_finite() {
+            if key == "accel_bias_g" && g_to_mps2_checked(x).is_none() {
                 return Err(bad(key, x, "out of range: not a finite number in m/s^2"));
             }
         }

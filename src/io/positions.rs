@@ -21,7 +21,7 @@ use crate::core::sample::{PositionMean, StationPositions, StationProblem};
 use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::stations_file::{csv_error, parse_cell};
-use crate::units::{dph_to_rps, g_to_mps2, mps2_to_g, rps_to_dph, FOOT_M};
+use crate::units::{dph_to_rps, g_to_mps2_checked, mps2_to_g, rps_to_dph, FOOT_M};
 use nalgebra::Vector3;
 use std::io::{BufRead, Write};
 
@@ -141,11 +141,8 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             }
             Ok(x as u64)
         };
-        // g to m/s^2 is the one conversion that grows a value: it overflows above f64::MAX / g.
         let accel = |c: usize| -> Result<f64, DataError> {
-            Some(g_to_mps2(num(c)?))
-                .filter(|a| a.is_finite())
-                .ok_or_else(|| bad(c, "out of range: not a finite number in m/s^2"))
+            g_to_mps2_checked(num(c)?).ok_or_else(|| bad(c, "out of range: not a finite number in m/s^2"))
         };
         let station = integer(station_col, 1.0, 1e9, "a station number is an integer >= 1")? as usize;
         let position = integer(position_col, 1.0, 5.0, "a position is 1, 2, 3, 4 or 5")? as u8;
