@@ -272,8 +272,10 @@ fn stations_file_budget_in_json_adds_up_by_source() {
             va += f(s, &ka).powi(2);
             vi += f(s, &ki).powi(2);
         }
-        assert!((va.sqrt() / total - 1.0).abs() < 1e-9, "{s}");
-        assert!((vi.sqrt() - f(s, "sigma_inclination_deg")).abs() < 1e-12, "{s}");
+        // In quadrature but for the sources' second-order means, which add linearly
+        // (core::compass::sigma::Breakdown) and are small here.
+        assert!((va.sqrt() / total - 1.0).abs() < 1e-4, "{s}");
+        assert!((vi.sqrt() / f(s, "sigma_inclination_deg") - 1.0).abs() < 1e-4, "{s}");
         // The gyro's noise dominates the azimuth of this probe; the accelerometers the
         // inclination (the gyro has no share in it).
         assert!(f(s, "gyro_noise_azimuth_deg") > 0.9 * total);

@@ -280,6 +280,16 @@ pub struct SolutionRow {
     pub sigma_azimuth_deg: Option<f64>,
     pub sigma_inclination_deg: Option<f64>,
     pub sigma_heading_deg: Option<f64>,
+    /// The other branch's azimuth where the data cannot tell it from the answer (QC
+    /// `ambiguous`).
+    pub azimuth_alt_deg: Option<f64>,
+    /// The branch test's statistic, sigmas (decided above the QC's k).
+    pub branch_z: Option<f64>,
+    /// The misfit test of a least-squares answer: chi-square, degrees of freedom, and the
+    /// probability of a misfit at least this large under the specification.
+    pub misfit_chi2: Option<f64>,
+    pub misfit_dof: Option<usize>,
+    pub misfit_p: Option<f64>,
     pub formula: Option<&'static str>,
     pub qc: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -308,6 +318,11 @@ impl From<&StationSolution> for SolutionRow {
             sigma_azimuth_deg: deg(s.sigma_azimuth_rad),
             sigma_inclination_deg: deg(s.sigma_inclination_rad),
             sigma_heading_deg: deg(s.sigma_heading_rad),
+            azimuth_alt_deg: wrap(s.azimuth_alt_rad),
+            branch_z: s.branch_z,
+            misfit_chi2: s.misfit.map(|m| m.chi2),
+            misfit_dof: s.misfit.map(|m| m.dof),
+            misfit_p: s.misfit.map(|m| m.p_value),
             formula: s.formula.map(|f| f.name()),
             qc: s.qc.clone(),
             note: s.note.clone(),
@@ -316,7 +331,7 @@ impl From<&StationSolution> for SolutionRow {
 }
 
 /// The CSV columns of a [`SolutionRow`], in order.
-pub const SOLUTION_COLUMNS: [&str; 19] = [
+pub const SOLUTION_COLUMNS: [&str; 24] = [
     "station",
     "md_m",
     "inclination_deg",
@@ -334,6 +349,11 @@ pub const SOLUTION_COLUMNS: [&str; 19] = [
     "sigma_azimuth_deg",
     "sigma_inclination_deg",
     "sigma_heading_deg",
+    "azimuth_alt_deg",
+    "branch_z",
+    "misfit_chi2",
+    "misfit_dof",
+    "misfit_p",
     "formula",
     "qc",
 ];
@@ -361,6 +381,11 @@ impl SolutionRow {
             o(self.sigma_azimuth_deg),
             o(self.sigma_inclination_deg),
             o(self.sigma_heading_deg),
+            o(self.azimuth_alt_deg),
+            o(self.branch_z),
+            o(self.misfit_chi2),
+            self.misfit_dof.map(|d| d.to_string()).unwrap_or_default(),
+            o(self.misfit_p),
             self.formula.unwrap_or("").to_string(),
             self.qc.join(";"),
         ]
@@ -369,7 +394,11 @@ impl SolutionRow {
     /// The table cells: rounded for people; a vertical station shows its heading as `H123.45`.
     pub fn table_cells(&self) -> Vec<String> {
         let azi = match (self.azimuth_deg, self.heading_deg) {
-            (Some(a), _) => format!("{a:.2}"),
+            // An ambiguous station shows both branches: the answer, then the other.
+            (Some(a), _) => match self.azimuth_alt_deg {
+                Some(alt) => format!("{a:.2}/{alt:.2}"),
+                None => format!("{a:.2}"),
+            },
             (None, Some(h)) => format!("H{h:.2}"),
             _ => "-".into(),
         };

@@ -39,15 +39,22 @@ pub struct SensorSpec {
     /// each off-diagonal element of its misalignment matrix (the reading is `(I + E) n`),
     /// constant over a survey.
     pub accel_misalignment_rad: f64,
+    /// Residual scale-factor error of the gyro after calibration, dimensionless, 1 sigma,
+    /// constant over a survey: the gyro reads `(1 + s)` times the rate about its axis.
+    pub gyro_scale: f64,
+    /// Error of the frame-angle sensor's reading of each stop, rad (1 sigma, independent
+    /// per position): the logged `frame_rad` is off the angle the frame stopped at.
+    pub frame_angle_reading_error_rad: f64,
 }
 
 impl Default for SensorSpec {
     /// A realistic MEMS vibrating-ring gyro and quartz-class accelerometers: bias 3 deg/h,
     /// drift 1 deg/h per hour, ARW 0.01 deg/sqrt(h), bias instability 0.02 deg/h;
     /// accelerometers 1e-4 g bias (after calibration), 1e-4 scale, 2e-5 g/sqrt(Hz);
-    /// frame stops within 0.05 deg. No residual misalignment: a calibrated probe keeps a few
-    /// hundredths of a degree (set it in the sensor file); the default stays 0 so that an
-    /// error-free specification built from the default with the noises zeroed is exact.
+    /// frame stops within 0.05 deg. No residual misalignment, gyro scale error or
+    /// frame-angle reading error: a calibrated probe keeps some (set them in the sensor
+    /// file); the defaults stay 0 so that an error-free specification built from the
+    /// default with the noises zeroed is exact.
     fn default() -> Self {
         use crate::units::*;
         SensorSpec {
@@ -63,6 +70,8 @@ impl Default for SensorSpec {
             frame_position_error_rad: 0.05f64.to_radians(),
             gyro_misalignment_rad: 0.0,
             accel_misalignment_rad: 0.0,
+            gyro_scale: 0.0,
+            frame_angle_reading_error_rad: 0.0,
         }
     }
 }

@@ -34,9 +34,10 @@
 //! `psi = housing_toolface + frame_angle` (a frame angle of +90 deg turns the old y axis
 //! into the new x axis, `wx(psi + 90) = wy(psi)`).
 //!
-//! - Gyro on the frame's x axis: `w = a . (M Omega_enu + kinematic) + bias(t) + k . n +
-//!   GM(t) + white`, `a` the sensitive axis: x tilted toward y and toward z by the residual
-//!   misalignments `N(0, gyro_misalignment)` drawn once per survey (`a = x` without them).
+//! - Gyro on the frame's x axis: `w = (1 + s_g) a . (M Omega_enu + kinematic) + bias(t) +
+//!   k . n + GM(t) + white`, `a` the sensitive axis: x tilted toward y and toward z by the
+//!   residual misalignments `N(0, gyro_misalignment)` drawn once per survey (`a = x` without
+//!   them), `s_g ~ N(0, gyro_scale)` the scale-factor error, drawn once per survey.
 //!   The kinematic rate is METHOD.md eq. 16's (the rates of A, theta and the toolface psi);
 //!   the frame's own rotation is about z and projects on x only through a tilt toward z. `bias(t) = dw0 + dw1 (t - t_mid1)` within a station
 //!   (METHOD.md section 3), `t_mid1` the mid-time of position 1's rest. `dw0` is the
@@ -54,14 +55,17 @@
 //!   `(1 + s_i)`, `s_i ~ N(0, accel_scale)`, bias `b_i ~ N(0, accel_bias)`, all constant over
 //!   the survey, and white noise of per-sample sigma `accel_noise * sqrt(fs)`.
 //! - Frame: each rest angle is nominal + `N(0, frame_position_error)`; the frame-angle
-//!   sensor reads the actual angle.
+//!   sensor reads the actual angle plus its reading error `N(0, frame_angle_reading_error)`,
+//!   drawn per stop (a turn, and the travel after a station, keep the error of the stop
+//!   they leave).
 //! - Temperature: `15 degC + 0.03 degC/m * depth`, informational; no sensor depends on it.
 //!
 //! # Randomness
 //!
 //! ChaCha8 streams from `seed`: stream 0 draws the survey and station parameters (so
 //! the truth does not depend on the sample rate), stream 1 the per-sample noise, stream 3
-//! the misalignments (stream 2 is the continuous simulator's cable twist). Every draw is
+//! the misalignments and then the gyro's scale-factor error, stream 4 the frame-angle
+//! sensor's reading errors (stream 2 is the continuous simulator's cable twist). Every draw is
 //! made whether or not its sigma is zero, so changing one error magnitude does not
 //! reshuffle the others.
 
@@ -197,6 +201,8 @@ impl PointSurveyPlan {
             ("frame_position_error_rad", s.frame_position_error_rad),
             ("gyro_misalignment_rad", s.gyro_misalignment_rad),
             ("accel_misalignment_rad", s.accel_misalignment_rad),
+            ("gyro_scale", s.gyro_scale),
+            ("frame_angle_reading_error_rad", s.frame_angle_reading_error_rad),
         ];
         for (what, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
@@ -233,6 +239,8 @@ pub fn perfect_sensor() -> SensorSpec {
         frame_position_error_rad: 0.0,
         gyro_misalignment_rad: 0.0,
         accel_misalignment_rad: 0.0,
+        gyro_scale: 0.0,
+        frame_angle_reading_error_rad: 0.0,
     }
 }
 
@@ -291,6 +299,8 @@ pub struct SurveyErrors {
     pub gyro_misalignment_rad: (f64, f64),
     /// The accelerometer triad's misalignment `I + E`: the reading is `(1 + s) (I + E) n + b`.
     pub accel_misalignment: Matrix3<f64>,
+    /// The gyro's scale-factor error: it reads `(1 + s)` times the rate about its axis.
+    pub gyro_scale: f64,
 }
 
 /// A probe pose along the timeline. Angles in rad (see [`StationTruth`]).
@@ -391,6 +401,8 @@ struct Segment {
     /// The deterministic gyro bias is linear within a segment: value at t0 and slope.
     bias_t0_rps: f64,
     bias_slope_rps_per_s: f64,
+    /// What the frame-angle sensor adds to the true frame angle in this segment, rad.
+    frame_reading_error_rad: f64,
 }
 
 impl Segment {
@@ -468,6 +480,8 @@ pub struct PointSimulator {
     sample_rate_hz: f64,
     next_index: u64,
     sample_count: u64,
+    /// The frame-angle sensor's reading error of the segments being laid out, rad.
+    frame_reading_error_rad: f64,
 }
 
 /// A standard normal draw.
@@ -498,7 +512,7 @@ fn kinematic_rate(
 }
 
 /// The survey's sensor errors and the per-sample noise state, shared by both simulators:
-/// the gyro reads `a . omega + bias(t) + k . n + GM(t) + white`, the accelerometers
+/// the gyro reads `(1 + s_g) a . omega + bias(t) + k . n + GM(t) + white`, the accelerometers
 /// `(1 + s) (I + E) n + b + white` (module doc).
 #[derive(Debug, Clone)]
 struct Sensors {
@@ -537,12 +551,15 @@ impl Sensors {
                 e
             }
         });
+        // Drawn after the misalignments on their stream, so that those stay as they were.
+        let gyro_scale = spec.gyro_scale * normal(&mut mis);
         let errors = SurveyErrors {
             gyro_g_sensitivity_rps_per_mps2: spec.gyro_g_sensitivity_rps_per_mps2 + k_residual,
             accel_bias_mps2,
             accel_scale,
             gyro_misalignment_rad: (toward_y, toward_z),
             accel_misalignment,
+            gyro_scale,
         };
         // As `Calibration::gyro_axis`: x tilted toward y and toward z.
         let gyro_axis = Vector3::new(1.0, toward_y.tan(), toward_z.tan()).normalize();
@@ -572,7 +589,11 @@ impl Sensors {
         let fs = self.sample_rate_hz;
         let g_sensitive = self.errors.gyro_g_sensitivity_rps_per_mps2.dot(&n_true);
         let white = self.spec.gyro_arw_rprs * fs.sqrt() * normal(&mut self.noise);
-        let gyro_rps = self.gyro_axis.dot(&omega_f_rps) + bias_rps + g_sensitive + self.gm_rps + white;
+        let gyro_rps = (1.0 + self.errors.gyro_scale) * self.gyro_axis.dot(&omega_f_rps)
+            + bias_rps
+            + g_sensitive
+            + self.gm_rps
+            + white;
         self.gm_rps = self.gm_phi * self.gm_rps + self.gm_step_sigma_rps * normal(&mut self.noise);
         let accel_sigma = self.spec.accel_noise_mps2_rhz * fs.sqrt();
         let accel_noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
@@ -602,6 +623,7 @@ impl PointSimulator {
             sample_rate_hz: fs,
             next_index: 0,
             sample_count: 0,
+            frame_reading_error_rad: 0.0,
         };
         if plan.validate().is_err() {
             return sim;
@@ -620,7 +642,13 @@ impl PointSimulator {
         let mut t = 0.0;
         // Where the probe is and what its bias is at the end of the previous station.
         let mut last: Option<(Pose, f64)> = None;
+        // The frame-angle sensor's reading errors come from a stream of their own (as the
+        // misalignments do), so that everything else is drawn as before they existed.
+        let mut readings = ChaCha8Rng::seed_from_u64(plan.seed);
+        readings.set_stream(4);
         for (i, st) in plan.stations.iter().enumerate() {
+            let reading_err: [f64; 5] =
+                std::array::from_fn(|_| spec.frame_angle_reading_error_rad * normal(&mut readings));
             // Draw everything, used or not, so the streams stay aligned (module doc).
             let toolface_draw = params.gen_range(0.0..TAU);
             let frame_err: [f64; 5] = std::array::from_fn(|_| spec.frame_position_error_rad * normal(params));
@@ -680,8 +708,11 @@ impl PointSimulator {
                 };
                 sim.push(t0, t1, pose, Motion::Rest, bias_at(t0), dw1);
             };
+            self.frame_reading_error_rad = reading_err[0];
             rest(self, t_arrive, windows[0].0, frames[0]);
             for k in 0..5 {
+                // Each stop is read with its own error; a turn keeps the error of its start.
+                self.frame_reading_error_rad = reading_err[k];
                 rest(self, windows[k].0, windows[k].1, frames[k]);
                 if k < 4 {
                     let (t0, t1) = turns[k];
@@ -734,6 +765,7 @@ impl PointSimulator {
                 motion,
                 bias_t0_rps,
                 bias_slope_rps_per_s: slope,
+                frame_reading_error_rad: self.frame_reading_error_rad,
             });
         }
     }
@@ -801,7 +833,7 @@ impl Iterator for PointSimulator {
         Some(Sample {
             t_s,
             depth_m: Some(pose.md_m),
-            frame_rad: Some(pose.frame_rad),
+            frame_rad: Some(pose.frame_rad + seg.frame_reading_error_rad),
             gyro_rps,
             accel_mps2,
             temp_c: Some(SURFACE_TEMP_C + TEMP_GRADIENT_C_PER_M * pose.md_m),

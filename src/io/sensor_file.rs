@@ -14,6 +14,9 @@
 //!
 //! The misalignments are the residuals after calibration, 1 sigma: the gyro axis' tilt toward
 //! y and toward z (each), and each off-diagonal element of the accelerometer triad's matrix.
+//! `gyro_scale` is the gyro's residual scale-factor error (1 sigma, a fraction: 0.01 is
+//! 1 %), `frame_angle_reading_error_deg` the frame-angle sensor's reading error of each
+//! stop (1 sigma); both default to 0.
 
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::error::{DataError, Location};
@@ -50,6 +53,10 @@ pub struct SensorFile {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_misalignment_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_scale: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame_angle_reading_error_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub tau_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub turn_time_s: Option<f64>,
@@ -72,7 +79,7 @@ impl SensorFile {
     }
 
     fn validate(&self, file: &str) -> Result<(), DataError> {
-        let checks: [(&str, Option<f64>, bool); 15] = [
+        let checks: [(&str, Option<f64>, bool); 17] = [
             ("gyro_bias_dph", self.gyro_bias_dph, true),
             ("gyro_drift_dph_per_h", self.gyro_drift_dph_per_h, true),
             ("gyro_arw_dprh", self.gyro_arw_dprh, false),
@@ -88,6 +95,12 @@ impl SensorFile {
             ("frame_position_error_deg", self.frame_position_error_deg, false),
             ("gyro_misalignment_deg", self.gyro_misalignment_deg, false),
             ("accel_misalignment_deg", self.accel_misalignment_deg, false),
+            ("gyro_scale", self.gyro_scale, false),
+            (
+                "frame_angle_reading_error_deg",
+                self.frame_angle_reading_error_deg,
+                false,
+            ),
             ("tau_s", self.tau_s, false),
             ("turn_time_s", self.turn_time_s, false),
             ("sample_rate_hz", self.sample_rate_hz, false),
@@ -161,6 +174,11 @@ impl SensorFile {
                 .accel_misalignment_deg
                 .map(f64::to_radians)
                 .unwrap_or(d.accel_misalignment_rad),
+            gyro_scale: self.gyro_scale.unwrap_or(d.gyro_scale),
+            frame_angle_reading_error_rad: self
+                .frame_angle_reading_error_deg
+                .map(f64::to_radians)
+                .unwrap_or(d.frame_angle_reading_error_rad),
         }
     }
 
@@ -194,6 +212,8 @@ impl SensorFile {
             frame_position_error_deg: Some(s.frame_position_error_rad.to_degrees()),
             gyro_misalignment_deg: Some(s.gyro_misalignment_rad.to_degrees()),
             accel_misalignment_deg: Some(s.accel_misalignment_rad.to_degrees()),
+            gyro_scale: Some(s.gyro_scale),
+            frame_angle_reading_error_deg: Some(s.frame_angle_reading_error_rad.to_degrees()),
             tau_s: Some(a.tau_s),
             turn_time_s: Some(a.turn_time_s),
             sample_rate_hz: Some(a.sample_rate_hz),

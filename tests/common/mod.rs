@@ -1,4 +1,5 @@
-//! Helpers shared by the integration tests: the real binary and its JSON answers.
+//! Helpers shared by the integration tests: the real binary and its JSON answers, and a
+//! simulated point survey run through the station finder.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -24,4 +25,27 @@ pub fn json(args: &[&str]) -> serde_json::Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Runs a point-survey plan through the simulator and the streaming station finder (no
+/// calibration): the truth and the stations found.
+pub fn simulate_and_find(
+    plan: &gyrosurvey::core::simulate::PointSurveyPlan,
+) -> (
+    Vec<gyrosurvey::core::simulate::StationTruth>,
+    Vec<gyrosurvey::core::sample::StationPositions>,
+) {
+    use gyrosurvey::core::stations::{FinderOptions, StationFinder};
+    let mut sim = gyrosurvey::core::simulate::PointSimulator::new(plan);
+    let truth = sim.truth().to_vec();
+    let mut finder = StationFinder::new(FinderOptions {
+        tau_s: Some(plan.acquisition.tau_s),
+        ..Default::default()
+    });
+    let mut found = Vec::new();
+    for s in sim.by_ref() {
+        found.extend(finder.push(&s));
+    }
+    found.extend(finder.finish());
+    (truth, found)
 }

@@ -16,7 +16,7 @@
 //! position 1, psi = 0 puts +y on the high side.
 
 use crate::core::compass::sigma::{breakdown, Breakdown, Sigmas, Source};
-use crate::core::compass::{estimate, CompassOptions, Method, NOMINAL_RAD};
+use crate::core::compass::{branch_test, estimate, CompassOptions, Method, NOMINAL_RAD};
 use crate::core::earth::Site;
 use crate::core::frames::f_from_g;
 use crate::core::sample::PositionMean;
@@ -160,7 +160,14 @@ fn at_toolface(
     let inclination = att.inclination_rad.max(MIN_INCLINATION_RAD);
     let positions = nominal_positions(att.azimuth_rad, inclination, toolface_rad, site, acq);
     let nominal = estimate(&positions, site, copts).ok()?;
-    Some(breakdown(&positions, site, copts, &nominal))
+    let mut b = breakdown(&positions, site, copts, &nominal);
+    b.widen_gyro_noise(nominal.profile_sigma_rad);
+    // Error-free, the branch test sees its expected statistic: where even that does not
+    // decide between A and the other branch, no sigma bounds the azimuth.
+    if inclination >= copts.vertical_rad && branch_test(&positions, site, copts, &nominal, &b.total()).1.is_some() {
+        b.set_azimuth_unbounded();
+    }
+    Some(b)
 }
 
 /// The per-station budget: each source's share of the azimuth (or heading), inclination,
@@ -168,7 +175,9 @@ fn at_toolface(
 /// method cannot solve the station. A station closer to the vertical than
 /// [`MIN_INCLINATION_RAD`] is evaluated there (exactly vertical, the first-order error of
 /// the inclination vanishes). A sigma is infinite where one sigma of a source makes the
-/// answer jump (exactly horizontal the single gyro cannot tell A from 180 deg - A).
+/// answer jump, or where even error-free readings do not decide the branch test between A
+/// and the other branch (near the horizontal the single gyro tells A from 180 deg - A only
+/// through cos(theta)).
 ///
 /// # Units
 /// SI in and out; see [`StationAttitude`].
@@ -216,7 +225,11 @@ pub fn measured_station_budget(
     };
     let budget = StationBudget {
         vertical: nominal.inclination_rad < opts.vertical_rad,
-        breakdown: breakdown(positions, site, &copts, &nominal),
+        breakdown: {
+            let mut b = breakdown(positions, site, &copts, &nominal);
+            b.widen_gyro_noise(nominal.profile_sigma_rad);
+            b
+        },
     };
     Some((attitude, budget))
 }
@@ -458,7 +471,14 @@ mod tests {
                 let sol = solve_station(&st, &site, &copts);
                 let total = b.total();
                 let sum: f64 = Source::ALL.iter().map(|s| b.of(*s).azimuth_rad.powi(2)).sum();
-                assert!((sum.sqrt() / total.azimuth_rad - 1.0).abs() < 1e-12);
+                // The sources add in quadrature but for their second-order means, which add
+                // linearly (Breakdown) and are small here.
+                assert!(
+                    (sum.sqrt() / total.azimuth_rad - 1.0).abs() < 1e-3,
+                    "{method:?} az {az} inc {inc}: {} vs {}",
+                    sum.sqrt(),
+                    total.azimuth_rad
+                );
                 let want = sol.sigma_azimuth_rad.unwrap();
                 assert!(
                     (total.azimuth_rad / want - 1.0).abs() < 1e-12,
@@ -531,7 +551,8 @@ mod tests {
             .sum::<f64>()
             / n as f64)
             .sqrt();
-        assert!((rms / fine - 1.0).abs() < 1e-6, "{rms} vs {fine}");
+        // (To 1e-5: the second-order means of Breakdown average linearly, their squares not.)
+        assert!((rms / fine - 1.0).abs() < 1e-5, "{rms} vs {fine}");
         // The gyro noise of least squares: sigma_wx / (Omega cphi sqrt(1 - sA^2 st^2)).
         let s = opts.spec.gyro_position_sigma_rps(opts.acquisition.tau_s);
         let (sa, st) = (deg(70.0).sin(), deg(40.0).sin());

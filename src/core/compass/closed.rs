@@ -5,6 +5,7 @@
 //! its table was computed with, section 9 item 2) and the corrected one are here: they
 //! differ in one factor.
 
+use super::readings::mirror;
 use super::{angles_of, gravity_in_f1, mean_gravity, sigma, CompassOptions, Estimate, Formula, NOMINAL_RAD};
 use crate::core::earth::{Site, EARTH_RATE_RPS};
 use crate::core::frames::{f_from_g, g_from_body_small_tilt, inclination_toolface};
@@ -86,29 +87,52 @@ pub(crate) fn solve(
     // Eq. (13), small tilts: the vertical earth rate leaks into x and y through the tilt.
     let heading = wrap_2pi((wx1 * g - n.x * EARTH_RATE_RPS * sphi).atan2(wx2 * g - n.y * EARTH_RATE_RPS * sphi));
 
+    let mut note = None;
     let formula = match force {
         Some(f) => f,
         None if theta < opts.vertical_rad => Formula::Eq13,
         None => match variant {
-            // The paper's rule: (5) when |tan A| < 1/cos(theta).
+            // The paper's rule: (5) when |tan A| < 1/cos(theta); where (5) has no solution
+            // (|sin A| > 1) the paper's other formula, (7), and the note says so.
             Variant::Paper => {
-                if a7.tan().abs() * ct.abs() < 1.0 {
+                if a7.tan().abs() * ct.abs() >= 1.0 {
+                    Formula::Eq7
+                } else if a5.is_some() {
                     Formula::Eq5
                 } else {
+                    note = Some(
+                        "the paper's rule picks eq. (5), which has no solution here (|sin A| > 1): eq. (7) used instead"
+                            .to_string(),
+                    );
                     Formula::Eq7
                 }
             }
-            // The smaller predicted sigma (METHOD.md section 9 item 4).
+            // The smaller predicted sigma (METHOD.md section 9 item 4), where eq. (7) is
+            // defined: atan2 needs a vector above the noise. Toward the horizontal both its
+            // arguments, `num |ctheta|` and `den` (Omega cphi ctheta cA), sink into the gyro
+            // noise, and atan2 then pins the azimuth at 0 or 180 deg with a perturbation
+            // sensitivity of about zero, a small sigma for a wrong answer; eq. (5) keeps
+            // sin A there.
             Variant::Corrected => {
-                let e7 = solve(positions, site, opts, variant, Some(Formula::Eq7))?;
-                let s7 = sigma::propagate(positions, site, opts, &e7).azimuth_rad;
-                let s5 = solve(positions, site, opts, variant, Some(Formula::Eq5))
-                    .map(|e5| sigma::propagate(positions, site, opts, &e5).azimuth_rad)
-                    .unwrap_or(f64::INFINITY);
-                if s5 < s7 {
+                let noise = positions
+                    .iter()
+                    .map(|p| opts.spec.gyro_position_sigma_rps(sigma::tau_of(p, opts)))
+                    .fold(0.0f64, f64::max);
+                let (s1, s2) = sigma::sigma_wx_eq4(noise);
+                let eq7_defined = (num * ct.abs()).hypot(den) > opts.qc_sigmas * s1.hypot(s2);
+                if !eq7_defined && a5.is_some() {
                     Formula::Eq5
                 } else {
-                    Formula::Eq7
+                    let e7 = solve(positions, site, opts, variant, Some(Formula::Eq7))?;
+                    let s7 = sigma::propagate(positions, site, opts, &e7).azimuth_rad;
+                    let s5 = solve(positions, site, opts, variant, Some(Formula::Eq5))
+                        .map(|e5| sigma::propagate(positions, site, opts, &e5).azimuth_rad)
+                        .unwrap_or(f64::INFINITY);
+                    if s5 < s7 {
+                        Formula::Eq5
+                    } else {
+                        Formula::Eq7
+                    }
                 }
             }
         },
@@ -130,6 +154,10 @@ pub(crate) fn solve(
     // The attitude gives back the formula's azimuth (or, for eq. 13, the heading) exactly.
     let (inclination, azimuth, heading) = angles_of(&g_from_f1);
     let dt = positions[4].t_s - positions[0].t_s;
+    let alternative = match formula {
+        Formula::Eq13 => g_from_f1,
+        _ => mirror(inclination, azimuth, wrap_2pi(psi)),
+    };
     Ok(Estimate {
         g_from_f1,
         inclination_rad: inclination,
@@ -144,6 +172,9 @@ pub(crate) fn solve(
         earth_rate_rps: horizontal_rate(num, den, ct),
         gravity_mps2: mean_gravity(positions),
         formula,
+        alternative,
+        note,
+        profile_sigma_rad: f64::NAN,
     })
 }
 

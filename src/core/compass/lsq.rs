@@ -23,13 +23,29 @@
 //! good where eq. (7) degrades (high inclination): it fuses (5) and (7). There is no
 //! division by sin(theta) or cos(theta): vertical stations are solved the same way.
 
+//!
+//! The sum of squares has at most two minima over the heading. Near the horizontal they
+//! are the azimuth A and its mirror 180 deg - A, which a gyro in the cross-section can
+//! tell apart only through cos(theta): the answer is the lower one (or, given a north
+//! `hint`, the one nearest it: the sigma propagation stays on the nominal answer's
+//! branch), and the other, or the mirror attitude where there is no other, is kept as the
+//! alternative that the branch test (`readings.rs`) weighs against it.
+
+use super::readings::{mirror, normal_solve, DriftBasis};
 use super::{angles_of, gravity_in_f1, mean_gravity, relative_frame_angles, CompassOptions, Estimate, Formula};
 use crate::core::earth::{Site, EARTH_RATE_RPS};
 use crate::core::frames::rz_active;
 use crate::core::sample::PositionMean;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
-pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptions) -> Result<Estimate, String> {
+/// Solves a station by least squares. `hint`, the north direction in F1 of a nominal
+/// answer, picks the minimum nearest it instead of the lower one (module doc).
+pub(crate) fn solve(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    hint: Option<&Vector3<f64>>,
+) -> Result<Estimate, String> {
     if positions.len() < 4 {
         return Err(format!(
             "least squares needs at least four frame positions for its four unknowns; this station has {}",
@@ -56,23 +72,20 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
 
     let (sphi, cphi) = site.latitude_rad.sin_cos();
     let h = EARTH_RATE_RPS * cphi;
-    let t1 = positions[0].t_s;
     let mut p = Vec::with_capacity(positions.len());
     let mut q = Vec::with_capacity(positions.len());
     let mut r = Vec::with_capacity(positions.len());
-    let mut dt = Vec::with_capacity(positions.len());
     for (pos, d) in positions.iter().zip(&rel) {
         let a = rz_active(*d) * opts.gyro_axis;
         p.push(a.dot(&h1));
         q.push(a.dot(&h2));
         r.push(pos.gyro_rps - EARTH_RATE_RPS * sphi * a.dot(&u));
-        dt.push(pos.t_s - t1);
     }
     // Without a spread of times (a summary with no times) the drift is not observable.
     // Times are scaled by their span so that the normal equations stay well conditioned.
-    let span = dt.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let with_drift = span > 1e-9;
-    let tau: Vec<f64> = dt.iter().map(|x| if with_drift { x / span } else { 0.0 }).collect();
+    let drift = DriftBasis::new(positions);
+    let (with_drift, span) = (drift.with_drift, drift.span_s);
+    let tau: Vec<f64> = (0..positions.len()).map(|k| drift.row(k)[1]).collect();
 
     // The linear fit with a free magnitude (unknowns P, Q, dw0, dw1 * span): the start,
     // and the earth-rate check. Rates are scaled by h so every unknown is of order 1.
@@ -86,18 +99,38 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
     // (`heading_minimum`); plain Gauss-Newton steps from the linear fit's heading cycled
     // without converging where the residuals are large beside the earth rate the gyro sees
     // (high inclination near east or west), and ended up to degrees from the minimum.
-    let basis = |k: usize| [1.0, tau[k]];
-    let project = |v: &[f64]| project_out(v, p.len(), with_drift, basis);
-    let (rp, pp, qp) = (project(&r), project(&p), project(&q));
+    let basis = |k: usize| drift.row(k);
+    let (rp, pp, qp) = (drift.project(&r), drift.project(&p), drift.project(&q));
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let alpha = heading_minimum(TrigQuadratic {
+    let misfit = TrigQuadratic {
         a: dot(&rp, &pp) / h,
         b: dot(&rp, &qp) / h,
         c: dot(&pp, &pp),
         d: dot(&qp, &qp),
         e: dot(&pp, &qp),
-    })
-    .ok_or("least squares failed: the positions do not determine the heading")?;
+    };
+    let minima = heading_minima(misfit);
+    let north_of = |alpha: f64| alpha.cos() * h1 + alpha.sin() * h2;
+    let chosen = match hint {
+        Some(hint) => minima
+            .iter()
+            .max_by(|x, y| north_of(**x).dot(hint).total_cmp(&north_of(**y).dot(hint)))
+            .copied(),
+        None => minima.first().copied(),
+    };
+    let alpha = chosen.ok_or("least squares failed: the positions do not determine the heading")?;
+    let other = minima.iter().copied().find(|m| *m != alpha);
+    // The profile sigma of the heading, for the nominal answer only (the sigma
+    // propagation's re-solves do not use it).
+    let profile = if hint.is_none() {
+        let noise = positions
+            .iter()
+            .map(|p| opts.spec.gyro_position_sigma_rps(super::sigma::tau_of(p, opts)))
+            .fold(0.0f64, f64::max);
+        profile_sigma(&misfit, alpha, opts.qc_sigmas, noise / h)
+    } else {
+        f64::NAN
+    };
     let (sa, ca) = alpha.sin_cos();
     let drift_fit = normal_solve::<2>(p.len(), with_drift, |k| {
         (basis(k), (r[k] - h * (ca * p[k] + sa * q[k])) / h)
@@ -108,17 +141,25 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
     if !alpha.is_finite() {
         return Err("least squares did not converge".into());
     }
-    let north = alpha.cos() * h1 + alpha.sin() * h2;
-    let east = north.cross(&u);
-    let g_from_f1 = Matrix3::from_rows(&[east.transpose(), north.transpose(), u.transpose()]);
+    let attitude = |north: Vector3<f64>| {
+        let east = north.cross(&u);
+        Matrix3::from_rows(&[east.transpose(), north.transpose(), u.transpose()])
+    };
+    let north = north_of(alpha);
+    let g_from_f1 = attitude(north);
     let (inclination, azimuth, heading) = angles_of(&g_from_f1);
+    let toolface = crate::units::wrap_2pi(u.x.atan2(u.y));
+    let alternative = match other {
+        Some(a) => attitude(north_of(a)),
+        None => mirror(inclination, azimuth, toolface),
+    };
     let omega_f1 = h * north + EARTH_RATE_RPS * sphi * u;
     Ok(Estimate {
         g_from_f1,
         inclination_rad: inclination,
         azimuth_rad: azimuth,
         heading_rad: heading,
-        toolface_rad: crate::units::wrap_2pi(u.x.atan2(u.y)),
+        toolface_rad: toolface,
         wx1_rps: omega_f1.x,
         wx2_rps: omega_f1.y,
         bias_rps: dw0,
@@ -126,21 +167,10 @@ pub(crate) fn solve(positions: &[PositionMean], site: &Site, opts: &CompassOptio
         earth_rate_rps: p_lin.hypot(q_lin),
         gravity_mps2: mean_gravity(positions),
         formula: Formula::Lsq,
+        alternative,
+        note: None,
+        profile_sigma_rad: profile,
     })
-}
-
-/// `v` less its least-squares fit by the columns `basis(k)` (the constant and the scaled
-/// time; the constant alone without drift).
-fn project_out(v: &[f64], rows: usize, with_drift: bool, basis: impl Fn(usize) -> [f64; 2]) -> Vec<f64> {
-    match normal_solve::<2>(rows, with_drift, |k| (basis(k), v[k])) {
-        Some(c) => (0..rows)
-            .map(|k| {
-                let [one, t] = basis(k);
-                v[k] - c[0] * one - c[1] * t
-            })
-            .collect(),
-        None => v.to_vec(),
-    }
 }
 
 /// The sum of squares left for a heading alpha, over h^2 and less a constant, with the
@@ -169,16 +199,17 @@ impl TrigQuadratic {
     }
 }
 
-/// The heading in [0, 2 pi) that minimises `s` over the whole circle. s is a trigonometric
-/// polynomial of degree 2: at most two minima, each in a basin between two maxima. Every
-/// grid point of 64 lower than both neighbours starts a safeguarded Newton iteration on s'
-/// inside its bracket (bisection where a Newton step leaves it), and the lowest minimum
-/// wins. None when s is flat (the positions see no horizontal earth rate).
-fn heading_minimum(s: TrigQuadratic) -> Option<f64> {
+/// The headings in [0, 2 pi) of the minima of `s` over the whole circle, the lowest
+/// first. s is a trigonometric polynomial of degree 2: at most two minima, each in a basin
+/// between two maxima. Every grid point of 64 lower than both neighbours starts a
+/// safeguarded Newton iteration on s' inside its bracket (bisection where a Newton step
+/// leaves it); minima found twice (from neighbouring grid points) count once. Empty when
+/// s is flat (the positions see no horizontal earth rate).
+fn heading_minima(s: TrigQuadratic) -> Vec<f64> {
     const GRID: usize = 64;
     let scale = s.c + s.d;
     if ![s.a, s.b, s.c, s.d, s.e].iter().all(|x| x.is_finite()) || scale <= 1e-12 {
-        return None;
+        return Vec::new();
     }
     let step = std::f64::consts::TAU / GRID as f64;
     // s on the grid, the angles by rotation (rounding of 1e-14 is nothing to a grid that
@@ -192,19 +223,63 @@ fn heading_minimum(s: TrigQuadratic) -> Option<f64> {
         *v = -2.0 * (s.a * cos + s.b * sin) + half * c2 + s.e * s2;
         (sin, cos) = (sin * dc + cos * ds, cos * dc - sin * ds);
     }
-    let mut best: Option<(f64, f64)> = None;
+    let mut found: Vec<(f64, f64)> = Vec::with_capacity(2);
     for i in 0..GRID {
         let (prev, next) = (values[(i + GRID - 1) % GRID], values[(i + 1) % GRID]);
         if values[i] > prev || values[i] > next {
             continue;
         }
-        let alpha = refine(&s, (i as f64 - 1.0) * step, (i as f64 + 1.0) * step, i as f64 * step);
-        let f = s.at(alpha).0;
-        if best.map_or(true, |(bf, _)| f < bf) {
-            best = Some((f, alpha));
+        let alpha = crate::units::wrap_2pi(refine(
+            &s,
+            (i as f64 - 1.0) * step,
+            (i as f64 + 1.0) * step,
+            i as f64 * step,
+        ));
+        let same = |b: f64| crate::units::wrap_pi(alpha - b).abs() < 1e-9;
+        if !found.iter().any(|&(_, b)| same(b)) {
+            found.push((s.at(alpha).0, alpha));
         }
     }
-    best.map(|(_, alpha)| crate::units::wrap_2pi(alpha))
+    found.sort_by(|x, y| x.0.total_cmp(&y.0));
+    found.into_iter().map(|(_, alpha)| alpha).collect()
+}
+
+/// The heading's sigma from the profile of the misfit (module doc): the half-width, over
+/// `k`, of the set of headings about the minimum `alpha` whose sum of squares is within
+/// `k^2 noise^2` of it (`noise` a reading's sigma over h), the wider side. By Wilks'
+/// theorem that set covers the truth with the probability of a k-sigma interval whether
+/// or not the misfit is quadratic there; near the horizontal, where the heading is found
+/// from the misfit's curvature rather than its slope, it is wider than the linearised
+/// sigma. Infinite when the set reaches the other side of the circle; 0 without noise.
+fn profile_sigma(s: &TrigQuadratic, alpha: f64, k: f64, noise: f64) -> f64 {
+    let threshold = (k * noise).powi(2);
+    if !threshold.is_finite() || threshold <= 0.0 {
+        return 0.0;
+    }
+    let base = s.at(alpha).0;
+    let inside = |x: f64| s.at(x).0 - base <= threshold;
+    let mut widest = 0.0f64;
+    for dir in [-1.0, 1.0] {
+        // Steps that double until the profile leaves the set, then bisection.
+        let (mut lo, mut hi) = (0.0f64, 1e-5f64);
+        while inside(alpha + dir * hi) {
+            lo = hi;
+            hi *= 2.0;
+            if hi >= std::f64::consts::PI {
+                return f64::INFINITY;
+            }
+        }
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if inside(alpha + dir * mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        widest = widest.max(hi);
+    }
+    widest / k
 }
 
 /// The minimum of `s` in [lo, hi] from `x`: Newton on s' kept inside a bracket that shrinks
@@ -231,30 +306,6 @@ fn refine(s: &TrigQuadratic, mut lo: f64, mut hi: f64, mut x: f64) -> f64 {
         x = next;
     }
     x
-}
-
-/// Solves the least-squares problem with rows `row(k) = (a_k, b_k)`, `k < rows`, by its
-/// normal equations (N unknowns, Cholesky). The last unknown is the drift; without one
-/// it is pinned to 0. The callers scale every column to order 1, which keeps the normal
-/// equations as well conditioned as the problem itself. None when singular.
-fn normal_solve<const N: usize>(
-    rows: usize,
-    with_drift: bool,
-    row: impl Fn(usize) -> ([f64; N], f64),
-) -> Option<SVector<f64, N>> {
-    let mut ata = SMatrix::<f64, N, N>::zeros();
-    let mut atb = SVector::<f64, N>::zeros();
-    for k in 0..rows {
-        let (a, b) = row(k);
-        let a = SVector::<f64, N>::from(a);
-        ata += a * a.transpose();
-        atb += a * b;
-    }
-    if !with_drift {
-        ata[(N - 1, N - 1)] = 1.0;
-        atb[N - 1] = 0.0;
-    }
-    ata.cholesky().map(|c| c.solve(&atb))
 }
 
 #[cfg(test)]
@@ -327,7 +378,7 @@ mod tests {
         let errors = [4.709e-6, 0.0, -4.588e-6, 2.562e-6, 3.354e-6];
         let positions = station(243.85, 78.11, 0.0, &site, errors);
         let opts = CompassOptions::default();
-        let est = solve(&positions, &site, &opts).unwrap();
+        let est = solve(&positions, &site, &opts, None).unwrap();
         let at_solution = sum_of_squares(&positions, &site, &est, 0.0);
         let (mut best, mut best_delta) = (f64::INFINITY, 0.0);
         for i in 0..36000 {
@@ -366,7 +417,7 @@ mod tests {
                 for inc in [5.0, 45.0, 80.0, 85.0] {
                     let e = 5e-6 * (i as f64 + 1.0) / 5.0;
                     let positions = station(az as f64 + 0.3, inc, 30.0, &site, [e, -e, 0.5 * e, e, -0.7 * e]);
-                    let est = solve(&positions, &site, &CompassOptions::default()).unwrap();
+                    let est = solve(&positions, &site, &CompassOptions::default(), None).unwrap();
                     let here = sum_of_squares(&positions, &site, &est, 0.0);
                     for k in 1..720 {
                         let delta = wrap_pi((k as f64 * 0.5).to_radians());

@@ -19,7 +19,10 @@
 
 mod closed;
 mod lsq;
+mod readings;
 pub mod sigma;
+
+pub use readings::{branch_z, Misfit};
 
 use crate::core::earth::Site;
 use crate::core::sample::{PositionMean, StationPositions};
@@ -133,6 +136,14 @@ pub(crate) struct Estimate {
     /// Measured gravity magnitude (mean over positions), m/s^2.
     pub gravity_mps2: f64,
     pub formula: Formula,
+    /// The competing attitude of the branch test (`readings.rs`): least squares' other
+    /// minimum, or the mirror attitude (azimuth 180 deg - A).
+    pub alternative: Matrix3<f64>,
+    /// What the solver did beyond its rule (a fallback), for the station's note.
+    pub note: Option<String>,
+    /// Least squares: the heading's sigma from the gyro noise by the profile of the misfit
+    /// (`lsq.rs`), rad; NaN for the closed forms and the sigma propagation's re-solves.
+    pub profile_sigma_rad: f64,
 }
 
 /// The answer for one station, SI units (converted at the edges).
@@ -163,8 +174,18 @@ pub struct StationSolution {
     pub sigma_heading_rad: Option<f64>,
     pub sigma_earth_rate_rps: Option<f64>,
     pub sigma_gravity_mps2: Option<f64>,
-    /// Failed QC checks by name (CLI.md): `earth_rate`, `gravity`, `missing_position`,
-    /// `short_position`, `unsolved`.
+    /// Where the branch test (`readings.rs`) cannot tell the answer from the other branch
+    /// (near the horizontal, the mirror 180 deg - A), that branch's azimuth, rad.
+    pub azimuth_alt_rad: Option<f64>,
+    /// The branch test's statistic, in sigmas (decided above `qc_sigmas` + 1); None for
+    /// vertical and unsolved stations.
+    pub branch_z: Option<f64>,
+    /// The misfit test of a least-squares answer (`readings.rs`); None where no direction
+    /// is left to test or the method is a closed form.
+    pub misfit: Option<Misfit>,
+    /// Failed QC checks by name (CLI.md): `earth_rate`, `gravity`, `ambiguous`,
+    /// `unbounded`, `nonlinear`, `misfit`, `missing_position`, `short_position`,
+    /// `unsolved`.
     pub qc: Vec<String>,
     /// Why a station was not solved, when it was not.
     pub note: Option<String>,
@@ -196,6 +217,9 @@ impl StationSolution {
             sigma_heading_rad: None,
             sigma_earth_rate_rps: None,
             sigma_gravity_mps2: None,
+            azimuth_alt_rad: None,
+            branch_z: None,
+            misfit: None,
             qc: Vec::new(),
             note: None,
         }
@@ -219,36 +243,120 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
         }
     };
     let vertical = est.inclination_rad < opts.vertical_rad;
-    let sig = sigma::propagate(&st.positions, site, opts, &est);
+    let lsq = opts.method == Method::Lsq;
+    let (sig, jacobian) = if lsq {
+        let (mut b, jacobian) = sigma::breakdown_with_residuals(&st.positions, site, opts, &est);
+        b.widen_gyro_noise(est.profile_sigma_rad);
+        let sig = b.total();
+        (sig, jacobian)
+    } else {
+        (sigma::propagate(&st.positions, site, opts, &est), Vec::new())
+    };
+    // A closed form is checked against least squares on the same readings: where their
+    // azimuths differ by more than k times the closed form's sigma and least squares'
+    // profile sigma together, the closed form's linearisation does not hold (near the
+    // horizontal, or eq. 5 next to |sin A| = 1).
+    let mut nonlinear = false;
+    if !lsq && !vertical {
+        let by_lsq = CompassOptions {
+            method: Method::Lsq,
+            ..opts.clone()
+        };
+        if let Ok(l) = lsq::solve(&st.positions, site, &by_lsq, None) {
+            let apart = crate::units::wrap_pi(l.azimuth_rad - est.azimuth_rad).abs();
+            nonlinear = !within(apart, opts.qc_sigmas * sig.azimuth_rad.hypot(l.profile_sigma_rad));
+        }
+    }
+    let k = opts.qc_sigmas;
+    let finite = |x: f64| x.is_finite().then_some(x);
+    sol.note = est.note.clone();
     sol.formula = Some(est.formula);
     sol.inclination_rad = Some(est.inclination_rad);
     sol.toolface_rad = Some(est.toolface_rad);
-    if vertical {
+    let answer_sigma = if vertical {
         sol.heading_rad = Some(est.heading_rad);
-        sol.sigma_heading_rad = Some(sig.heading_rad);
+        sol.sigma_heading_rad = finite(sig.heading_rad);
+        sig.heading_rad
     } else {
         sol.azimuth_rad = Some(est.azimuth_rad);
-        sol.sigma_azimuth_rad = Some(sig.azimuth_rad);
-    }
-    sol.sigma_inclination_rad = Some(sig.inclination_rad);
+        sol.sigma_azimuth_rad = finite(sig.azimuth_rad);
+        sig.azimuth_rad
+    };
+    sol.sigma_inclination_rad = finite(sig.inclination_rad);
     sol.wx1_rps = Some(est.wx1_rps);
     sol.wx2_rps = Some(est.wx2_rps);
     sol.bias_rps = Some(est.bias_rps);
     sol.drift_rps_per_s = Some(est.drift_rps_per_s);
     sol.earth_rate_rps = Some(est.earth_rate_rps);
     sol.gravity_mps2 = Some(est.gravity_mps2);
-    sol.sigma_earth_rate_rps = Some(sig.earth_rate_rps);
-    sol.sigma_gravity_mps2 = Some(sig.gravity_mps2);
-    // QC against the error model, not a fixed number.
-    let er_tol = earth_rate_tolerance_rps(opts.qc_sigmas, sig.earth_rate_rps, sol.earth_rate_expected_rps);
-    if (est.earth_rate_rps - sol.earth_rate_expected_rps).abs() > er_tol {
+    sol.sigma_earth_rate_rps = finite(sig.earth_rate_rps);
+    sol.sigma_gravity_mps2 = finite(sig.gravity_mps2);
+    // A sigma that is not finite: one sigma of some source takes the method out of its
+    // domain or across a branch, and no bound can be given for the answer.
+    if !answer_sigma.is_finite() || !sig.inclination_rad.is_finite() {
+        sol.qc.push("unbounded".into());
+    }
+    if nonlinear {
+        sol.qc.push("nonlinear".into());
+    }
+    // The branch test (readings.rs): does the data decide between the answer and the other
+    // branch?
+    if !vertical {
+        let (z, alt) = branch_test(&st.positions, site, opts, &est, &sig);
+        sol.branch_z = finite(z);
+        if let Some(alt) = alt {
+            sol.qc.push("ambiguous".into());
+            sol.azimuth_alt_rad = Some(alt);
+        }
+    }
+    // QC against the error model, not a fixed number. A check whose tolerance is not
+    // finite, or so wide that it could not tell the expected value from nothing, cannot be
+    // computed: it fails.
+    let er_tol = earth_rate_tolerance_rps(k, sig.earth_rate_rps, sol.earth_rate_expected_rps);
+    let er_off = (est.earth_rate_rps - sol.earth_rate_expected_rps).abs();
+    if !within(er_off, er_tol) || !within(er_tol, sol.earth_rate_expected_rps) {
         sol.qc.push("earth_rate".into());
     }
-    let g_tol = gravity_tolerance_mps2(opts.qc_sigmas, sig.gravity_mps2, site.gravity_mps2);
-    if (est.gravity_mps2 - site.gravity_mps2).abs() > g_tol {
+    let g_tol = gravity_tolerance_mps2(k, sig.gravity_mps2, site.gravity_mps2);
+    if !within((est.gravity_mps2 - site.gravity_mps2).abs(), g_tol) || !within(g_tol, site.gravity_mps2) {
         sol.qc.push("gravity".into());
     }
+    // The misfit test (least squares): the readings left unexplained, against what the
+    // specification allows, at the same false-alarm rate as a k-sigma check.
+    if lsq && answer_sigma.is_finite() {
+        let r = readings::residuals(&st.positions, site, opts, &est.g_from_f1);
+        sol.misfit = readings::misfit(&st.positions, opts, &est.g_from_f1, &r, &jacobian);
+        let alarm = 1.0 - crate::core::allan::edf::gamma_p(0.5, k * k / 2.0);
+        if sol.misfit.is_some_and(|m| m.p_value < alarm) {
+            sol.qc.push("misfit".into());
+        }
+    }
     sol
+}
+
+/// `x <= bound`, false where either is NaN: a check that cannot be computed fails.
+fn within(x: f64, bound: f64) -> bool {
+    x <= bound
+}
+
+/// The branch test of an inclined station's answer (`readings.rs`): its statistic, and
+/// the other branch's azimuth where the data do not decide between the two. Where the
+/// two branches are the same answer within k sigmas the test does not matter (None).
+pub(crate) fn branch_test(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    est: &Estimate,
+    sig: &sigma::Sigmas,
+) -> (f64, Option<f64>) {
+    let k = opts.qc_sigmas;
+    let br = readings::branch(positions, site, opts, &est.g_from_f1, &est.alternative);
+    let z = branch_z(br.margin_rps, br.separation_rps, sig.branch_margin_rps);
+    let (_, alt_azimuth, _) = angles_of(&est.alternative);
+    let apart = crate::units::wrap_pi(alt_azimuth - est.azimuth_rad).abs();
+    let same_answer = sig.azimuth_rad.is_finite() && apart <= k * sig.azimuth_rad;
+    let decided = z > k + readings::BRANCH_EXTRA_SIGMAS;
+    (z, (!decided && !same_answer).then_some(alt_azimuth))
 }
 
 /// The earth-rate QC tolerance of a station: `k` predicted sigmas of the measured
@@ -275,7 +383,7 @@ pub(crate) fn estimate(positions: &[PositionMean], site: &Site, opts: &CompassOp
     match opts.method {
         Method::Paper => closed::solve(positions, site, opts, closed::Variant::Paper, None),
         Method::Closed => closed::solve(positions, site, opts, closed::Variant::Corrected, None),
-        Method::Lsq => lsq::solve(positions, site, opts),
+        Method::Lsq => lsq::solve(positions, site, opts, None),
     }
 }
 

@@ -11,7 +11,7 @@
 //! the gyro-only sigmas) are [`sigma_azimuth_eq5`] and [`sigma_azimuth_eq7`]; the tests
 //! check the two against each other.
 
-use super::{closed, lsq, CompassOptions, Estimate, Formula, Method};
+use super::{closed, lsq, readings, CompassOptions, Estimate, Method};
 use crate::core::earth::{Site, EARTH_RATE_RPS};
 use crate::core::frames::{heading_of, r3};
 use crate::core::sample::PositionMean;
@@ -25,6 +25,8 @@ pub struct Sigmas {
     pub heading_rad: f64,
     pub earth_rate_rps: f64,
     pub gravity_mps2: f64,
+    /// The branch test's margin (`readings.rs`), rad/s.
+    pub branch_margin_rps: f64,
 }
 
 impl Sigmas {
@@ -35,6 +37,7 @@ impl Sigmas {
             heading_rad: v[2].sqrt(),
             earth_rate_rps: v[3].sqrt(),
             gravity_mps2: v[4].sqrt(),
+            branch_margin_rps: v[5].sqrt(),
         }
     }
 }
@@ -43,8 +46,13 @@ impl Sigmas {
 /// answer has changed branch (rad, 29 deg).
 const BRANCH_JUMP_RAD: f64 = 0.5;
 
-/// The number of outputs propagated: azimuth, inclination, heading, earth rate, gravity.
-const OUTPUTS: usize = 5;
+/// The ratio of least squares' profile sigma to the linearised gyro-noise sigma above
+/// which the profile replaces it ([`Breakdown::widen_gyro_noise`]).
+const PROFILE_SAME_WITHIN: f64 = 1.1;
+
+/// The number of outputs propagated: azimuth, inclination, heading, earth rate, gravity,
+/// the branch test's margin.
+const OUTPUTS: usize = 6;
 
 /// An error source of the sensor specification, as the budget splits them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -69,11 +77,17 @@ pub enum Source {
     AccelMisalignment,
     /// The frame's stopping error at each position.
     FramePosition,
+    /// The gyro's residual scale-factor error (one per survey: every reading of the earth
+    /// rate off by the same fraction).
+    GyroScale,
+    /// The frame-angle sensor's reading error at each position (the frame stops where it
+    /// stops; only the logged angle is off).
+    FrameReading,
 }
 
 impl Source {
     /// Every source, in the order of the budget's columns.
-    pub const ALL: [Source; 9] = [
+    pub const ALL: [Source; 11] = [
         Source::GyroNoise,
         Source::GyroDrift,
         Source::GyroGSensitivity,
@@ -83,6 +97,8 @@ impl Source {
         Source::AccelNoise,
         Source::AccelMisalignment,
         Source::FramePosition,
+        Source::GyroScale,
+        Source::FrameReading,
     ];
 
     /// The name of the source in output keys (`gyro_noise_azimuth_deg`).
@@ -97,6 +113,8 @@ impl Source {
             Source::AccelNoise => "accel_noise",
             Source::AccelMisalignment => "accel_misalignment",
             Source::FramePosition => "frame_position",
+            Source::GyroScale => "gyro_scale",
+            Source::FrameReading => "frame_reading",
         }
     }
 
@@ -116,6 +134,11 @@ pub struct Sensitivity {
     pub heading_rad: f64,
     pub earth_rate_rps: f64,
     pub gravity_mps2: f64,
+    pub branch_margin_rps: f64,
+    /// The second-order change of each output at +-1 sigma (half the sum of the two
+    /// changes): where the method is nonlinear over the source's sigma, the part that the
+    /// central difference cancels.
+    pub second_order: [f64; OUTPUTS],
 }
 
 impl Sensitivity {
@@ -126,49 +149,89 @@ impl Sensitivity {
             self.heading_rad,
             self.earth_rate_rps,
             self.gravity_mps2,
+            self.branch_margin_rps,
         ]
     }
 }
 
-/// The variances of a station's outputs split by source (the sum of the squared
-/// sensitivities of each source's components).
+/// The mean squared errors of a station's outputs split by source, to second order.
+///
+/// A component of sigma s moves an output by `d1 e/s + d2 (e/s)^2` (d1 the
+/// [`Sensitivity`], d2 its `second_order`), for e ~ N(0, s^2): variance `d1^2 + 2 d2^2` and
+/// mean `d2`. The variances add over components; the means add too, and their sum enters
+/// the mean squared error squared. Where the method is linear over its sigmas (almost
+/// everywhere) d2 is nothing; near the horizontal, where the heading is found from the
+/// curvature of the misfit rather than its slope, it is what keeps the sigma honest.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Breakdown {
     variances: [[f64; OUTPUTS]; Source::ALL.len()],
+    means: [[f64; OUTPUTS]; Source::ALL.len()],
 }
 
 impl Breakdown {
-    /// Sums the squared sensitivities by source.
+    /// Sums the squared sensitivities (and the second-order means) by source.
     pub fn of_sensitivities(sens: &[Sensitivity]) -> Breakdown {
         let mut b = Breakdown::default();
         for s in sens {
-            let v = &mut b.variances[s.source.index()];
-            for (vi, d) in v.iter_mut().zip(s.outputs()) {
-                *vi += d * d;
+            let i = s.source.index();
+            for (o, d) in s.outputs().into_iter().enumerate() {
+                let d2 = s.second_order[o];
+                b.variances[i][o] += d * d + 2.0 * d2 * d2;
+                b.means[i][o] += d2;
             }
         }
         b
     }
 
-    /// The 1-sigma contribution of one source.
+    /// The 1-sigma (root mean square) contribution of one source.
     pub fn of(&self, source: Source) -> Sigmas {
-        Sigmas::from_variances(&self.variances[source.index()])
+        let i = source.index();
+        Sigmas::from_variances(&std::array::from_fn(|o| {
+            self.variances[i][o] + self.means[i][o].powi(2)
+        }))
     }
 
-    /// All sources together (they are independent: variances add).
+    /// All sources together (they are independent: variances add, and so do the means).
     pub fn total(&self) -> Sigmas {
-        let mut v = [0.0; OUTPUTS];
-        for per in &self.variances {
-            for (vi, x) in v.iter_mut().zip(per) {
-                *vi += x;
+        Sigmas::from_variances(&std::array::from_fn(|o| {
+            let var: f64 = self.variances.iter().map(|v| v[o]).sum();
+            let mean: f64 = self.means.iter().map(|m| m[o]).sum();
+            var + mean * mean
+        }))
+    }
+
+    /// Widens the gyro noise's share of the azimuth and the heading to `profile_rad` where
+    /// that is larger: least squares' profile sigma of the heading (`lsq.rs`), which holds
+    /// where the misfit is not quadratic over the noise (both angles turn with the heading
+    /// about the vertical). Within [`PROFILE_SAME_WITHIN`] the two are the same sigma found
+    /// two ways, and the linearised one stays. NaN (the closed forms) leaves the breakdown
+    /// as it is.
+    pub(crate) fn widen_gyro_noise(&mut self, profile_rad: f64) {
+        let i = Source::GyroNoise.index();
+        for o in [0, 2] {
+            let linear = self.variances[i][o] + self.means[i][o].powi(2);
+            if profile_rad > PROFILE_SAME_WITHIN * linear.sqrt() {
+                self.variances[i][o] = profile_rad * profile_rad;
+                self.means[i][o] = 0.0;
             }
         }
-        Sigmas::from_variances(&v)
     }
 
-    /// Adds `weight` times another breakdown's variances (averages over toolface).
+    /// Marks the azimuth unbounded: the gyro cannot decide between it and the other
+    /// branch (`readings.rs`), and no sigma bounds the answer.
+    pub(crate) fn set_azimuth_unbounded(&mut self) {
+        self.variances[Source::GyroNoise.index()][0] = f64::INFINITY;
+    }
+
+    /// Adds `weight` times another breakdown's variances and means (averages over
+    /// toolface).
     pub fn add_scaled(&mut self, other: &Breakdown, weight: f64) {
         for (a, b) in self.variances.iter_mut().zip(&other.variances) {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += weight * y;
+            }
+        }
+        for (a, b) in self.means.iter_mut().zip(&other.means) {
             for (x, y) in a.iter_mut().zip(b) {
                 *x += weight * y;
             }
@@ -177,28 +240,33 @@ impl Breakdown {
 }
 
 /// The outputs whose sensitivities are propagated.
-fn outputs(e: &Estimate) -> [f64; OUTPUTS] {
+fn outputs(positions: &[PositionMean], site: &Site, opts: &CompassOptions, e: &Estimate) -> [f64; OUTPUTS] {
     [
         e.azimuth_rad,
         e.inclination_rad,
         e.heading_rad,
         e.earth_rate_rps,
         e.gravity_mps2,
+        readings::branch(positions, site, opts, &e.g_from_f1, &e.alternative).margin_rps,
     ]
 }
 
-/// Re-solves with the nominal answer's method and formula (no re-selection: a
-/// perturbation must not switch formulas).
-fn resolve(positions: &[PositionMean], site: &Site, opts: &CompassOptions, formula: Formula) -> Option<Estimate> {
+/// Re-solves on the nominal answer's branch with its method and formula (no re-selection:
+/// a perturbation must not switch formulas, nor least squares its minimum).
+fn resolve(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nominal: &Estimate) -> Option<Estimate> {
+    let formula = nominal.formula;
     match opts.method {
-        Method::Lsq => lsq::solve(positions, site, opts).ok(),
+        Method::Lsq => {
+            let north = nominal.g_from_f1.row(1).transpose();
+            lsq::solve(positions, site, opts, Some(&north)).ok()
+        }
         Method::Paper => closed::solve(positions, site, opts, closed::Variant::Paper, Some(formula)).ok(),
         Method::Closed => closed::solve(positions, site, opts, closed::Variant::Corrected, Some(formula)).ok(),
     }
 }
 
 /// Averaging time of a position: its logged duration, else the options' default.
-fn tau_of(p: &PositionMean, opts: &CompassOptions) -> f64 {
+pub(crate) fn tau_of(p: &PositionMean, opts: &CompassOptions) -> f64 {
     p.duration_s.filter(|d| *d > 0.0).unwrap_or(opts.default_tau_s)
 }
 
@@ -221,8 +289,23 @@ pub(crate) fn sensitivities(
     opts: &CompassOptions,
     nominal: &Estimate,
 ) -> Vec<Sensitivity> {
+    linearise(positions, site, opts, nominal, false).0
+}
+
+/// [`sensitivities`], and with `with_residuals` also the change of the answer's projected
+/// gyro residuals under +1 sigma of each component (the misfit test's Jacobian,
+/// `readings::misfit`; one column per component).
+fn linearise(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    nominal: &Estimate,
+    with_residuals: bool,
+) -> (Vec<Sensitivity>, Vec<Vec<f64>>) {
     let spec = &opts.spec;
     let mut out = Vec::new();
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    let o0 = outputs(positions, site, opts, nominal);
     let omega_f1 = nominal.g_from_f1.transpose() * site.earth_rate_enu_rps();
     let rel = super::relative_frame_angles(positions);
     let mut add = |source: Source, perturb: &dyn Fn(&mut [PositionMean], f64), sigma: f64| {
@@ -234,25 +317,33 @@ pub(crate) fn sensitivities(
         let mut minus = positions.to_vec();
         perturb(&mut minus, -sigma);
         let mut d = [f64::INFINITY; OUTPUTS];
+        let mut d2 = [f64::INFINITY; OUTPUTS];
         // Out of the formula's domain within one sigma of this source: unbounded.
         if let (Some(ep), Some(em)) = (
-            resolve(&plus, site, opts, nominal.formula),
-            resolve(&minus, site, opts, nominal.formula),
+            resolve(&plus, site, opts, nominal),
+            resolve(&minus, site, opts, nominal),
         ) {
-            let (op, om) = (outputs(&ep), outputs(&em));
+            if with_residuals {
+                let rp = readings::residuals(&plus, site, opts, &ep.g_from_f1);
+                let rm = readings::residuals(&minus, site, opts, &em.g_from_f1);
+                columns.push(rp.iter().zip(&rm).map(|(a, b)| (a - b) / 2.0).collect());
+            }
+            let (op, om) = (outputs(&plus, site, opts, &ep), outputs(&minus, site, opts, &em));
             for i in 0..OUTPUTS {
-                let mut x = op[i] - om[i];
+                let (mut up, mut down) = (op[i] - o0[i], om[i] - o0[i]);
                 if i == 0 || i == 2 {
-                    x = wrap_pi(x);
-                    // A jump this large between +-1 sigma is a change of branch, not a
+                    (up, down) = (wrap_pi(up), wrap_pi(down));
+                    // A jump this large within +-1 sigma is a change of branch, not a
                     // slope (exactly horizontal, a gyro in the cross-section cannot tell A
                     // from 180 deg - A): unbounded.
-                    if x.abs() > BRANCH_JUMP_RAD {
-                        x = f64::INFINITY;
+                    if up.abs().max(down.abs()) > BRANCH_JUMP_RAD {
+                        (up, down) = (f64::INFINITY, f64::INFINITY);
                     }
                 }
-                // Central difference over +-sigma: the change one sigma of this source makes.
-                d[i] = x / 2.0;
+                // Central difference over +-sigma: the change one sigma of this source
+                // makes; half the sum: the second-order part (Breakdown).
+                d[i] = (up - down) / 2.0;
+                d2[i] = (up + down) / 2.0;
             }
         }
         out.push(Sensitivity {
@@ -262,6 +353,8 @@ pub(crate) fn sensitivities(
             heading_rad: d[2],
             earth_rate_rps: d[3],
             gravity_mps2: d[4],
+            branch_margin_rps: d[5],
+            second_order: d2,
         });
     };
     // The earth rate seen in the frame of position k (its y and z rows feed a tilted gyro).
@@ -296,7 +389,26 @@ pub(crate) fn sensitivities(
             },
             spec.frame_position_error_rad,
         );
+        // The frame-angle sensor reads e off the stop: only the logged angle changes.
+        add(
+            Source::FrameReading,
+            &|ps: &mut [PositionMean], e| {
+                if let Some(f) = ps[k].frame_rad.as_mut() {
+                    *f += e;
+                }
+            },
+            spec.frame_angle_reading_error_rad,
+        );
     }
+    // A residual scale-factor error e adds e times the earth rate each position's gyro
+    // sees.
+    let axes = readings::axes_in_f1(positions, opts);
+    let seen = readings::predicted_rates(&axes, site, &nominal.g_from_f1);
+    add(
+        Source::GyroScale,
+        &|ps: &mut [PositionMean], e| ps.iter_mut().zip(&seen).for_each(|(p, w)| p.gyro_rps += e * w),
+        spec.gyro_scale,
+    );
     for axis in 0..3 {
         add(
             Source::AccelBias,
@@ -356,7 +468,7 @@ pub(crate) fn sensitivities(
         let truth = |e: f64| heading_of(&(nominal.g_from_f1 * r3(e).transpose()));
         f1.heading_rad -= wrap_pi(truth(sigma) - truth(-sigma)) / 2.0;
     }
-    out
+    (out, columns)
 }
 
 /// The station's variances split by source ([`sensitivities`] summed in squares).
@@ -373,6 +485,18 @@ pub(crate) fn breakdown(
 /// [`sensitivities`]): every source, added in quadrature.
 pub(crate) fn propagate(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nominal: &Estimate) -> Sigmas {
     breakdown(positions, site, opts, nominal).total()
+}
+
+/// [`breakdown`], and the Jacobian of the answer's projected gyro residuals for the
+/// misfit test (`readings::misfit`).
+pub(crate) fn breakdown_with_residuals(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    nominal: &Estimate,
+) -> (Breakdown, Vec<Vec<f64>>) {
+    let (sens, columns) = linearise(positions, site, opts, nominal, true);
+    (Breakdown::of_sensitivities(&sens), columns)
 }
 
 /// Eq. (5)'s azimuth sigma from gyro errors alone (METHOD.md section 6):

@@ -339,7 +339,12 @@ fn least_squares_is_never_worse_than_the_closed_forms() {
             let mut t = Truth::new(az as f64, inc, 30.0, 60.0);
             t.drift_dph_per_h = 0.0;
             let st = station(&t, &spec, None);
-            let sig = |m| solve_station(&st, &t.site(), &opts(m)).sigma_azimuth_rad.unwrap();
+            // The linearised sigmas (the reported ones of least squares may be wider where
+            // the profile of its misfit says so, lsq.rs).
+            let sig = |m| {
+                let e = estimate(&st.positions, &t.site(), &opts(m)).unwrap();
+                sigma::propagate(&st.positions, &t.site(), &opts(m), &e).azimuth_rad
+            };
             let (p, c, l) = (sig(Method::Paper), sig(Method::Closed), sig(Method::Lsq));
             assert!(c <= p * (1.0 + 1e-9), "inc {inc} az {az}: closed {c} paper {p}");
             assert!(l <= c * 1.02, "inc {inc} az {az}: lsq {l} closed {c}");
