@@ -190,3 +190,60 @@ fn stable32_chi_square_reproduces_the_printed_limits_through_the_cli() {
         "the exact quantiles should differ visibly: {exact_off}"
     );
 }
+
+/// Issue #13 item 6: on pure white noise (ARW 0.01 deg/sqrt(h), two hours at 100 Hz) the
+/// `noise` section gave ARW 0.0066 and a bias instability and rate random walk the record
+/// does not have. Now: ARW within 5 %, the other two null with an upper bound and a reason,
+/// and `noise` agrees with `noise_terms`.
+#[test]
+fn white_noise_reports_its_arw_and_no_bias_instability_or_rate_random_walk() {
+    let dir = tempfile::tempdir().unwrap();
+    let (arw, dt) = (0.01, 0.01);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(952);
+    let g = Normal::new(0.0, 1.0).unwrap();
+    let sw = 60.0 * arw / f64::sqrt(dt);
+    let rows = (0..720_000).map(|k| (k as f64 * dt, sw * g.sample(&mut rng)));
+    let path = write_csv(dir.path(), "white.csv", rows, "gyro_dph");
+    let doc = common::json(&["allan", &path, "--format", "json", "-q"]);
+    let noise = &doc["noise"];
+    let got = noise["arw_dprh"].as_f64().expect("ARW resolved");
+    assert!((got / arw - 1.0).abs() < 0.05, "ARW {got} vs {arw}");
+    for key in ["bias_instability_dph", "rrw_dph_rh"] {
+        assert!(noise[key].is_null(), "{key} reported on white noise: {noise}");
+        assert!(noise[format!("{key}_upper_bound")].is_number(), "{noise}");
+        assert!(
+            noise["notes"][key].as_str().unwrap().contains("not resolved"),
+            "{noise}"
+        );
+    }
+    let slope = doc["noise_terms"]["slope"].as_array().unwrap();
+    for r in slope {
+        let resolved = r["resolved"].as_bool().unwrap();
+        match r["term"].as_str().unwrap() {
+            "angle random walk" => assert!(resolved && (r["value"].as_f64().unwrap() - got).abs() < 1e-12),
+            "bias instability" | "rate random walk" => assert!(!resolved, "{r}"),
+            _ => {}
+        }
+    }
+}
+
+/// White noise plus a rate random walk: both read, no bias instability.
+#[test]
+fn white_plus_rate_random_walk_reads_both_and_no_bias_instability() {
+    let dir = tempfile::tempdir().unwrap();
+    let (arw, rrw) = (0.05, 5.0);
+    let y = gyro(1_000_000, arw, rrw, 11);
+    let path = write_csv(
+        dir.path(),
+        "wr.csv",
+        y.iter().enumerate().map(|(k, v)| (k as f64 * 0.1, *v)),
+        "gyro_dph",
+    );
+    let doc = common::json(&["allan", &path, "--format", "json", "-q"]);
+    let noise = &doc["noise"];
+    let got_arw = noise["arw_dprh"].as_f64().expect("ARW resolved");
+    assert!((got_arw / arw - 1.0).abs() < 0.05, "ARW {got_arw} vs {arw}");
+    let got_rrw = noise["rrw_dph_rh"].as_f64().expect("RRW resolved");
+    assert!(got_rrw / rrw < 1.5 && rrw / got_rrw < 1.5, "RRW {got_rrw} vs {rrw}");
+    assert!(noise["bias_instability_dph"].is_null(), "{noise}");
+}

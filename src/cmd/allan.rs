@@ -520,19 +520,43 @@ fn reading_json(r: &Reading, unit: &str) -> Value {
 
 fn write_json(w: &mut dyn Write, file: &str, a: &Analysis, gaps: Value, budget: (f64, u32, f64)) -> Result<()> {
     let unit = unit_of(&a.column);
-    let value = |t: Term| {
-        let r = a.noise.slope.iter().find(|r| r.term == t)?;
-        Some(r.value? * term_unit(t, unit).1)
-    };
-    let noise = if unit == "dph" {
-        json!({"arw_dprh": value(Term::AngleRandomWalk), "bias_instability_dph": value(Term::BiasInstability),
-               "rrw_dph_rh": value(Term::RateRandomWalk), "quantization": value(Term::Quantization),
-               "rate_ramp": value(Term::RateRamp)})
+    // A term is reported only where its slope reading resolves it; otherwise null, with
+    // the highest line still touching the curve as `<key>_upper_bound` and the reason in
+    // `notes` (the same readings as `noise_terms.slope`).
+    let keys: [(Term, &str); 5] = if unit == "dph" {
+        [
+            (Term::AngleRandomWalk, "arw_dprh"),
+            (Term::BiasInstability, "bias_instability_dph"),
+            (Term::RateRandomWalk, "rrw_dph_rh"),
+            (Term::Quantization, "quantization"),
+            (Term::RateRamp, "rate_ramp"),
+        ]
     } else {
-        json!({"arw": value(Term::AngleRandomWalk), "bias_instability": value(Term::BiasInstability),
-               "rrw": value(Term::RateRandomWalk), "quantization": value(Term::Quantization),
-               "rate_ramp": value(Term::RateRamp)})
+        [
+            (Term::AngleRandomWalk, "arw"),
+            (Term::BiasInstability, "bias_instability"),
+            (Term::RateRandomWalk, "rrw"),
+            (Term::Quantization, "quantization"),
+            (Term::RateRamp, "rate_ramp"),
+        ]
     };
+    let mut noise = serde_json::Map::new();
+    let mut notes = serde_json::Map::new();
+    for (t, key) in keys {
+        let r = a.noise.slope.iter().find(|r| r.term == t);
+        let v = r.and_then(|r| r.value).map(|v| v * term_unit(t, unit).1);
+        let resolved = r.is_some_and(|r| r.resolved);
+        noise.insert(key.into(), if resolved { json!(v) } else { Value::Null });
+        if !resolved {
+            if v.is_some() {
+                noise.insert(format!("{key}_upper_bound"), json!(v));
+            }
+            let why = r.and_then(|r| r.note.clone()).unwrap_or_else(|| "not resolved".into());
+            notes.insert(key.into(), json!(why));
+        }
+    }
+    noise.insert("notes".into(), Value::Object(notes));
+    let noise = Value::Object(noise);
     let rec = a.recommendation.map(|(r, lat)| {
         json!({"tau_s": r.tau_s, "tau_max_s": r.tau_max_s,
                "sigma_reading": r.sigma_reading_rps / rps_per_unit(&a.column).unwrap_or(1.0),

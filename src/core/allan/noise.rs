@@ -4,10 +4,12 @@
 //! `sigma^2(tau) = 3 Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2`
 //!
 //! Two readings. The slope lines: each term alone is a straight line of slope -1, -1/2,
-//! 0, +1/2, +1 on the log-log plot, and since the terms add, the curve never dips below
-//! any of them, so each line is placed as high as it goes while still touching the
-//! curve from below (the standard reading where its term dominates: the -1/2 line at
-//! tau = 1 gives N, the minimum / 0.664 gives B, the +1/2 line at tau = 3 gives K). And
+//! 0, +1/2, +1 on the log-log plot (the standard reading where its term dominates: the
+//! -1/2 line at tau = 1 gives N, the flat part gives B, the +1/2 line at tau = 3 gives K),
+//! read where the term dominates from points with enough degrees of freedom
+//! (`slope_reading`); since the terms add, the curve never dips below any of them, so
+//! where a term does not dominate anywhere the highest line still touching the curve from
+//! below bounds it (an upper bound, not a reading). And
 //! the weighted least-squares fit of the five-term model, weights from each point's EDF
 //! (the variance of a variance estimate is `2 sigma^4 / edf`), coefficients kept
 //! non-negative.
@@ -150,6 +152,19 @@ fn range_where(pts: &[CurvePoint], share: impl Fn(&CurvePoint) -> f64) -> Option
     Some((*inside.first()?, *inside.last()?))
 }
 
+/// The EDF a point needs for the slope reading to use it: its variance estimate is then
+/// within about +-35 % (1 sigma, `sqrt(2 / edf)`), and a handful of such points fix a line.
+const EDF_FOR_READING: f64 = 16.0;
+
+/// The slope reading of one term (module doc). The line of the term's slope is read where
+/// the fitted model gives the term at least half the variance, from the points with at
+/// least [`EDF_FOR_READING`] degrees of freedom: the EDF-weighted mean of `sigma^2 / tau^p`
+/// there, each point less the fitted variance of the other terms (each point's variance
+/// is an unbiased estimate; the lowest point of a noisy curve is not: it sits below the
+/// line by its scatter). IEEE 952 reads the angle random
+/// walk the same way, on the -1/2 slope at tau = 1 s. Where no such region exists, or the
+/// curve there does not follow the term's slope, the term is not resolved and the value is
+/// the highest line that still touches the curve from below: an upper bound.
 fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
     let mut unresolved = Reading {
         term: t,
@@ -163,31 +178,64 @@ fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
         return unresolved;
     }
     let p = t.power();
-    // The highest line of slope p/2 that still touches the curve: c = min sigma^2 / tau^p.
-    let (at, c) = pts
+    // The upper bound: the highest line of slope p/2 that still touches the curve.
+    let (at, c_bound) = pts
         .iter()
         .map(|q| (q.tau_s, q.dev * q.dev / q.tau_s.powi(p)))
         .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-    let value = (c / t.factor()).sqrt();
-    let range = range_where(pts, |q| var_term(c, t, q.tau_s) / (q.dev * q.dev));
-    let inside: Vec<&CurvePoint> = pts
-        .iter()
-        .filter(|q| var_term(c, t, q.tau_s) / (q.dev * q.dev) >= 0.5)
-        .collect();
-    let slope = log_slope(&inside);
-    let (lo, hi) = range.unwrap_or((at, at));
-    let span_decades = (hi / lo).log10();
-    let ok = match t {
-        Term::BiasInstability => span_decades >= 1.5 && slope.is_some_and(|s| s.abs() < 0.2),
-        _ => inside.len() >= 2 && slope.is_some_and(|s| (s - f64::from(p) / 2.0).abs() < 0.2),
+    let bound = (c_bound / t.factor()).sqrt();
+    let total = |tau: f64| {
+        Term::ALL
+            .iter()
+            .zip(fit_c)
+            .map(|(&u, &cu)| var_term(cu, u, tau))
+            .sum::<f64>()
     };
-    let note = (!ok).then(|| reason(pts, fit_c, t, at, true));
+    let c_fit = fit_c[t as usize];
+    let region: Vec<&CurvePoint> = pts
+        .iter()
+        .filter(|q| q.edf >= EDF_FOR_READING && c_fit > 0.0 && var_term(c_fit, t, q.tau_s) >= 0.5 * total(q.tau_s))
+        .collect();
+    let slope = log_slope(&region);
+    let span_decades = match (region.first(), region.last()) {
+        (Some(a), Some(b)) => (b.tau_s / a.tau_s).log10(),
+        _ => 0.0,
+    };
+    let ok = match t {
+        Term::BiasInstability => span_decades >= 1.0 && slope.is_some_and(|s| s.abs() < 0.2),
+        _ => region.len() >= 2 && slope.is_some_and(|s| (s - f64::from(p) / 2.0).abs() < 0.2),
+    };
+    if !ok {
+        return Reading {
+            term: t,
+            value: Some(bound),
+            tau_range_s: None,
+            resolved: false,
+            note: Some(reason(pts, fit_c, t, at, true)),
+        };
+    }
+    let weight: f64 = region.iter().map(|q| q.edf).sum();
+    // Each point less what the fit gives the other terms there.
+    let c = region
+        .iter()
+        .map(|q| q.edf * (q.dev * q.dev - (total(q.tau_s) - var_term(c_fit, t, q.tau_s))) / q.tau_s.powi(p))
+        .sum::<f64>()
+        / weight;
+    if c.is_nan() || c <= 0.0 {
+        return Reading {
+            term: t,
+            value: Some(bound),
+            tau_range_s: None,
+            resolved: false,
+            note: Some(reason(pts, fit_c, t, at, true)),
+        };
+    }
     Reading {
         term: t,
-        value: Some(value),
-        tau_range_s: range,
-        resolved: ok,
-        note,
+        value: Some((c / t.factor()).sqrt()),
+        tau_range_s: Some((region[0].tau_s, region[region.len() - 1].tau_s)),
+        resolved: true,
+        note: None,
     }
 }
 
