@@ -82,6 +82,13 @@ fn golden_log_gives_its_truth() {
         "-q",
     ]);
     check_against_truth(&closed, &t, 3.0);
+    // The closure's drift figure and what it corrected are in the JSON, not only on stderr
+    // (issue #13 item 7); a run without --closure has none.
+    let c = &closed["drift_closures"][0];
+    assert_eq!(c["md_m"].as_f64(), closed["stations"][12]["md_m"].as_f64());
+    assert!(c["mismatch_deg"].as_f64().unwrap().abs() < 5.0 && c["drift_dph"].as_f64().unwrap().is_finite());
+    assert!(c["corrected"].as_str().unwrap().contains("depth stations"));
+    assert!(doc.get("drift_closures").is_none());
     assert!(closed["stations"][12]["qc"]
         .as_array()
         .unwrap()

@@ -410,3 +410,50 @@ fn latitude_on_the_command_line_goes_into_the_summary_file() {
     let (meta, _, _) = ingest_to_positions(&log, &["--latitude", "-33.5"]);
     assert_eq!(meta.get("latitude_deg"), Some("-33.5"));
 }
+
+/// Issue #13 item 7: an impossible `latitude_deg` in the log's metadata is refused by
+/// `ingest` itself (it passed, and `compass` refused it later), naming the key; nothing is
+/// written.
+#[test]
+fn an_impossible_latitude_in_the_metadata_is_refused_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("lat.csv");
+    let out = dir.path().join("lat.positions.csv");
+    let ok = bin()
+        .args([
+            "simulate",
+            "point",
+            "--md",
+            "100",
+            "--inclination-deg",
+            "20",
+            "--azimuth-deg",
+            "40",
+        ])
+        .args(["--latitude", "60", "-o"])
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert!(ok.status.success());
+    let text = std::fs::read_to_string(&log).unwrap();
+    let bad: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("# latitude_deg") {
+                "# latitude_deg = 95"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&log, bad + "\n").unwrap();
+    let run = bin().arg("ingest").arg(&log).arg("-o").arg(&out).output().unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("latitude_deg") && err.contains("95") && err.contains("lat.csv"),
+        "{err}"
+    );
+    assert!(!out.exists(), "an output was written");
+}

@@ -374,7 +374,7 @@ pub fn run(args: Args) -> Result<()> {
     let tau0_s = sample_interval(&col, args.rate, &file)?;
     let latitude_deg = match common.latitude {
         Some(l) => Some(l),
-        None => col.metadata.get_f64("latitude_deg", &file)?,
+        None => col.metadata.latitude_deg(&file)?,
     };
     let series = build_series(col, tau0_s, args.data, args.gaps, &file, common.quiet)?;
     let kind = Kind::from(args.kind);

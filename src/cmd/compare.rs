@@ -692,6 +692,7 @@ mod tests {
                 station(3, 600.2, 25.01, 111.0), // azimuth 1.0 deg off: fails
                 station(4, 500.3, 20.03, 100.5), // within both
             ],
+            drift_closures: Vec::new(),
             records: None,
             rejected_rows: 0,
         };

@@ -85,6 +85,8 @@ pub struct Compassed {
     /// Raw-log facts when the input was a log (records, rejected rows).
     pub records: Option<u64>,
     pub rejected_rows: u64,
+    /// A continuous run's drift closures at its later point stations (empty otherwise).
+    pub drift_closures: Vec<crate::core::continuous::Closure>,
 }
 
 /// A compassing input read, calibrated and split into stations, before solving.
@@ -182,6 +184,7 @@ pub fn compass_file(path: &Path, solve: &SolveArgs, common: &Common) -> Result<C
         site,
         method: solve.method,
         solutions,
+        drift_closures: Vec::new(),
         records,
         rejected_rows: rejected,
     })
@@ -190,7 +193,7 @@ pub fn compass_file(path: &Path, solve: &SolveArgs, common: &Common) -> Result<C
 /// The site of a survey: latitude from the command line or the file's `latitude_deg`,
 /// gravity from `gravity_mps2` or WGS-84 normal gravity.
 pub fn site_of(meta: &Metadata, latitude_deg: Option<f64>, file: &str) -> Result<Site> {
-    let lat = match latitude_deg.or(meta.get_f64("latitude_deg", file)?) {
+    let lat = match latitude_deg.or(meta.latitude_deg(file)?) {
         Some(l) if (-90.0..=90.0).contains(&l) => l,
         Some(l) => bail!("{file}: latitude {l} deg is outside [-90, 90]"),
         None => bail!("{file}: no latitude: the file has no `latitude_deg` and --latitude was not given"),
@@ -256,6 +259,28 @@ fn calibrate_positions(stations: &mut [StationPositions], cal: &Calibration) {
             p.gyro_rps = s.gyro_rps;
             p.accel_mps2 = s.accel_mps2;
             p.frame_rad = s.frame_rad;
+        }
+    }
+}
+
+/// A continuous run's drift closure at a point station, in edge units: the integrated
+/// azimuth's mismatch with the station's and the constant drift that explains it, which
+/// `--closure` takes out of the depth stations integrated since the previous anchor.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosureRow {
+    pub md_m: f64,
+    pub mismatch_deg: f64,
+    pub drift_dph: f64,
+    pub corrected: &'static str,
+}
+
+impl From<&crate::core::continuous::Closure> for ClosureRow {
+    fn from(c: &crate::core::continuous::Closure) -> Self {
+        ClosureRow {
+            md_m: c.md_m,
+            mismatch_deg: c.mismatch_rad.to_degrees(),
+            drift_dph: rps_to_dph(c.drift_rps),
+            corrected: "the azimuths of the depth stations integrated since the previous anchor",
         }
     }
 }
@@ -448,12 +473,15 @@ pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Resu
                 latitude_deg: f64,
                 method: &'static str,
                 stations: &'a [SolutionRow],
+                #[serde(skip_serializing_if = "Vec::is_empty")]
+                drift_closures: Vec<ClosureRow>,
             }
             let doc = Doc {
                 file: &c.file,
                 latitude_deg: c.site.latitude_rad.to_degrees(),
                 method: c.method.name(),
                 stations: &rows,
+                drift_closures: c.drift_closures.iter().map(ClosureRow::from).collect(),
             };
             serde_json::to_writer_pretty(&mut *w, &doc)?;
             writeln!(w)?;

@@ -178,6 +178,7 @@ pub fn continuous_file(path: &Path, run: &RunArgs, solve: &SolveArgs, common: &C
             .enumerate()
             .map(|(i, s)| solution(i + 1, s, &site, solve))
             .collect(),
+        drift_closures: res.closures.clone(),
         records: Some(reader.rows_read()),
         rejected_rows: reader.rows_skipped(),
     })

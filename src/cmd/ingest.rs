@@ -106,8 +106,12 @@ pub fn run(args: Args) -> Result<()> {
         },
     };
     let mut ing = ingest_path(&args.log, &opts)?;
-    if let Some(lat) = common.latitude {
-        ing.metadata.set("latitude_deg", lat.to_string());
+    match common.latitude {
+        Some(lat) => ing.metadata.set("latitude_deg", lat.to_string()),
+        // A latitude in the log is checked here, not first where it is used.
+        None => {
+            ing.metadata.latitude_deg(&ing.file)?;
+        }
     }
     notes(&ing, common.quiet);
     if let Some(out) = &common.output {

@@ -295,6 +295,8 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
                 closure: Option<Closure>,
                 qc_summary: QcSummary,
                 repeatability: &'a [RepeatRow],
+                #[serde(skip_serializing_if = "Vec::is_empty")]
+                drift_closures: Vec<super::compass::ClosureRow>,
             }
             let docs: Vec<Doc> = surveys
                 .iter()
@@ -314,6 +316,12 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
                     }),
                     qc_summary: qc_summary(&s.compassed),
                     repeatability: &s.repeats,
+                    drift_closures: s
+                        .compassed
+                        .drift_closures
+                        .iter()
+                        .map(super::compass::ClosureRow::from)
+                        .collect(),
                 })
                 .collect();
             serde_json::to_writer_pretty(&mut *w, &serde_json::json!({ "surveys": docs }))?;

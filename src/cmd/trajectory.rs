@@ -326,7 +326,7 @@ pub fn run(args: Args) -> Result<()> {
             let well = WellInfo::from_metadata(&table.metadata).overridden_by(args.well.info());
             let latitude_deg = match common.latitude {
                 Some(l) => Some(l),
-                None => table.metadata.get_f64("latitude_deg", &name)?,
+                None => table.metadata.latitude_deg(&name)?,
             };
             let stations = export_stations(&report);
             let tie_in = match args.tie_in {

@@ -122,7 +122,7 @@ pub fn load_model(arg: &str, sensor: Option<&Path>, tau_s: Option<f64>) -> Resul
 pub fn well_latitude(table: &StationsTable, file: &str, latitude_deg: Option<f64>) -> Result<f64> {
     let latitude_deg = match latitude_deg {
         Some(l) => l,
-        None => match table.metadata.get_f64("latitude_deg", file)? {
+        None => match table.metadata.latitude_deg(file)? {
             Some(l) => l,
             None => bail!(
                 "{file}: no latitude: the gyro terms need one; give --latitude DEG or a \

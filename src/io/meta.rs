@@ -47,6 +47,20 @@ impl Metadata {
         }
     }
 
+    /// The site latitude `latitude_deg`, deg: None where absent; an error naming the key
+    /// where it is not a finite number or lies outside [-90, 90] (the one rule every
+    /// reader of a site's latitude uses).
+    pub fn latitude_deg(&self, file: &str) -> Result<Option<f64>, DataError> {
+        match self.get_f64("latitude_deg", file)? {
+            Some(x) if !(-90.0..=90.0).contains(&x) => Err(DataError::value(
+                Location::file(file),
+                format!("latitude_deg = {x}"),
+                "metadata `latitude_deg` must lie within [-90, 90] deg",
+            )),
+            v => Ok(v),
+        }
+    }
+
     /// Writes the block as `# key = value` lines, `kind` first.
     pub fn write_to(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
         if let Some(k) = &self.kind {

@@ -346,6 +346,7 @@ impl Setup {
             site: self.site,
             method: self.solve.method,
             solutions: at_truth,
+            drift_closures: Vec::new(),
             records: None,
             rejected_rows: 0,
         };
