@@ -440,3 +440,49 @@ fn undeclared_the_gyro_scale_error_makes_the_sigmas_too_small() {
         rms(&za)
     );
 }
+
+#[test]
+fn survey_decides_an_ambiguous_branch_by_continuity_and_says_so() {
+    // A well turning horizontal at azimuth 120: the stations at 80-85 deg are decided by
+    // the gyro, the ones at 90 deg are not; the survey takes their branch from the stations
+    // around them, and the JSON says which rule decided each.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("well.stations.csv"),
+        "md_m,inclination_deg,azimuth_deg\n1000,80,118\n1030,85,119\n1060,90,120\n1090,90,120.5\n1120,85,121\n1150,80,122\n",
+    )
+    .unwrap();
+    run_ok(
+        &[
+            "simulate",
+            "point",
+            "--stations",
+            "well.stations.csv",
+            "--latitude",
+            "60",
+            "--seed",
+            "3",
+            "-o",
+            "w.csv",
+        ],
+        dir.path(),
+    );
+    let doc: Value = serde_json::from_str(&run_ok(&["survey", "w.csv", "--format", "json", "-q"], dir.path())).unwrap();
+    let st = doc["surveys"][0]["stations"].as_array().unwrap();
+    let truth = [118.0, 119.0, 120.0, 120.5, 121.0, 122.0];
+    let mut by_continuity = 0;
+    for (s, t) in st.iter().zip(truth) {
+        let how = s["azimuth_decided_by"].as_str().unwrap();
+        let (e, _) = errors_deg(s, t);
+        match how {
+            "gyro" => assert!(e <= 4.0 * s["sigma_azimuth_deg"].as_f64().unwrap() + 0.05, "{s}"),
+            "continuity" => {
+                by_continuity += 1;
+                assert!(qc(s).contains(&"ambiguous".to_string()), "{s}");
+                assert!(e < 10.0, "continuity chose the wrong branch: {s}");
+            }
+            other => panic!("station decided by {other}: {s}"),
+        }
+    }
+    assert!(by_continuity >= 1, "no station needed continuity: {doc}");
+}

@@ -308,6 +308,8 @@ pub struct SolutionRow {
     /// The other branch's azimuth where the data cannot tell it from the answer (QC
     /// `ambiguous`).
     pub azimuth_alt_deg: Option<f64>,
+    /// What decided the azimuth's branch: `gyro`, `continuity`, `hint`, `undecided`.
+    pub azimuth_decided_by: Option<&'static str>,
     /// The branch test's statistic, sigmas (decided above the QC's k).
     pub branch_z: Option<f64>,
     /// The misfit test of a least-squares answer: chi-square, degrees of freedom, and the
@@ -344,6 +346,7 @@ impl From<&StationSolution> for SolutionRow {
             sigma_inclination_deg: deg(s.sigma_inclination_rad),
             sigma_heading_deg: deg(s.sigma_heading_rad),
             azimuth_alt_deg: wrap(s.azimuth_alt_rad),
+            azimuth_decided_by: s.azimuth_decided_by.map(|d| d.name()),
             branch_z: s.branch_z,
             misfit_chi2: s.misfit.map(|m| m.chi2),
             misfit_dof: s.misfit.map(|m| m.dof),
@@ -356,7 +359,7 @@ impl From<&StationSolution> for SolutionRow {
 }
 
 /// The CSV columns of a [`SolutionRow`], in order.
-pub const SOLUTION_COLUMNS: [&str; 24] = [
+pub const SOLUTION_COLUMNS: [&str; 25] = [
     "station",
     "md_m",
     "inclination_deg",
@@ -375,6 +378,7 @@ pub const SOLUTION_COLUMNS: [&str; 24] = [
     "sigma_inclination_deg",
     "sigma_heading_deg",
     "azimuth_alt_deg",
+    "azimuth_decided_by",
     "branch_z",
     "misfit_chi2",
     "misfit_dof",
@@ -407,6 +411,7 @@ impl SolutionRow {
             o(self.sigma_inclination_deg),
             o(self.sigma_heading_deg),
             o(self.azimuth_alt_deg),
+            self.azimuth_decided_by.unwrap_or("").to_string(),
             o(self.branch_z),
             o(self.misfit_chi2),
             self.misfit_dof.map(|d| d.to_string()).unwrap_or_default(),

@@ -8,6 +8,7 @@
 use super::compare::{check_repeatability, RepeatRow};
 use super::compass::{compass_file, Compassed, SolutionRow, SolveArgs, SOLUTION_COLUMNS, TABLE_COLUMNS};
 use super::Common;
+use crate::core::compass::BranchDecision;
 use crate::core::qc::RepeatOptions;
 use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryPoint};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, AtomicFile, Format};
@@ -30,6 +31,11 @@ pub struct Args {
     /// from MD 0 at the origin down to the first station.
     #[arg(long, value_name = "MD,N,E,TVD", value_parser = parse_tie_in, allow_hyphen_values = true)]
     pub tie_in: Option<TieIn>,
+    /// The azimuth a station's branch is decided by where the gyro cannot decide it
+    /// (QC `ambiguous`) and no gyro-decided station lies above or below it, deg (the
+    /// planned azimuth, say).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub azimuth_hint: Option<f64>,
     /// Azimuth of the vertical section, deg.
     #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true)]
     pub vs_azimuth: f64,
@@ -148,6 +154,12 @@ fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
     } else {
         compass_file(log, &args.solve, &args.common)?
     };
+    // Where the gyro did not decide a station's branch, the survey around it may.
+    crate::core::compass::decide_branches(
+        &mut compassed.solutions,
+        args.azimuth_hint.map(f64::to_radians),
+        args.solve.qc_sigmas,
+    );
     let repeat_options = RepeatOptions::default();
     let repeats = check_repeatability(&mut compassed, &repeat_options);
     let points = trajectory_of(&compassed, args.tie_in.as_ref(), args.vs_azimuth.to_radians())?;
@@ -403,6 +415,18 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
     }
     if let Some(m) = q.max_sigma_azimuth_deg {
         writeln!(w, "Largest predicted azimuth sigma: {m:.3} deg (1 sigma)")?;
+    }
+    let by = |d: BranchDecision| c.solutions.iter().filter(|s| s.azimuth_decided_by == Some(d)).count();
+    let (cont, hint, undecided) = (
+        by(BranchDecision::Continuity),
+        by(BranchDecision::Hint),
+        by(BranchDecision::Undecided),
+    );
+    if cont + hint + undecided > 0 {
+        writeln!(
+            w,
+            "Azimuth branch not decided by the gyro (QC ambiguous): {cont} decided by continuity, {hint} by the hint, {undecided} undecided (both branches listed)"
+        )?;
     }
     if !s.repeats.is_empty() {
         let failed: Vec<&RepeatRow> = s.repeats.iter().filter(|p| p.verdict != "pass").collect();

@@ -18,10 +18,12 @@
 //! position 1 as defined by [`crate::core::frames::g_from_body_small_tilt`].
 
 mod closed;
+mod continuity;
 mod lsq;
 mod readings;
 pub mod sigma;
 
+pub use continuity::{decide_branches, BranchDecision};
 pub use readings::{branch_z, Misfit};
 
 use crate::core::earth::Site;
@@ -177,6 +179,8 @@ pub struct StationSolution {
     /// Where the branch test (`readings.rs`) cannot tell the answer from the other branch
     /// (near the horizontal, the mirror 180 deg - A), that branch's azimuth, rad.
     pub azimuth_alt_rad: Option<f64>,
+    /// What decided the azimuth's branch (`continuity.rs`); None without an azimuth.
+    pub azimuth_decided_by: Option<BranchDecision>,
     /// The branch test's statistic, in sigmas (decided above `qc_sigmas` + 1); None for
     /// vertical and unsolved stations.
     pub branch_z: Option<f64>,
@@ -218,6 +222,7 @@ impl StationSolution {
             sigma_earth_rate_rps: None,
             sigma_gravity_mps2: None,
             azimuth_alt_rad: None,
+            azimuth_decided_by: None,
             branch_z: None,
             misfit: None,
             qc: Vec::new(),
@@ -304,9 +309,11 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
     if !vertical {
         let (z, alt) = branch_test(&st.positions, site, opts, &est, &sig);
         sol.branch_z = finite(z);
+        sol.azimuth_decided_by = Some(BranchDecision::Gyro);
         if let Some(alt) = alt {
             sol.qc.push("ambiguous".into());
             sol.azimuth_alt_rad = Some(alt);
+            sol.azimuth_decided_by = Some(BranchDecision::Undecided);
         }
     }
     // QC against the error model, not a fixed number. A check whose tolerance is not
