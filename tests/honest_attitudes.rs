@@ -251,6 +251,8 @@ struct Tally {
     flagged: usize,
     ambiguous_with_truth: usize,
     ambiguous: usize,
+    /// (ambiguous, stations) per inclination of the grid.
+    by_inclination: [(usize, usize); INCLINATIONS_DEG.len()],
 }
 
 fn check(sol: &StationSolution, t: &StationTruth, method: Method, tally: &mut Tally) {
@@ -264,6 +266,11 @@ fn check(sol: &StationSolution, t: &StationTruth, method: Method, tally: &mut Ta
         .azimuth_rad
         .unwrap_or_else(|| panic!("{what}: not answered: {:?}", sol.note));
     let e = wrap_pi(azimuth - t.azimuth_rad);
+    let i = (sol.station - 1) / AZIMUTHS_DEG.len();
+    tally.by_inclination[i].1 += 1;
+    if sol.qc.iter().any(|q| q == "ambiguous") {
+        tally.by_inclination[i].0 += 1;
+    }
     if !sol.qc.is_empty() {
         tally.flagged += 1;
         if sol.qc.iter().any(|q| q == "ambiguous") {
@@ -314,6 +321,15 @@ fn near_horizontal_every_station_is_answered_and_no_unflagged_azimuth_is_wrong()
             "{method:?}: {total} stations, {} flagged ({} ambiguous, {} of them with the truth among the branches); \
              {n} unflagged, RMS error/sigma {rms:.3}",
             tally.flagged, tally.ambiguous, tally.ambiguous_with_truth
+        );
+        let envelope: Vec<String> = INCLINATIONS_DEG
+            .iter()
+            .zip(&tally.by_inclination)
+            .map(|(inc, (a, n))| format!("{inc}: {a}/{n}"))
+            .collect();
+        eprintln!(
+            "{method:?}: ambiguous by inclination (deg: ambiguous/stations): {}",
+            envelope.join(", ")
         );
         assert!(n >= total / 4, "{method:?}: only {n} of {total} stations unflagged");
         assert!(rms <= 1.4, "{method:?}: unflagged RMS error/sigma {rms:.3}");
