@@ -8,8 +8,8 @@
 //! cardinal directions and in all four quadrants; toolfaces all round; latitudes 0 to
 //! 75 deg. With honest sigmas a few of ~340 stations fall beyond 3 sigma by chance
 //! (0.27 % each, 0.9 expected): the test allows up to 4 (P(5 or more) = 0.2 %), none
-//! beyond 4.5 sigma, and requires the RMS of error/sigma to be near 1, so a padded
-//! sigma fails as surely as an optimistic one.
+//! beyond 4.5 sigma, and requires the RMS of error/sigma within 0.88-1.12, so a sigma
+//! padded by 15 % fails as surely as an optimistic one.
 
 use gyrosurvey::core::compass::{solve_station, CompassOptions, Method, StationSolution};
 use gyrosurvey::core::earth::Site;
@@ -156,7 +156,9 @@ fn every_method_recovers_the_truth_within_its_sigma() {
         let rms = (z[m].iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
         let beyond3 = z[m].iter().filter(|x| x.abs() > 3.0).count();
         eprintln!("{method:?}: {n} stations, RMS error/sigma {rms:.3}, {beyond3} beyond 3 sigma");
-        assert!((0.75..1.25).contains(&rms), "{method:?}: RMS of error/sigma {rms:.3}");
+        // 336 stations: the RMS itself scatters by about 1/sqrt(2 N) = 0.04, so +-0.12 is
+        // 3 of those, and a sigma padded (or shrunk) by 15 % fails.
+        assert!((0.88..1.12).contains(&rms), "{method:?}: RMS of error/sigma {rms:.3}");
         assert!(beyond3 <= 4, "{method:?}: {beyond3} of {n} beyond 3 sigma");
     }
 }

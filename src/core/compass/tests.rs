@@ -304,9 +304,11 @@ fn normalised_errors(method: Method, trials: usize, seed: u64) -> (Vec<f64>, usi
 }
 
 #[test]
-fn predicted_sigmas_are_honest() {
-    // Over 600 noisy stations the normalised errors have unit RMS (the sigma is neither
-    // optimistic nor padded) and almost none exceed 3 (0.27 % expected).
+fn the_linearised_propagation_matches_errors_drawn_from_the_same_specification() {
+    // Over 600 noisy stations the normalised errors have unit RMS and almost none exceed 3
+    // (0.27 % expected). The noise is drawn with the very sigmas the propagation uses, so
+    // this checks the linearisation of each method, not the error model: the simulator
+    // round trips (tests/round_trip.rs, tests/honest_attitudes.rs) check that.
     for m in METHODS {
         let (z, unbounded) = normalised_errors(m, 600, 7);
         // Only the paper's rule can land on eq. (5) next to |sin A| = 1.
@@ -385,4 +387,88 @@ fn methods_by_name() {
     }
     assert_eq!(Method::from_name("LSQ"), None);
     assert_eq!(Method::default(), Method::Lsq);
+}
+
+/// The readings of an inclined station written out from the paper's eq. (1) as METHOD.md
+/// section 2 gives it (sign-corrected), with no use of `f_from_g`:
+/// `wx = Omega sphi stheta spsi - Omega cphi (sA cpsi - cA ctheta spsi)` and
+/// `n = g (stheta spsi, stheta cpsi, ctheta)`, psi the toolface of each position.
+fn eq1_positions(az_deg: f64, inc_deg: f64, tf_deg: f64, lat_deg: f64) -> Vec<PositionMean> {
+    let (sa, ca) = az_deg.to_radians().sin_cos();
+    let (st, ct) = inc_deg.to_radians().sin_cos();
+    let (sphi, cphi) = lat_deg.to_radians().sin_cos();
+    let omega = crate::core::earth::EARTH_RATE_RPS;
+    let g = 9.81;
+    (0..5)
+        .map(|k| {
+            let frame_deg = [0.0, 90.0, 180.0, 270.0, 0.0][k];
+            let (sp, cp) = (tf_deg + frame_deg).to_radians().sin_cos();
+            PositionMean {
+                position: k as u8 + 1,
+                t_s: 20.0 + 45.0 * k as f64,
+                frame_rad: Some(frame_deg.to_radians()),
+                gyro_rps: omega * sphi * st * sp - omega * cphi * (sa * cp - ca * ct * sp),
+                accel_mps2: nalgebra::Vector3::new(g * st * sp, g * st * cp, g * ct),
+                samples: Some(4000),
+                duration_s: Some(40.0),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn every_method_inverts_eq1_written_out_independently() {
+    for &(az, inc, tf, lat) in &[
+        (37.0, 30.0, 20.0, 55.0),
+        (222.0, 60.0, 250.0, 61.2),
+        (300.0, 80.0, 70.0, 30.0),
+        (135.0, 10.0, 180.0, -40.0),
+    ] {
+        let site = Site {
+            latitude_rad: f64::to_radians(lat),
+            gravity_mps2: 9.81,
+        };
+        let ps = eq1_positions(az, inc, tf, lat);
+        for m in METHODS {
+            let e = estimate(&ps, &site, &opts(m)).unwrap();
+            let da = wrap_pi(e.azimuth_rad - f64::to_radians(az)).to_degrees();
+            let di = e.inclination_rad.to_degrees() - inc;
+            let dt = wrap_pi(e.toolface_rad - f64::to_radians(tf)).to_degrees();
+            assert!(
+                da.abs() < 1e-9 && di.abs() < 1e-9 && dt.abs() < 1e-9,
+                "{m:?} az {az} inc {inc} tf {tf} lat {lat}: errors {da} {di} {dt} deg"
+            );
+        }
+    }
+}
+
+#[test]
+fn least_squares_flags_a_quadratic_drift_as_misfit() {
+    // A bias drifting quadratically (not the linear drift the methods cancel) leaves
+    // residuals the model cannot explain: the misfit check names it (issue #13 item 4).
+    let site = Site {
+        latitude_rad: 55f64.to_radians(),
+        gravity_mps2: 9.81,
+    };
+    let mut ps = eq1_positions(100.0, 30.0, 40.0, 55.0);
+    let t0 = ps[2].t_s;
+    for p in &mut ps {
+        p.gyro_rps += dph_to_rps(0.5) * ((p.t_s - t0) / 90.0).powi(2);
+    }
+    let st = StationPositions {
+        station: 1,
+        md_m: 100.0,
+        positions: ps.clone(),
+        problems: vec![],
+    };
+    let sol = solve_station(&st, &site, &opts(Method::Lsq));
+    assert!(sol.qc.contains(&"misfit".to_string()), "{:?} {:?}", sol.qc, sol.misfit);
+    // Without it the same station passes.
+    let clean = StationPositions {
+        positions: eq1_positions(100.0, 30.0, 40.0, 55.0),
+        ..st
+    };
+    let sol = solve_station(&clean, &site, &opts(Method::Lsq));
+    assert!(sol.qc.is_empty(), "{:?}", sol.qc);
+    assert_eq!(sol.misfit.map(|m| m.dof), Some(2));
 }
