@@ -1,5 +1,6 @@
 //! `trajectory --format las|witsml` (issue #7 point 3): the LAS file read back by the Python
-//! `lasio` package (skipped with a message where python3 or lasio is absent), the WITSML
+//! `lasio` package (skipped with a message where python3 or lasio is absent, a failure under
+//! `CI=true`: `.ci/run` installs lasio in a virtual environment), the WITSML
 //! document parsed by a small XML reader here and checked against the required elements and
 //! the element order of WITSML 1.4.1.1's `obj_trajectory` / `cs_trajectoryStation`
 //! (written out below from the schema, not from the writer), and both compared with the
@@ -51,7 +52,9 @@ fn python_has(module: &str, what: &str) -> bool {
         .output()
         .is_ok_and(|o| o.status.success());
     if !ok {
-        eprintln!("skipped: {what} needs python3 with {module} (pip install lasio for lasio)");
+        common::missing_tool(&format!(
+            "{what} needs python3 with {module} on PATH (lasio: pip install lasio in a virtual environment)"
+        ));
     }
     ok
 }

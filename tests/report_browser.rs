@@ -2,7 +2,8 @@
 //! demo survey's report to a screenshot that must not be blank, and dumps the DOM it built,
 //! which must hold every plot as an SVG element; its console must stay silent (a fetch the
 //! page's Content-Security-Policy blocks, or anything that fails to load, is logged there).
-//! Skipped with a message where Chromium is not installed.
+//! Chromium is found on `PATH` (`chromium`, else `chromium-browser`); where it is not,
+//! the test is skipped with a message, and fails under `CI=true` (`.ci/run` installs it).
 //!
 //! The PNG is decoded here (signature, chunk CRCs, IHDR, zlib inflate, scanline filters):
 //! `png` is not a dependency of the crate.
@@ -13,14 +14,13 @@ use std::process::Command;
 mod common;
 use common::{bin, root};
 
-const CHROMIUM: &str = "/usr/bin/chromium";
 const PLOTS: usize = 4;
 const WIDTH: u32 = 1280;
 const HEIGHT: u32 = 4000;
 
 /// Chromium with the flags that keep it off the network and out of the user's profile.
 fn chromium(profile: &Path) -> Command {
-    let mut c = Command::new(CHROMIUM);
+    let mut c = Command::new(chromium_path().expect("chromium on PATH"));
     c.args([
         "--headless",
         "--no-sandbox",
@@ -35,6 +35,11 @@ fn chromium(profile: &Path) -> Command {
     ])
     .arg(format!("--user-data-dir={}", profile.display()));
     c
+}
+
+/// Chromium on `PATH`.
+fn chromium_path() -> Option<PathBuf> {
+    common::on_path("chromium").or_else(|| common::on_path("chromium-browser"))
 }
 
 fn url(path: &Path) -> String {
@@ -73,8 +78,8 @@ fn make_report(dir: &Path) -> PathBuf {
 
 #[test]
 fn the_report_renders_in_headless_chromium() {
-    if !Path::new(CHROMIUM).exists() {
-        println!("skipped: chromium not installed ({CHROMIUM}; Debian: apt-get install chromium)");
+    if chromium_path().is_none() {
+        common::missing_tool("chromium is not on PATH (Debian: apt-get install chromium)");
         return;
     }
     let dir = tempfile::tempdir().unwrap();

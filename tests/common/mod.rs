@@ -49,3 +49,21 @@ pub fn simulate_and_find(
     found.extend(finder.finish());
     (truth, found)
 }
+
+/// The program `name` on `PATH`, or None.
+pub fn on_path(name: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(name))
+        .find(|p| p.is_file())
+}
+
+/// A test that needs a tool it does not find: under `CI=true` that is a failure (CI
+/// installs the tool, `.ci/run`; a test that skips there passes unseen); elsewhere a note
+/// on stderr, and the caller returns.
+pub fn missing_tool(what: &str) {
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true and {what}: .ci/run installs it");
+    }
+    eprintln!("skipped: {what}");
+}
