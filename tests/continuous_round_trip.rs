@@ -368,3 +368,36 @@ fn a_near_vertical_start_takes_the_mid_station_azimuth() {
         .iter()
         .any(|s| s.md_m < 200.0 && s.flags.contains(&Flag::NearVertical)));
 }
+
+/// Issue #13 item 8: continuous mode's sigmas checked as a distribution, not only as a
+/// bound: over 120 seeds of a 200 m run (inclinations 30-40 deg, the azimuth turning),
+/// the RMS of error/sigma at the end of the run and over every depth station lies within
+/// 0.85-1.15 (the RMS of 120 independent z scatters by about 0.065: the band is about 2.3
+/// of those; the stations of one run are correlated, so the end-of-run z is the strict
+/// one).
+#[test]
+fn continuous_sigmas_are_honest_over_120_seeds() {
+    let (mut end, mut all) = (Vec::new(), Vec::new());
+    for seed in 0..120u64 {
+        let mut p = plan(&[(100.0, 30.0, 40.0), (200.0, 35.0, 55.0), (300.0, 40.0, 60.0)], seed);
+        p.acquisition.sample_rate_hz = 20.0;
+        p.seed = 5000 + seed;
+        let r = run(&p);
+        assert_finite(&r);
+        for s in r.stations.iter().skip(1) {
+            let e = wrap_pi(s.azimuth_rad - p.profile.at(s.md_m).azimuth_rad);
+            all.push(e / s.sigma_azimuth_rad);
+        }
+        let last = r.stations.last().expect("stations");
+        end.push(wrap_pi(last.azimuth_rad - p.profile.at(last.md_m).azimuth_rad) / last.sigma_azimuth_rad);
+    }
+    let rms = |z: &[f64]| (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+    eprintln!(
+        "continuous, 120 seeds: end-of-run z-RMS {:.3}, all {} stations {:.3}",
+        rms(&end),
+        all.len(),
+        rms(&all)
+    );
+    assert!((0.85..1.15).contains(&rms(&end)), "end-of-run z-RMS {}", rms(&end));
+    assert!((0.85..1.15).contains(&rms(&all)), "per-station z-RMS {}", rms(&all));
+}
