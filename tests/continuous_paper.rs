@@ -203,7 +203,42 @@ fn paper_survey_few_seeds_meets_the_papers_figures() {
 fn paper_survey_monte_carlo_table() {
     let seeds = 200;
     println!("The paper's assumptions:");
-    print(&table(seeds, &paper_spec()), seeds);
+    let paper = table(seeds, &paper_spec());
+    print(&paper, seeds);
     println!("With a real gyro's noise too:");
-    print(&table(seeds, &realistic_spec()), seeds);
+    let real = table(seeds, &realistic_spec());
+    print(&real, seeds);
+    // The medians and 95th percentiles docs/CONTINUOUS.md prints, per row: azimuth at
+    // 690 m (deg) and plan error (m). The seeds are fixed, so the table reproduces to its
+    // printed digits; 10 % (or one unit of the last digit) keeps the doc honest without
+    // tying it to rounding.
+    let docs_paper = [
+        ((0.055, 0.160), (0.20, 0.56)),
+        ((0.019, 0.057), (0.07, 0.17)),
+        ((0.005, 0.013), (0.07, 0.18)),
+        ((0.004, 0.011), (0.02, 0.05)),
+    ];
+    let docs_real = [
+        ((0.337, 0.891), (1.24, 3.08)),
+        ((0.351, 0.835), (1.21, 3.06)),
+        ((0.236, 0.714), (0.84, 2.71)),
+        ((0.242, 0.732), (0.84, 2.68)),
+    ];
+    let near = |got: f64, doc: f64, unit: f64| (got - doc).abs() <= (0.1 * doc).max(unit);
+    for (rows, docs) in [(&paper, &docs_paper), (&real, &docs_real)] {
+        for ((name, [az, _, plan]), (daz, dplan)) in rows.iter().zip(docs.iter()) {
+            assert!(
+                near(az.0, daz.0, 0.001) && near(az.1, daz.1, 0.001),
+                "{name}: azimuth {az:?} against the doc's {daz:?}"
+            );
+            assert!(
+                near(plan.0, dplan.0, 0.01) && near(plan.1, dplan.1, 0.01),
+                "{name}: plan {plan:?} against the doc's {dplan:?}"
+            );
+        }
+    }
+    // The doc's conclusions: under the paper's assumptions its bounds hold even at the 95th
+    // percentile; with real noise the closure cuts the median plan error.
+    assert!(paper[0].1[0].1 < 0.23 && paper[0].1[2].1 < 1.1);
+    assert!(real[2].1[2].0 < real[0].1[2].0);
 }

@@ -69,7 +69,23 @@ fn demo_survey_recovers_its_truth() {
         .as_f64()
         .unwrap();
     let tvd = st.last().unwrap()["tvd_m"].as_f64().unwrap();
-    assert!((tvd - tvd_true).abs() < 1.0, "TVD at TD {tvd} vs {tvd_true}");
+    // The bound from the predicted inclination sigmas: a course of length dMD at
+    // inclination theta moves TVD by dMD sin(theta) dtheta; 3 sigma on every course, all
+    // of one sign (the accelerometer errors that dominate are survey-constant).
+    let mut bound = 0.0;
+    let mut md_prev = 0.0;
+    for s in st {
+        let md = s["md_m"].as_f64().unwrap();
+        let inc = s["inclination_deg"].as_f64().unwrap().to_radians();
+        let si = s["sigma_inclination_deg"].as_f64().unwrap().to_radians();
+        bound += (md - md_prev) * inc.sin() * 3.0 * si;
+        md_prev = md;
+    }
+    assert!(bound < 0.5, "the bound {bound} m is not a useful check");
+    assert!(
+        (tvd - tvd_true).abs() < bound,
+        "TVD at TD {tvd} vs {tvd_true} (bound {bound} m)"
+    );
 }
 
 #[test]

@@ -1775,9 +1775,10 @@ mod tests {
         p.spec = perfect_sensor();
         let clean: Vec<Sample> = PointSimulator::new(&p).collect();
         let gm: Vec<f64> = noisy.iter().zip(&clean).map(|(a, b)| a.gyro_rps - b.gyro_rps).collect();
-        // About T / (2 Tc) = 500 independent stretches: the sample sigma is within ~3 %.
+        // T / Tc = 200 correlation times: the sample variance scatters by sqrt(Tc / T) =
+        // 7 %, the sigma by 3.5 %; 3 of those.
         let got = std_dev(gm.iter().copied());
-        assert!((got / b - 1.0).abs() < 0.15, "{got} vs {b}");
+        assert!((got / b - 1.0).abs() < 0.105, "{got} vs {b}");
         // Correlated over Tc: neighbouring samples nearly equal, Tc apart about e^-1.
         let lag = |l: usize| gm.iter().zip(&gm[l..]).map(|(x, y)| x * y).sum::<f64>() / (gm.len() - l) as f64;
         let r1 = lag(1) / lag(0);
