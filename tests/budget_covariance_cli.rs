@@ -342,3 +342,55 @@ fn a_singular_weighting_is_named() {
         .success()
         .stderr(predicate::str::is_empty());
 }
+
+/// Issue #13 item 5: along a well building to 85-89 deg at azimuth 80 the probe's
+/// first-order covariance understated the error and nothing said so. Now each station says
+/// whether the linear model holds there, stderr names the first depth where it does not,
+/// and the Monte Carlo names the stations where it and the analytic side part by more than
+/// 20 %, with the reason.
+#[test]
+fn the_probe_budget_marks_the_stations_beyond_its_linear_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let stations = dir.path().join("hz.stations.csv");
+    std::fs::write(
+        &stations,
+        "md_m,inclination_deg,azimuth_deg\n0,0,0\n500,10,80\n800,40,80\n1000,70,80\n1100,85,80\n1150,87,80\n1200,89,80\n",
+    )
+    .unwrap();
+    let out = common::bin()
+        .args(["budget", "--stations", stations.to_str().unwrap(), "--model", "probe"])
+        .args(["--latitude", "60", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let marks: Vec<&str> = doc["stations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["linear_model"].as_str().unwrap())
+        .collect();
+    assert_eq!(&marks[..4], ["holds"; 4]);
+    assert!(marks[4..].iter().all(|m| *m != "holds"), "{marks:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("MD 1100 m") && err.contains("linear model"), "{err}");
+    // The Monte Carlo says where it parts from the analytic side, and why.
+    let mc = common::bin()
+        .args([
+            "budget",
+            "--stations",
+            stations.to_str().unwrap(),
+            "--monte-carlo",
+            "40",
+        ])
+        .args(["--latitude", "60", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(mc.status.success());
+    let err = String::from_utf8_lossy(&mc.stderr);
+    assert!(
+        err.contains("MD 1100.0 m") && err.contains("beyond the linear model"),
+        "{err}"
+    );
+    assert!(!err.contains("inf"), "{err}");
+}

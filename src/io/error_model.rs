@@ -80,6 +80,28 @@ fn model_error(e: &ModelError, text: &str, file: &str) -> DataError {
     }
 }
 
+/// The probe's specification and acquisition for the `probe` model: the sensor file's (or
+/// the defaults), the averaging time overridden by `--tau`.
+pub fn probe_spec(
+    sensor: Option<&Path>,
+    tau_s: Option<f64>,
+) -> Result<(crate::core::sensor::SensorSpec, crate::core::sensor::Acquisition)> {
+    let (spec, mut acq) = match sensor {
+        Some(p) => {
+            let f = crate::io::sensor_file::read_sensor_file(p)?;
+            (f.spec(), f.acquisition())
+        }
+        None => Default::default(),
+    };
+    if let Some(t) = tau_s {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--tau {t}: expected a positive number of seconds");
+        }
+        acq.tau_s = t;
+    }
+    Ok((spec, acq))
+}
+
 /// The model a `--model` / `--budget` argument names: a file, or this probe's point-mode
 /// model (`probe`) from the sensor file `sensor` (default: the built-in specification) at
 /// the averaging time `tau_s` (default: the sensor file's). `probe-continuous` is refused:
@@ -88,19 +110,7 @@ fn model_error(e: &ModelError, text: &str, file: &str) -> DataError {
 pub fn load_model(arg: &str, sensor: Option<&Path>, tau_s: Option<f64>) -> Result<(CompiledModel, Vec<PathBuf>)> {
     match arg {
         "probe" => {
-            let (spec, mut acq) = match sensor {
-                Some(p) => {
-                    let f = crate::io::sensor_file::read_sensor_file(p)?;
-                    (f.spec(), f.acquisition())
-                }
-                None => Default::default(),
-            };
-            if let Some(t) = tau_s {
-                if !(t.is_finite() && t > 0.0) {
-                    bail!("--tau {t}: expected a positive number of seconds");
-                }
-                acq.tau_s = t;
-            }
+            let (spec, acq) = probe_spec(sensor, tau_s)?;
             let model = CompiledModel::compile(&probe_model::point_model(&spec, &acq), "probe")
                 .map_err(|e| anyhow::anyhow!("{e}"))?;
             Ok((model, sensor.map(Path::to_path_buf).into_iter().collect()))

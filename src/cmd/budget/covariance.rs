@@ -12,10 +12,11 @@
 
 use super::Args;
 use crate::core::budget::ipm::{confidence_scale_2d, covariance_with_terms, CompiledModel, Covariances};
+use crate::core::budget::station::{linear_validity, BudgetOptions, LinearValidity, StationAttitude};
 use crate::core::trajectory::SurveyStation;
 use crate::io::error_model::{
-    covariance_names, covariance_values, first_implausible, implausible, load_model, sigma_names, sigma_values, site,
-    well_latitude,
+    covariance_names, covariance_values, first_implausible, implausible, load_model, probe_spec, sigma_names,
+    sigma_values, site, well_latitude,
 };
 use crate::io::output::{emit, ensure_not_input, render_table, Format};
 use crate::io::stations_file::{read_stations, LengthUnit};
@@ -78,7 +79,54 @@ pub fn run(args: &Args) -> Result<()> {
             ),
         );
     }
+    // The probe's own model is first-order: where point compassing is not (near the
+    // horizontal), say so per station and from which depth (issue #13 item 5).
+    let validity: Vec<Option<LinearValidity>> = if model_arg == "probe" {
+        let (spec, acquisition) = probe_spec(args.sensor.as_deref(), args.tau)?;
+        let opts = BudgetOptions {
+            spec,
+            acquisition,
+            ..BudgetOptions::default()
+        };
+        stations
+            .iter()
+            .map(|s| {
+                let att = StationAttitude {
+                    inclination_rad: s.inclination_rad,
+                    azimuth_rad: s.azimuth_rad,
+                    toolface_rad: None,
+                };
+                Some(linear_validity(&att, &site, &opts))
+            })
+            .collect()
+    } else {
+        vec![None; stations.len()]
+    };
+    if let Some(k) = validity
+        .iter()
+        .position(|v| v.is_some_and(|v| v != LinearValidity::Holds))
+    {
+        let n = validity
+            .iter()
+            .filter(|v| v.is_some_and(|v| v != LinearValidity::Holds))
+            .count();
+        super::super::note(
+            common.quiet,
+            format!(
+                "{n} stations, the first at MD {} {}, lie beyond the linear model's validity (near the \
+                 horizontal the single gyro's azimuth is {}): the covariance there understates the \
+                 error; `linear_model` marks them, and `budget --monte-carlo` gives the distribution",
+                stations[k].md_m / table.unit.metres(),
+                table.unit.suffix(),
+                match validity[k] {
+                    Some(LinearValidity::Ambiguous) => "not decided between A and 180 deg - A",
+                    _ => "found from the misfit's curvature, not its slope",
+                }
+            ),
+        );
+    }
     let report = CovReport {
+        validity: &validity,
         model: &model,
         unit: table.unit,
         latitude_deg,
@@ -95,6 +143,8 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 struct CovReport<'a> {
+    /// Per station, whether the probe's linearised model holds there (`--model probe`).
+    validity: &'a [Option<LinearValidity>],
     model: &'a CompiledModel,
     unit: LengthUnit,
     latitude_deg: f64,
@@ -230,7 +280,8 @@ fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
         .cov
         .stations
         .iter()
-        .map(|c| {
+        .enumerate()
+        .map(|(i, c)| {
             let mut m = Map::new();
             for ((k, x), d) in
                 head.iter()
@@ -241,6 +292,9 @@ fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
             }
             for (j, (k, x)) in names.iter().zip(covariance_values(c, r.unit, r.scale)).enumerate() {
                 m.insert(k.clone(), json_number(x, decimals(j)));
+            }
+            if let Some(Some(v)) = r.validity.get(i) {
+                m.insert("linear_model".into(), json!(v.name()));
             }
             Value::Object(m)
         })

@@ -104,6 +104,7 @@ pub fn run(args: &Args) -> Result<()> {
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
     let stats = stats_by_station(&surveys);
+    disagreements(&setup, &stats, &analytic, args.common.quiet);
     let report = Report {
         file: stations_path.display().to_string(),
         setup: &setup,
@@ -116,6 +117,72 @@ pub fn run(args: &Args) -> Result<()> {
     emit(args.common.output.as_deref(), |w| report.write(w, args.common.format))
 }
 
+/// Says where the Monte Carlo's azimuth sigma and the analytic one differ by more than
+/// 20 %, and why where it can (issue #13 item 5): near the horizontal the linear model of
+/// point compassing does not hold (`core::budget::station::linear_validity`).
+fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Analytic], quiet: bool) {
+    let opts = crate::core::budget::station::BudgetOptions {
+        spec: setup.spec.clone(),
+        acquisition: setup.acquisition.clone(),
+        ..Default::default()
+    };
+    let mut lines = Vec::new();
+    for (i, st) in stats.iter().enumerate() {
+        let (Some(st), Some(an), Some(truth)) = (st, analytic.get(i), setup.stations.get(i)) else {
+            continue;
+        };
+        let (Some(mc), Some(a)) = (st.azimuth.as_ref().map(|s| s.sigma), an.sigma_azimuth_rad) else {
+            continue;
+        };
+        let ratio = mc / a;
+        if (0.8..=1.25).contains(&ratio) || ratio.is_nan() {
+            continue;
+        }
+        let why = if setup.mode == Mode::Point {
+            let att = crate::core::budget::station::StationAttitude {
+                inclination_rad: truth.inclination_rad,
+                azimuth_rad: truth.azimuth_rad,
+                toolface_rad: None,
+            };
+            match crate::core::budget::station::linear_validity(&att, &setup.site, &opts) {
+                crate::core::budget::station::LinearValidity::Holds => "not explained",
+                crate::core::budget::station::LinearValidity::Nonlinear => {
+                    "beyond the linear model: the heading is found from the misfit's curvature"
+                }
+                crate::core::budget::station::LinearValidity::Ambiguous => {
+                    "beyond the linear model: the gyro does not decide A from 180 deg - A"
+                }
+            }
+        } else {
+            "not explained"
+        };
+        lines.push(if a.is_finite() {
+            format!(
+                "MD {:.1} m: Monte Carlo azimuth sigma {:.3} deg, analytic {:.3} deg: ratio {ratio:.3} ({why})",
+                truth.md_m,
+                mc.to_degrees(),
+                a.to_degrees()
+            )
+        } else {
+            format!(
+                "MD {:.1} m: Monte Carlo azimuth sigma {:.3} deg, the analytic one unbounded ({why})",
+                truth.md_m,
+                mc.to_degrees()
+            )
+        });
+    }
+    if !lines.is_empty() {
+        super::super::note(
+            quiet,
+            format!(
+                "the analytic budget and the Monte Carlo differ by more than 20 % at {} stations:\n  {}",
+                lines.len(),
+                lines.join("\n  ")
+            ),
+        );
+    }
+}
+
 /// Everything the surveys share, from the arguments and files; checked before any work.
 fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
     let name = stations_path.display().to_string();
@@ -124,7 +191,7 @@ fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
     if table.rows.len() < 2 {
         bail!("{name}: a Monte Carlo needs at least two stations");
     }
-    let latitude_deg = match args.common.latitude.or(table.metadata.get_f64("latitude_deg", &name)?) {
+    let latitude_deg = match args.common.latitude.or(table.metadata.latitude_deg(&name)?) {
         Some(l) if (-90.0..=90.0).contains(&l) => l,
         Some(l) => bail!("latitude {l} deg is outside [-90, 90]"),
         None => bail!("{name}: no latitude: the file has no `latitude_deg` and --latitude was not given"),

@@ -203,6 +203,66 @@ pub fn station_budget(att: &StationAttitude, site: &Site, opts: &BudgetOptions) 
     })
 }
 
+/// Whether the linearised budget holds at a station (issue #13 item 5): the ISCWSA-form
+/// covariance along a well and the per-station sigmas are first-order, and near the
+/// horizontal the single gyro's answer is not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearValidity {
+    /// The linearised sigmas hold.
+    Holds,
+    /// Least squares' heading is found from the misfit's curvature rather than its slope:
+    /// the profile sigma exceeds the linearised one (`core::compass::sigma::Breakdown::widen_gyro_noise`),
+    /// and a first-order covariance understates the azimuth.
+    Nonlinear,
+    /// Even error-free readings would not decide between A and the other branch: no
+    /// sigma bounds the azimuth.
+    Ambiguous,
+}
+
+impl LinearValidity {
+    pub fn name(self) -> &'static str {
+        match self {
+            LinearValidity::Holds => "holds",
+            LinearValidity::Nonlinear => "nonlinear",
+            LinearValidity::Ambiguous => "ambiguous",
+        }
+    }
+}
+
+/// [`LinearValidity`] of a station at `att` for the budgeted method: the worst over the
+/// toolfaces the budget averages (or at the one given). Below the vertical limit it holds.
+///
+/// # Units
+/// SI in; see [`StationAttitude`].
+pub fn linear_validity(att: &StationAttitude, site: &Site, opts: &BudgetOptions) -> LinearValidity {
+    let copts = opts.compass(Vector3::x());
+    let inclination = att.inclination_rad.max(MIN_INCLINATION_RAD);
+    if inclination < copts.vertical_rad {
+        return LinearValidity::Holds;
+    }
+    let toolfaces: Vec<f64> = match att.toolface_rad {
+        Some(tf) => vec![tf],
+        None => (0..TOOLFACES).map(|j| TAU * j as f64 / TOOLFACES as f64).collect(),
+    };
+    let mut worst = LinearValidity::Holds;
+    for tf in toolfaces {
+        let positions = nominal_positions(att.azimuth_rad, inclination, tf, site, &opts.acquisition);
+        let Ok(nominal) = estimate(&positions, site, &copts) else {
+            return LinearValidity::Ambiguous;
+        };
+        let b = breakdown(&positions, site, &copts, &nominal);
+        if branch_test(&positions, site, &copts, &nominal, &b.total()).1.is_some() {
+            return LinearValidity::Ambiguous;
+        }
+        let mut widened = b.clone();
+        widened.widen_gyro_noise(nominal.profile_sigma_rad);
+        if widened.total().azimuth_rad > b.total().azimuth_rad {
+            worst = LinearValidity::Nonlinear;
+        }
+    }
+    worst
+}
+
 /// The budget of a measured station: its own positions (their times, durations and frame
 /// angles) solved by the method, and the attitude found. The total is the compass's
 /// predicted sigma of that station. `gyro_axis`: the gyro's sensitive axis in F (from the
