@@ -4,10 +4,10 @@
 //! analytic covariance of this probe's error model, in point mode and in continuous runs.
 //!
 //! The agreement tests (issue #4 acceptance: within 15 % at TD) use 1000 surveys: a Monte
-//! Carlo sigma then strays from the true one by 2.2 % (1 sigma) by chance, so the 15 % band
-//! holds three of those around a model that is right to 8 %, and fails for one that is off
-//! by 20 %. (The ratios run 0.92-0.97: the analytic side is a few per cent high, see
-//! docs/MONTE_CARLO.md.) The sensor is the default MEMS probe at 10 Hz (the statistics of
+//! Carlo sigma then strays from the true one by 2.2 % (1 sigma) by chance. The ratios run
+//! 0.90-0.98 (the analytic side is a few per cent high, see docs/MONTE_CARLO.md), so the
+//! band is that known bias widened by three sampling sigmas, 0.85-1.04: an analytic side
+//! 10 % too low fails it. The sensor is the default MEMS probe at 10 Hz (the statistics of
 //! 40 s averages do not depend on the rate; the station finder works from 5 Hz).
 
 mod common;
@@ -100,7 +100,8 @@ fn agreement(mode: &str) {
     assert!((se - 1.0 / (2.0 * 999f64).sqrt()).abs() < 1e-12);
     for (what, r) in td_ratios(&doc) {
         eprintln!("{mode} TD {what}: Monte Carlo / analytic = {r:.3}");
-        assert!((r - 1.0).abs() < 0.15, "{mode}: {what} ratio {r} at TD");
+        // The known bias (0.90-0.98) widened by 3 sampling sigmas (2.2 % each).
+        assert!((0.85..1.04).contains(&r), "{mode}: {what} ratio {r} at TD");
     }
     // The bands are the errors' percentiles: ordered, and the 68 % one about one sigma wide.
     for s in doc["stations"].as_array().unwrap() {
