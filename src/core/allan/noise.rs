@@ -135,6 +135,11 @@ fn var_term(c: f64, t: Term, tau: f64) -> f64 {
     c * tau.powi(t.power())
 }
 
+/// The fitted model's variance at `tau`: the five terms summed.
+fn model_var(fit_c: &[f64; 5], tau: f64) -> f64 {
+    Term::ALL.iter().zip(fit_c).map(|(&u, &cu)| var_term(cu, u, tau)).sum()
+}
+
 /// The term that carries most of the fitted variance at `tau`.
 fn dominant(fit_c: &[f64; 5], tau: f64) -> Term {
     let mut best = (Term::AngleRandomWalk, -1.0);
@@ -184,13 +189,7 @@ fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
         .map(|q| (q.tau_s, q.dev * q.dev / q.tau_s.powi(p)))
         .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
     let bound = (c_bound / t.factor()).sqrt();
-    let total = |tau: f64| {
-        Term::ALL
-            .iter()
-            .zip(fit_c)
-            .map(|(&u, &cu)| var_term(cu, u, tau))
-            .sum::<f64>()
-    };
+    let total = |tau: f64| model_var(fit_c, tau);
     let c_fit = fit_c[t as usize];
     let region: Vec<&CurvePoint> = pts
         .iter()
@@ -205,14 +204,15 @@ fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
         Term::BiasInstability => span_decades >= 1.0 && slope.is_some_and(|s| s.abs() < 0.2),
         _ => region.len() >= 2 && slope.is_some_and(|s| (s - f64::from(p) / 2.0).abs() < 0.2),
     };
+    let as_bound = || Reading {
+        term: t,
+        value: Some(bound),
+        tau_range_s: None,
+        resolved: false,
+        note: Some(reason(pts, fit_c, t, at, true)),
+    };
     if !ok {
-        return Reading {
-            term: t,
-            value: Some(bound),
-            tau_range_s: None,
-            resolved: false,
-            note: Some(reason(pts, fit_c, t, at, true)),
-        };
+        return as_bound();
     }
     let weight: f64 = region.iter().map(|q| q.edf).sum();
     // Each point less what the fit gives the other terms there.
@@ -222,13 +222,7 @@ fn slope_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term) -> Reading {
         .sum::<f64>()
         / weight;
     if c.is_nan() || c <= 0.0 {
-        return Reading {
-            term: t,
-            value: Some(bound),
-            tau_range_s: None,
-            resolved: false,
-            note: Some(reason(pts, fit_c, t, at, true)),
-        };
+        return as_bound();
     }
     Reading {
         term: t,
@@ -323,13 +317,7 @@ fn fit(pts: &[CurvePoint]) -> [f64; 5] {
 }
 
 fn fit_reading(pts: &[CurvePoint], fit_c: &[f64; 5], t: Term, c: f64) -> Reading {
-    let total = |tau: f64| {
-        Term::ALL
-            .iter()
-            .zip(fit_c)
-            .map(|(&u, &cu)| var_term(cu, u, tau))
-            .sum::<f64>()
-    };
+    let total = |tau: f64| model_var(fit_c, tau);
     let share = |q: &CurvePoint| var_term(c, t, q.tau_s) / total(q.tau_s);
     let range = if c > 0.0 { range_where(pts, share) } else { None };
     let resolved = range.is_some();
