@@ -47,7 +47,8 @@ fn run(p: &ContinuousPlan) -> ContinuousResult {
     process(ContinuousSimulator::new(p), p, options(p))
 }
 
-/// Every output value is finite and in range.
+/// Every output value is finite and in range (the azimuth's sigma may be infinite: no
+/// bound after a near-vertical section, never NaN).
 fn assert_finite(r: &ContinuousResult) {
     for s in &r.stations {
         for v in [
@@ -55,11 +56,11 @@ fn assert_finite(r: &ContinuousResult) {
             s.inclination_rad,
             s.azimuth_rad,
             s.toolface_rad,
-            s.sigma_azimuth_rad,
             s.sigma_inclination_rad,
         ] {
             assert!(v.is_finite(), "{s:?}");
         }
+        assert!(!s.sigma_azimuth_rad.is_nan() && s.sigma_azimuth_rad >= 0.0, "{s:?}");
         assert!((0.0..std::f64::consts::TAU).contains(&s.azimuth_rad));
     }
 }
@@ -211,6 +212,30 @@ fn near_vertical_sections_are_held_and_flagged() {
         .collect();
     assert!(flagged.contains(&110.0) && flagged.contains(&200.0), "{flagged:?}");
     assert!(!flagged.contains(&300.0), "{flagged:?}");
+    // Held means held: the flagged stations keep one azimuth (the last may take up the
+    // integration where its interval leaves the section), and every station's error, held
+    // or not, stays within 3 of its predicted sigmas (issue #13 item 8: not only a flag).
+    let held: Vec<f64> = r
+        .stations
+        .iter()
+        .filter(|s| s.flags.contains(&Flag::NearVertical))
+        .map(|s| s.azimuth_rad)
+        .collect();
+    let inside = &held[..held.len() - 1];
+    assert!(inside.windows(2).all(|w| (w[1] - w[0]).abs() < 1e-12), "{held:?}");
+    // Held through the section the azimuth has no bound (issue #13: it was held with a
+    // sigma of nothing while the hole turned 10 deg): from the first held station on, the
+    // sigma is infinite; before it, the stations are within 3 sigma.
+    let first = r
+        .stations
+        .iter()
+        .position(|s| s.flags.contains(&Flag::NearVertical))
+        .unwrap();
+    assert!(r.stations[first..].iter().all(|s| s.sigma_azimuth_rad.is_infinite()));
+    for s in &r.stations[..first] {
+        let e = wrap_pi(s.azimuth_rad - p.profile.at(s.md_m).azimuth_rad);
+        assert!(e.abs() < 3.0 * s.sigma_azimuth_rad.max(1e-9), "md {}: {e} rad", s.md_m);
+    }
 }
 
 #[test]
@@ -222,6 +247,9 @@ fn a_frame_that_cannot_follow_is_flagged_and_bridged() {
     let r = run(&p);
     assert_finite(&r);
     assert!(r.stations.iter().any(|s| s.flags.contains(&Flag::FrameOffApsidal)));
+    // The bridge carries the azimuth across within the predicted sigma (not only a flag).
+    let (e, z) = errors(&r, &p);
+    assert!(z < 3.0, "bridged: {e} deg = {z} sigma");
 }
 
 #[test]

@@ -218,9 +218,16 @@ fn solution(station: usize, s: &ContinuousStation, site: &Site, solve: &SolveArg
         inclination_rad: Some(s.inclination_rad),
         azimuth_rad: Some(s.azimuth_rad),
         toolface_rad: Some(s.toolface_rad),
-        sigma_azimuth_rad: Some(s.sigma_azimuth_rad),
+        // An azimuth held through a near-vertical section has no bound: no sigma, and QC
+        // `unbounded` (never `inf`).
+        sigma_azimuth_rad: s.sigma_azimuth_rad.is_finite().then_some(s.sigma_azimuth_rad),
         sigma_inclination_rad: Some(s.sigma_inclination_rad),
-        qc: s.flags.iter().map(|f| f.name().to_string()).collect(),
+        qc: s
+            .flags
+            .iter()
+            .map(|f| f.name().to_string())
+            .chain((!s.sigma_azimuth_rad.is_finite()).then(|| "unbounded".to_string()))
+            .collect(),
         ..StationSolution::empty(station, s.md_m, solve.method, site)
     }
 }

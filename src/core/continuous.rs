@@ -197,6 +197,8 @@ pub struct ContinuousStation {
     pub inclination_rad: f64,
     pub azimuth_rad: f64,
     pub toolface_rad: f64,
+    /// Infinite from a near-vertical section on (the azimuth held there has no bound)
+    /// until a point station re-anchors it.
     pub sigma_azimuth_rad: f64,
     pub sigma_inclination_rad: f64,
     /// What happened since the previous station, sorted, without repeats.
@@ -920,6 +922,9 @@ impl Integrator {
             // At rest: the azimuth of the hole at the probe holds (whatever the frame does).
         } else if st_mid < min_st || p.theta.sin() < min_st || q.theta.sin() < min_st {
             self.flag(Flag::NearVertical);
+            // The hole's azimuth may change while it is held, by nothing the gyro sees: no
+            // sigma bounds it from here until a station re-anchors it (issue #13).
+            self.sigma0 = f64::INFINITY;
         } else if sp_mid < min_sp || p.psi.sin().abs() < min_sp || q.psi.sin().abs() < min_sp {
             // At rest (a station's turns, the frame slewing before the run) the bridge is
             // exact: nothing to flag.
@@ -1228,7 +1233,11 @@ impl Integrator {
                 _ => (0.0, s.sigma_azimuth_rad),
             };
             s.azimuth_rad = wrap_2pi(s.azimuth_rad - corr);
-            s.sigma_azimuth_rad = sigma;
+            // The closure's model is the drift's; an azimuth held through a near-vertical
+            // section stays unbounded.
+            if s.sigma_azimuth_rad.is_finite() {
+                s.sigma_azimuth_rad = sigma;
+            }
             if corr != 0.0 && !s.flags.contains(&Flag::Closure) {
                 s.flags.push(Flag::Closure);
                 s.flags.sort();
