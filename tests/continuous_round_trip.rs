@@ -31,6 +31,11 @@ fn options(p: &ContinuousPlan) -> ContinuousOptions {
             spec: p.spec.clone(),
             ..Default::default()
         },
+        // As `continuous` reads it from the log's `tau_s`.
+        finder: gyrosurvey::core::stations::FinderOptions {
+            tau_s: Some(p.acquisition.tau_s),
+            ..Default::default()
+        },
         ..Default::default()
     }
 }
@@ -428,4 +433,30 @@ fn continuous_sigmas_are_honest_over_120_seeds() {
     );
     assert!((0.85..1.15).contains(&rms(&end)), "end-of-run z-RMS {}", rms(&end));
     assert!((0.85..1.15).contains(&rms(&all)), "per-station z-RMS {}", rms(&all));
+}
+
+/// Issue #13 item 7: where the frame already sits within the rest tolerance of its holding
+/// angle after the start station (housing toolface near 90 deg: the hold is psi = 90 deg),
+/// it does not slew, and position 5's rest ran on into the lead before the winch starts
+/// (41.3 s against 21.1 s when the frame slews, tau 20 s), shifting its mid-time. With the
+/// finder options a run uses, position 5 ends where the others do.
+#[test]
+fn the_start_stations_last_position_ends_where_the_frame_starts_holding() {
+    for housing_deg in [90.2f64, 30.0] {
+        let mut p = plan(&[(100.0, 40.0, 250.0), (300.0, 40.0, 250.0)], 6);
+        p.housing_toolface_rad = Some(housing_deg.to_radians());
+        p.twist_noise_rps = 0.0;
+        p.lead_s = 20.0;
+        let finder_opts = gyrosurvey::core::continuous::finder_options(&options(&p));
+        let mut finder = gyrosurvey::core::stations::StationFinder::new(finder_opts);
+        let start = ContinuousSimulator::new(&p)
+            .find_map(|s| finder.push(&s))
+            .expect("the start station");
+        let d: Vec<f64> = start.positions.iter().map(|q| q.duration_s.unwrap()).collect();
+        assert_eq!(d.len(), 5);
+        for k in 1..5 {
+            assert!((d[k] - d[0]).abs() < 0.5, "housing {housing_deg}: durations {d:?}");
+        }
+        assert!((d[4] - p.acquisition.tau_s).abs() < 0.5, "housing {housing_deg}: {d:?}");
+    }
 }

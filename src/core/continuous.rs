@@ -229,6 +229,16 @@ pub struct ContinuousResult {
     pub samples: u64,
 }
 
+/// The station finder's options of a run: the given ones, with each position averaging
+/// the averaging time and no more, so that the start station's last position ends where
+/// the frame starts holding (`FinderOptions::max_rest_s`).
+pub fn finder_options(opts: &ContinuousOptions) -> FinderOptions {
+    FinderOptions {
+        max_rest_s: opts.finder.max_rest_s.or(opts.finder.tau_s),
+        ..opts.finder.clone()
+    }
+}
+
 /// Why a run could not be processed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ContinuousError {
@@ -387,7 +397,8 @@ pub struct ContinuousProcessor {
 impl ContinuousProcessor {
     /// A processor for a run at `site`. Options that are not finite and positive
     /// (`step_m`, `block_s`, `gap_s`, `ring_s`) make [`ContinuousProcessor::finish`] fail.
-    pub fn new(site: Site, opts: ContinuousOptions) -> Self {
+    pub fn new(site: Site, mut opts: ContinuousOptions) -> Self {
+        opts.finder = finder_options(&opts);
         let error = [
             ("step_m", opts.step_m),
             ("block_s", opts.block_s),

@@ -94,6 +94,12 @@ pub struct FinderOptions {
     pub merge_gap_s: f64,
     /// A position is short when held less than `tau_s * (1 - tau_slack)` (default 0.02).
     pub tau_slack: f64,
+    /// A rest averages at most this span of samples, s, from its first averaged sample;
+    /// the rest of it is not averaged (None: the whole rest). Continuous mode sets it to
+    /// the averaging time: there a start station's last position can run on into the
+    /// frame's hold before the winch starts, where the frame already sits within the rest
+    /// tolerance of its holding angle, and shift the position's mid-time.
+    pub max_rest_s: Option<f64>,
     /// Without a frame sensor, the accelerometer toolface gives the frame angle when
     /// the probe is inclined by at least this, rad (default 3 deg).
     pub min_toolface_inclination_rad: f64,
@@ -115,6 +121,7 @@ impl Default for FinderOptions {
             merge_gap_s: 2.0,
             tau_slack: 0.02,
             min_toolface_inclination_rad: 3f64.to_radians(),
+            max_rest_s: None,
         }
     }
 }
@@ -281,7 +288,7 @@ impl StationFinder {
             if s.t_s - p.s.t_s < self.opts.guard_s {
                 break;
             }
-            dwell.average(&p.s, p.angle, p.frame, p.depth);
+            dwell.average(&p.s, p.angle, p.frame, p.depth, self.opts.max_rest_s);
             self.pending.pop_front();
         }
         out
@@ -485,7 +492,12 @@ impl Dwell {
     }
 
     /// Averages one sample; `angle` unwrapped, `frame` the sensor's reading, rad.
-    fn average(&mut self, s: &Sample, angle: f64, frame: Option<f64>, depth: Option<f64>) {
+    fn average(&mut self, s: &Sample, angle: f64, frame: Option<f64>, depth: Option<f64>, max_s: Option<f64>) {
+        if let (Some(a), Some(max)) = (&self.acc, max_s) {
+            if s.t_s - a.t_first > max {
+                return;
+            }
+        }
         let a = self.acc.get_or_insert_with(|| Acc::first(s, angle, frame));
         a.n += 1;
         a.t_last = s.t_s;
