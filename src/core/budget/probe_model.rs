@@ -205,6 +205,25 @@ pub fn point_model(spec: &SensorSpec, acq: &Acquisition) -> ModelSpec {
                 &format!("Sqr(({pm}) ^ 2 + ({ptf}) ^ 2) / (Gfield * Sin(Inc))"),
             )
         },
+        // A gyro scale error e reads e times the true cross-section rate: the false rate
+        // f0 = e w, with e0 . w = h sA stheta (wz/h) and e0 x w = h (tan(phi) stheta cA +
+        // ctheta) (module doc's false-rate channel).
+        angles(
+            "GSF",
+            spec.gyro_scale,
+            "-",
+            Systematic,
+            "0",
+            &format!("-Sin(AzT) * Sin(Inc) * {WZ} / {R2}"),
+        ),
+        angles(
+            "GSF-TF",
+            spec.gyro_scale,
+            "-",
+            Random,
+            "0",
+            &format!("tf_spread * {pm}"),
+        ),
         angles(
             "GMIS-Y",
             mis_deg(spec.gyro_misalignment_rad),
@@ -510,6 +529,16 @@ mod tests {
         });
         check_pair(&m, "AMIS-Z", -h, 1e-5, &|ps, e, _| {
             ps.iter_mut().for_each(|p| p.accel_mps2.x += e * p.accel_mps2.y)
+        });
+    }
+
+    #[test]
+    fn gyro_scale_terms_match_the_solver() {
+        // A scale error e reads e times the earth rate the gyro sees at each position.
+        check_pair(&model(), "GSF", 1.0, 1e-5, &|ps, e, w| {
+            for (k, p) in ps.iter_mut().enumerate() {
+                p.gyro_rps += e * (r3(NOMINAL[k]) * w).x;
+            }
         });
     }
 
