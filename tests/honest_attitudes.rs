@@ -443,11 +443,12 @@ fn undeclared_the_gyro_scale_error_makes_the_sigmas_too_small() {
         gyro_scale: 0.01,
         ..SensorSpec::default()
     };
-    let (declared, _, _) = z_scores(&scale, 80.0, 12);
-    let (za, _, _) = z_scores_processed_with(&scale, &SensorSpec::default(), 80.0, 12);
+    let (declared, _, flagged_declared) = z_scores(&scale, 80.0, 12);
+    let (za, _, flagged) = z_scores_processed_with(&scale, &SensorSpec::default(), 80.0, 12);
     eprintln!(
-        "gyro scale undeclared: azimuth z-RMS {:.3} (declared {:.3})",
+        "gyro scale undeclared: azimuth z-RMS {:.3} over {} unflagged, {flagged} flagged (declared {:.3}, {flagged_declared} flagged)",
         rms(&za),
+        za.len(),
         rms(&declared)
     );
     assert!(
