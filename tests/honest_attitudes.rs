@@ -240,7 +240,7 @@ fn survey(latitude_deg: f64, seed: u64) -> (Site, Vec<StationTruth>, Vec<Station
     let mut plan = PointSurveyPlan::new(stations, site);
     plan.acquisition.sample_rate_hz = 10.0;
     plan.seed = seed;
-    let (truth, found) = common::simulate_and_find(&plan);
+    let (truth, found) = common::simulate_and_find(&plan, None);
     (site, truth, found)
 }
 
@@ -370,7 +370,7 @@ fn z_scores_processed_with(
         plan.spec = spec.clone();
         plan.acquisition.sample_rate_hz = 10.0;
         plan.seed = 7000 + seed;
-        let (truth, found) = common::simulate_and_find(&plan);
+        let (truth, found) = common::simulate_and_find(&plan, None);
         let opts = CompassOptions {
             spec: declared.clone(),
             ..Default::default()

@@ -11,6 +11,8 @@
 //! beyond 4.5 sigma, and requires the RMS of error/sigma within 0.88-1.12, so a sigma
 //! padded by 15 % fails as surely as an optimistic one.
 
+mod common;
+
 use gyrosurvey::core::compass::{solve_station, CompassOptions, Method, StationSolution};
 use gyrosurvey::core::earth::Site;
 use gyrosurvey::core::sample::StationPositions;
@@ -56,22 +58,11 @@ fn survey(latitude_deg: f64, seed: u64) -> (Site, Vec<StationTruth>, Vec<Station
     plan.spec = spec();
     plan.acquisition.sample_rate_hz = 10.0;
     plan.seed = seed;
-    let mut sim = PointSimulator::new(&plan);
-    let truth = sim.truth().to_vec();
     let cal = Calibration {
         gyro_g_sensitivity_rps_per_mps2: plan.spec.gyro_g_sensitivity_rps_per_mps2,
         ..Calibration::default()
     };
-    let mut finder = StationFinder::new(FinderOptions {
-        tau_s: Some(plan.acquisition.tau_s),
-        ..Default::default()
-    });
-    let mut found = Vec::new();
-    for mut s in sim.by_ref() {
-        cal.apply(&mut s);
-        found.extend(finder.push(&s));
-    }
-    found.extend(finder.finish());
+    let (truth, found) = common::simulate_and_find(&plan, Some(&cal));
     (site, truth, found)
 }
 

@@ -27,10 +27,11 @@ pub fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-/// Runs a point-survey plan through the simulator and the streaming station finder (no
-/// calibration): the truth and the stations found.
+/// Runs a point-survey plan through the simulator, `calibration` (if any) and the
+/// streaming station finder: the truth and the stations found.
 pub fn simulate_and_find(
     plan: &gyrosurvey::core::simulate::PointSurveyPlan,
+    calibration: Option<&gyrosurvey::core::sensor::Calibration>,
 ) -> (
     Vec<gyrosurvey::core::simulate::StationTruth>,
     Vec<gyrosurvey::core::sample::StationPositions>,
@@ -43,7 +44,10 @@ pub fn simulate_and_find(
         ..Default::default()
     });
     let mut found = Vec::new();
-    for s in sim.by_ref() {
+    for mut s in sim.by_ref() {
+        if let Some(cal) = calibration {
+            cal.apply(&mut s);
+        }
         found.extend(finder.push(&s));
     }
     found.extend(finder.finish());
