@@ -103,6 +103,7 @@ fn reproducer_1_mirror_azimuth_at_90_deg_is_flagged_ambiguous_with_both_branches
                 "{method} {sim:?}: azimuth off by {e} deg, sigma {sigma:?}, unflagged"
             );
             assert!(q.contains(&"ambiguous".to_string()), "{method} {sim:?}: {q:?}");
+            assert!(sigma.is_none(), "{method} {sim:?}: an undecided branch has no sigma");
             let alt = alt.expect("an ambiguous station gives the other branch");
             assert!(
                 e.min(alt) < 5.0,

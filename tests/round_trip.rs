@@ -71,8 +71,10 @@ fn survey(latitude_deg: f64, seed: u64) -> (Site, Vec<StationTruth>, Vec<Station
 fn normalised(sol: &StationSolution, t: &StationTruth) -> (f64, f64) {
     match (sol.azimuth_rad, sol.heading_rad) {
         (Some(a), _) => {
+            // An ambiguous station (QC) has no sigma: it is
+            // judged on its branch here; tests/honest_attitudes.rs checks the branch test.
             let e = wrap_pi(a - t.azimuth_rad);
-            (e, e / sol.sigma_azimuth_rad.unwrap())
+            (e, e / sol.sigma_azimuth_rad.or(sol.sigma_azimuth_branch_rad).unwrap())
         }
         (None, Some(h)) => {
             let e = wrap_pi(h - t.heading_rad);

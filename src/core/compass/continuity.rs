@@ -7,8 +7,9 @@
 //! nearest gyro-decided station on each side; the one there is where only one side has
 //! one), else the hint. A branch is taken when the reference is nearer to it than to the
 //! other by more than k times the sigmas involved (the station's and the neighbour's);
-//! otherwise the station stays undecided. The station keeps its `ambiguous` QC entry (the
-//! gyro did not decide it) and says what did: [`BranchDecision`].
+//! otherwise the station stays undecided (no sigma: it would bound one branch only). A
+//! decided station gets its branch's sigma back, keeps its `ambiguous` QC entry (the gyro
+//! did not decide it) and says what did: [`BranchDecision`].
 
 use super::StationSolution;
 use crate::units::wrap_pi;
@@ -57,7 +58,7 @@ pub fn decide_branches(solutions: &mut [StationSolution], hint_rad: Option<f64>,
         let (Some(a), Some(alt)) = (s.azimuth_rad, s.azimuth_alt_rad) else {
             continue;
         };
-        let sigma = s.sigma_azimuth_rad.unwrap_or(f64::INFINITY);
+        let sigma = s.sigma_azimuth_branch_rad.unwrap_or(f64::INFINITY);
         // The nearest in depth on each side (an out-run lists its stations upwards).
         let above = decided
             .iter()
@@ -87,6 +88,8 @@ pub fn decide_branches(solutions: &mut [StationSolution], hint_rad: Option<f64>,
             s.azimuth_rad = Some(alt);
             s.azimuth_alt_rad = Some(a);
         }
+        // Decided: the branch's sigma (the mirror branch's is the same to first order).
+        s.sigma_azimuth_rad = s.sigma_azimuth_branch_rad;
         s.azimuth_decided_by = Some(how);
     }
 }
@@ -102,7 +105,8 @@ mod tests {
         StationSolution {
             inclination_rad: Some(1.5),
             azimuth_rad: Some(az_deg.to_radians()),
-            sigma_azimuth_rad: Some(1f64.to_radians()),
+            sigma_azimuth_rad: alt_deg.is_none().then(|| 1f64.to_radians()),
+            sigma_azimuth_branch_rad: Some(1f64.to_radians()),
             azimuth_alt_rad: alt_deg.map(f64::to_radians),
             azimuth_decided_by: Some(if alt_deg.is_some() {
                 BranchDecision::Undecided
@@ -129,6 +133,8 @@ mod tests {
         assert!((az(&s[1]) - 120.0).abs() < 1e-9);
         assert!((s[1].azimuth_alt_rad.unwrap().to_degrees() - 60.0).abs() < 1e-9);
         assert_eq!(s[1].azimuth_decided_by, Some(BranchDecision::Continuity));
+        // Decided, it has its branch's sigma back.
+        assert_eq!(s[1].sigma_azimuth_rad, s[1].sigma_azimuth_branch_rad);
     }
 
     #[test]
@@ -146,6 +152,7 @@ mod tests {
         let mut s = vec![station(1, 100.0, 100.0, Some(80.0))];
         decide_branches(&mut s, None, 3.0);
         assert_eq!(s[0].azimuth_decided_by, Some(BranchDecision::Undecided));
+        assert_eq!(s[0].sigma_azimuth_rad, None, "an undecided station has no sigma");
     }
 
     #[test]

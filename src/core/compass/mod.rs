@@ -179,6 +179,9 @@ pub struct StationSolution {
     /// Where the branch test (`readings.rs`) cannot tell the answer from the other branch
     /// (near the horizontal, the mirror 180 deg - A), that branch's azimuth, rad.
     pub azimuth_alt_rad: Option<f64>,
+    /// The azimuth's sigma on its branch, rad: `sigma_azimuth_rad` gives it only where
+    /// the branch is decided (by the gyro, or by a survey's continuity or hint).
+    pub sigma_azimuth_branch_rad: Option<f64>,
     /// What decided the azimuth's branch (`continuity.rs`); None without an azimuth.
     pub azimuth_decided_by: Option<BranchDecision>,
     /// The branch test's statistic, in sigmas (decided above `qc_sigmas` + 1); None for
@@ -222,6 +225,7 @@ impl StationSolution {
             sigma_earth_rate_rps: None,
             sigma_gravity_mps2: None,
             azimuth_alt_rad: None,
+            sigma_azimuth_branch_rad: None,
             azimuth_decided_by: None,
             branch_z: None,
             misfit: None,
@@ -310,10 +314,13 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
         let (z, alt) = branch_test(&st.positions, site, opts, &est, &sig);
         sol.branch_z = finite(z);
         sol.azimuth_decided_by = Some(BranchDecision::Gyro);
+        sol.sigma_azimuth_branch_rad = sol.sigma_azimuth_rad;
         if let Some(alt) = alt {
+            // Undecided: both branches, and no sigma (it would bound one of them only).
             sol.qc.push("ambiguous".into());
             sol.azimuth_alt_rad = Some(alt);
             sol.azimuth_decided_by = Some(BranchDecision::Undecided);
+            sol.sigma_azimuth_rad = None;
         }
     }
     // QC against the error model, not a fixed number. A check whose tolerance is not

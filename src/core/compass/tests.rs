@@ -291,7 +291,8 @@ fn normalised_errors(method: Method, trials: usize, seed: u64) -> (Vec<f64>, usi
         });
         let st = station(&t, &spec, Some(&mut rng));
         let sol = solve_station(&st, &t.site(), &opts(method));
-        match sol.sigma_azimuth_rad {
+        // An ambiguous station (QC) has no sigma; the linearisation is checked on its branch.
+        match sol.sigma_azimuth_rad.or(sol.sigma_azimuth_branch_rad) {
             Some(s) if s.is_finite() => {
                 let zi = az_err_deg(&sol, &t).to_radians() / s;
                 assert!(zi.is_finite(), "{method:?} {i}: {sol:?}");
