@@ -114,14 +114,11 @@ pub fn run(args: &Args) -> Result<()> {
             common.quiet,
             format!(
                 "{n} stations, the first at MD {} {}, lie beyond the linear model's validity (near the \
-                 horizontal the single gyro's azimuth is {}): the covariance there understates the \
-                 error; `linear_model` marks them, and `budget --monte-carlo` gives the distribution",
+                 horizontal {}): the covariance there understates the error; `linear_model` marks \
+                 them, and `budget --monte-carlo` gives the distribution",
                 stations[k].md_m / table.unit.metres(),
                 table.unit.suffix(),
-                match validity[k] {
-                    Some(LinearValidity::Ambiguous) => "not decided between A and 180 deg - A",
-                    _ => "found from the misfit's curvature, not its slope",
-                }
+                validity[k].and_then(LinearValidity::why).unwrap_or_default()
             ),
         );
     }

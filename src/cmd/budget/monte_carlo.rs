@@ -21,7 +21,7 @@ use crate::core::budget::monte_carlo::{
 };
 use crate::core::budget::probe_continuous::continuous_model;
 use crate::core::budget::probe_model::{point_model, without_depth_terms};
-use crate::core::budget::station::{station_budget, BudgetOptions, StationAttitude};
+use crate::core::budget::station::{linear_validity, station_budget, BudgetOptions, StationAttitude};
 use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::trajectory::SurveyStation;
@@ -121,7 +121,7 @@ pub fn run(args: &Args) -> Result<()> {
 /// 20 %, and why where it can (issue #13 item 5): near the horizontal the linear model of
 /// point compassing does not hold (`core::budget::station::linear_validity`).
 fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Analytic], quiet: bool) {
-    let opts = crate::core::budget::station::BudgetOptions {
+    let opts = BudgetOptions {
         spec: setup.spec.clone(),
         acquisition: setup.acquisition.clone(),
         ..Default::default()
@@ -138,24 +138,17 @@ fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Anal
         if (0.8..=1.25).contains(&ratio) || ratio.is_nan() {
             continue;
         }
-        let why = if setup.mode == Mode::Point {
-            let att = crate::core::budget::station::StationAttitude {
-                inclination_rad: truth.inclination_rad,
-                azimuth_rad: truth.azimuth_rad,
-                toolface_rad: None,
-            };
-            match crate::core::budget::station::linear_validity(&att, &setup.site, &opts) {
-                crate::core::budget::station::LinearValidity::Holds => "not explained",
-                crate::core::budget::station::LinearValidity::Nonlinear => {
-                    "beyond the linear model: the heading is found from the misfit's curvature"
-                }
-                crate::core::budget::station::LinearValidity::Ambiguous => {
-                    "beyond the linear model: the gyro does not decide A from 180 deg - A"
-                }
-            }
-        } else {
-            "not explained"
-        };
+        let beyond = (setup.mode == Mode::Point)
+            .then(|| {
+                let att = StationAttitude {
+                    inclination_rad: truth.inclination_rad,
+                    azimuth_rad: truth.azimuth_rad,
+                    toolface_rad: None,
+                };
+                linear_validity(&att, &setup.site, &opts).why()
+            })
+            .flatten();
+        let why = beyond.map_or("not explained".to_string(), |w| format!("beyond the linear model: {w}"));
         lines.push(if a.is_finite() {
             format!(
                 "MD {:.1} m: Monte Carlo azimuth sigma {:.3} deg, analytic {:.3} deg: ratio {ratio:.3} ({why})",

@@ -16,7 +16,7 @@
 //! position 1, psi = 0 puts +y on the high side.
 
 use crate::core::compass::sigma::{breakdown, Breakdown, Sigmas, Source};
-use crate::core::compass::{branch_test, estimate, CompassOptions, Method, NOMINAL_RAD};
+use crate::core::compass::{branch_test, estimate, CompassOptions, Estimate, Method, NOMINAL_RAD};
 use crate::core::earth::Site;
 use crate::core::frames::f_from_g;
 use crate::core::sample::PositionMean;
@@ -146,6 +146,28 @@ pub fn nominal_positions(
         .collect()
 }
 
+/// The inclination a station's budget is evaluated at: exactly vertical, the
+/// inclination's error is a tilt in any direction and its first order vanishes, so a hair
+/// off the vertical (the tilt toward the high side).
+fn budget_inclination(att: &StationAttitude) -> f64 {
+    att.inclination_rad.max(MIN_INCLINATION_RAD)
+}
+
+/// The error-free station at one toolface: its positions, the method's answer and the
+/// linearised breakdown; None where the method cannot solve it.
+fn error_free(
+    att: &StationAttitude,
+    toolface_rad: f64,
+    site: &Site,
+    copts: &CompassOptions,
+    acq: &Acquisition,
+) -> Option<(Vec<PositionMean>, Estimate, Breakdown)> {
+    let positions = nominal_positions(att.azimuth_rad, budget_inclination(att), toolface_rad, site, acq);
+    let nominal = estimate(&positions, site, copts).ok()?;
+    let b = breakdown(&positions, site, copts, &nominal);
+    Some((positions, nominal, b))
+}
+
 /// The breakdown of one station at a known toolface; None where the method cannot solve
 /// the error-free station.
 fn at_toolface(
@@ -155,12 +177,8 @@ fn at_toolface(
     copts: &CompassOptions,
     acq: &Acquisition,
 ) -> Option<Breakdown> {
-    // Exactly vertical, the inclination's error is a tilt in any direction and its first
-    // order vanishes: a hair off the vertical it is the tilt toward the high side.
-    let inclination = att.inclination_rad.max(MIN_INCLINATION_RAD);
-    let positions = nominal_positions(att.azimuth_rad, inclination, toolface_rad, site, acq);
-    let nominal = estimate(&positions, site, copts).ok()?;
-    let mut b = breakdown(&positions, site, copts, &nominal);
+    let (positions, nominal, mut b) = error_free(att, toolface_rad, site, copts, acq)?;
+    let inclination = budget_inclination(att);
     b.widen_gyro_noise(nominal.profile_sigma_rad);
     // Error-free, the branch test sees its expected statistic: where even that does not
     // decide between A and the other branch, no sigma bounds the azimuth.
@@ -227,6 +245,15 @@ impl LinearValidity {
             LinearValidity::Ambiguous => "ambiguous",
         }
     }
+
+    /// Why the linear model does not hold, for messages; None where it holds.
+    pub fn why(self) -> Option<&'static str> {
+        match self {
+            LinearValidity::Holds => None,
+            LinearValidity::Nonlinear => Some("the heading is found from the misfit's curvature, not its slope"),
+            LinearValidity::Ambiguous => Some("the gyro does not decide A from 180 deg - A"),
+        }
+    }
 }
 
 /// [`LinearValidity`] of a station at `att` for the budgeted method: the worst over the
@@ -236,8 +263,7 @@ impl LinearValidity {
 /// SI in; see [`StationAttitude`].
 pub fn linear_validity(att: &StationAttitude, site: &Site, opts: &BudgetOptions) -> LinearValidity {
     let copts = opts.compass(Vector3::x());
-    let inclination = att.inclination_rad.max(MIN_INCLINATION_RAD);
-    if inclination < copts.vertical_rad {
+    if budget_inclination(att) < copts.vertical_rad {
         return LinearValidity::Holds;
     }
     let toolfaces: Vec<f64> = match att.toolface_rad {
@@ -246,11 +272,9 @@ pub fn linear_validity(att: &StationAttitude, site: &Site, opts: &BudgetOptions)
     };
     let mut worst = LinearValidity::Holds;
     for tf in toolfaces {
-        let positions = nominal_positions(att.azimuth_rad, inclination, tf, site, &opts.acquisition);
-        let Ok(nominal) = estimate(&positions, site, &copts) else {
+        let Some((positions, nominal, b)) = error_free(att, tf, site, &copts, &opts.acquisition) else {
             return LinearValidity::Ambiguous;
         };
-        let b = breakdown(&positions, site, &copts, &nominal);
         if branch_test(&positions, site, &copts, &nominal, &b.total()).1.is_some() {
             return LinearValidity::Ambiguous;
         }

@@ -114,11 +114,7 @@ pub(crate) fn solve(
             // sensitivity of about zero, a small sigma for a wrong answer; eq. (5) keeps
             // sin A there.
             Variant::Corrected => {
-                let noise = positions
-                    .iter()
-                    .map(|p| opts.spec.gyro_position_sigma_rps(sigma::tau_of(p, opts)))
-                    .fold(0.0f64, f64::max);
-                let (s1, s2) = sigma::sigma_wx_eq4(noise);
+                let (s1, s2) = sigma::sigma_wx_eq4(sigma::largest_position_sigma_rps(positions, opts));
                 let eq7_defined = (num * ct.abs()).hypot(den) > opts.qc_sigmas * s1.hypot(s2);
                 if !eq7_defined && a5.is_some() {
                     Formula::Eq5

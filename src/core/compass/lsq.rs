@@ -123,10 +123,7 @@ pub(crate) fn solve(
     // The profile sigma of the heading, for the nominal answer only (the sigma
     // propagation's re-solves do not use it).
     let profile = if hint.is_none() {
-        let noise = positions
-            .iter()
-            .map(|p| opts.spec.gyro_position_sigma_rps(super::sigma::tau_of(p, opts)))
-            .fold(0.0f64, f64::max);
+        let noise = super::sigma::largest_position_sigma_rps(positions, opts);
         profile_sigma(&misfit, alpha, opts.qc_sigmas, noise / h)
     } else {
         f64::NAN

@@ -265,6 +265,15 @@ fn resolve(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nomin
     }
 }
 
+/// The largest averaged-gyro sigma of a station's positions (each at its own tau), rad/s:
+/// the reading noise the closed forms' eq. (7) test and least squares' profile use.
+pub(crate) fn largest_position_sigma_rps(positions: &[PositionMean], opts: &CompassOptions) -> f64 {
+    positions
+        .iter()
+        .map(|p| opts.spec.gyro_position_sigma_rps(tau_of(p, opts)))
+        .fold(0.0f64, f64::max)
+}
+
 /// Averaging time of a position: its logged duration, else the options' default.
 pub(crate) fn tau_of(p: &PositionMean, opts: &CompassOptions) -> f64 {
     p.duration_s.filter(|d| *d > 0.0).unwrap_or(opts.default_tau_s)
