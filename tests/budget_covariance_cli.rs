@@ -394,3 +394,42 @@ fn the_probe_budget_marks_the_stations_beyond_its_linear_model() {
     );
     assert!(!err.contains("inf"), "{err}");
 }
+
+#[test]
+fn a_declared_frame_reading_error_the_model_lacks_is_named() {
+    // The probe's ISCWSA-form model has no frame-reading term: a sensor that declares one
+    // gets a covariance that says what it left out (JSON `left_out`, a note on stderr);
+    // one that does not declares nothing left out.
+    let dir = tempfile::tempdir().unwrap();
+    let sensor = dir.path().join("read.sensor.json");
+    std::fs::write(&sensor, r#"{"frame_angle_reading_error_deg": 0.3}"#).unwrap();
+    let stations = common::root().join("data/vystrinskoye-30.stations.csv");
+    let args = |s: Option<&std::path::Path>| {
+        let mut a = vec![
+            "budget".to_string(),
+            "--stations".into(),
+            stations.display().to_string(),
+        ];
+        a.extend(["--model".into(), "probe".into(), "--format".into(), "json".into()]);
+        if let Some(s) = s {
+            a.extend(["--sensor".into(), s.display().to_string()]);
+        }
+        a
+    };
+    let out = common::bin().args(args(Some(&sensor))).output().unwrap();
+    assert!(out.status.success());
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let left = doc["left_out"].as_array().unwrap();
+    assert_eq!(left.len(), 1, "{left:?}");
+    assert_eq!(left[0]["key"], "frame_angle_reading_error_deg");
+    assert!((num(&left[0], "value") - 0.3).abs() < 1e-12);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("frame_angle_reading_error_deg") && err.contains("leaves it out"),
+        "{err}"
+    );
+    let out = common::bin().args(args(None)).output().unwrap();
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["left_out"].as_array().unwrap().len(), 0);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("frame_angle_reading"));
+}

@@ -294,3 +294,36 @@ fn bad_requests_are_refused_with_a_reason() {
     // The stations file is untouched by the refused -o.
     assert_eq!(std::fs::read_to_string(Path::new(&w3)).unwrap(), WELL3);
 }
+
+/// Issue #13 item 4 in the continuous model: a probe whose residual gyro scale factor
+/// (3 %) dominates every other source. The run's share of it (the rate the gyro reads in
+/// the run, earth rate and the hole's turn, GSF-I) must carry the Monte Carlo's spread:
+/// the TD ratios of the large axis (north, the ellipse's major: 2.4 m, against 0.3 m
+/// without the scale error) within 0.85-1.15 (300 surveys: 4.1 % sampling sigma; 1000
+/// surveys gave 1.03).
+#[test]
+fn a_scale_dominated_probe_agrees_with_the_continuous_model() {
+    let f = Files::new();
+    std::fs::write(
+        f.path.join("scale.sensor.json"),
+        r#"{"gyro_bias_dph": 3.0, "gyro_drift_dph_per_h": 1.0, "gyro_arw_dprh": 0.001,
+           "gyro_bias_instability_dph": 0.002, "accel_bias_g": 1e-5, "accel_scale": 1e-5,
+           "accel_noise_g_rhz": 2e-6, "frame_position_error_deg": 0.005, "gyro_scale": 0.03,
+           "turn_time_s": 5, "tau_s": 40, "sample_rate_hz": 5}"#,
+    )
+    .unwrap();
+    let args = mc_args(
+        &f,
+        "300",
+        "w10.stations.csv",
+        "scale.sensor.json",
+        &["--mode", "continuous", "--seed", "9", "--format", "json"],
+    );
+    let doc = json(&strs(&args));
+    for (what, r) in td_ratios(&doc) {
+        eprintln!("3 % gyro scale, continuous TD {what}: Monte Carlo / analytic = {r:.3}");
+        if ["north", "ellipse_major"].contains(&what.as_str()) {
+            assert!((0.85..1.15).contains(&r), "{what} ratio {r} at TD");
+        }
+    }
+}

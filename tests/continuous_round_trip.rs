@@ -460,3 +460,39 @@ fn the_start_stations_last_position_ends_where_the_frame_starts_holding() {
         assert!((d[4] - p.acquisition.tau_s).abs() < 0.5, "housing {housing_deg}: {d:?}");
     }
 }
+
+/// Issue #13 item 4 in continuous mode: a 1 % residual gyro scale-factor error (drawn per
+/// run by the simulator) on a run whose azimuth turns 40 -> 160 deg. Declared as the
+/// sensor's `gyro_scale`, the end-of-run z-RMS over 60 seeds stays within 0.7-1.3 (60
+/// independent z scatter by about 0.09); the same runs processed with the term left out
+/// show it was needed (z-RMS above 1.3).
+#[test]
+fn a_declared_gyro_scale_error_keeps_continuous_sigmas_honest() {
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for seed in 0..60u64 {
+        let mut p = plan(
+            &[(100.0, 40.0, 40.0), (250.0, 45.0, 100.0), (400.0, 45.0, 160.0)],
+            7000 + seed,
+        );
+        p.acquisition.sample_rate_hz = 10.0;
+        p.spec.gyro_scale = 0.01;
+        let truth = p.profile.at(400.0).azimuth_rad;
+        let end = |r: &ContinuousResult| {
+            let last = r.stations.last().expect("stations");
+            assert!((last.md_m - 400.0).abs() < 1.0, "{}", last.md_m);
+            wrap_pi(last.azimuth_rad - truth) / last.sigma_azimuth_rad
+        };
+        with.push(end(&run(&p)));
+        let mut blind = options(&p);
+        blind.compass.spec.gyro_scale = 0.0;
+        without.push(end(&process(ContinuousSimulator::new(&p), &p, blind)));
+    }
+    let rms = |z: &[f64]| (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+    eprintln!(
+        "1 % gyro scale, 60 seeds: z-RMS declared {:.3}, left out {:.3}",
+        rms(&with),
+        rms(&without)
+    );
+    assert!((0.7..1.3).contains(&rms(&with)), "declared: z-RMS {}", rms(&with));
+    assert!(rms(&without) > 1.3, "left out: z-RMS {}", rms(&without));
+}

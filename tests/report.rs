@@ -373,8 +373,47 @@ fn continuous_report_states_the_run() {
     assert!(section(&html, "log1-plot-earth-rate").contains("run's point stations"));
     // Ellipses under this probe's continuous model, growing along the run.
     assert!(html.contains("GYROSURVEY-CONTINUOUS"));
-    let major = value(&html, "td-semi-major-m");
-    assert!(major > 0.1 && major < 50.0, "{major}");
+    // The TD ellipse is the continuous model's for this run: `budget --monte-carlo
+    // --mode continuous` states the same model's analytic figure for a run through the
+    // report's stations at the same speed (its start laid out by the simulator's timing,
+    // not read from this log, and without the wireline depth terms a simulation does not
+    // have: the major axis, across the hole, within 5 %; the minor, along it, at least the
+    // analytic one).
+    let mut csv = String::from("# latitude_deg = 61\nmd_m,inclination_deg,azimuth_deg\n");
+    for js in st {
+        let g = |k: &str| js[k].as_f64().unwrap();
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            g("md_m"),
+            g("inclination_deg"),
+            g("azimuth_deg")
+        ));
+    }
+    let stations = dir.path().join("run.stations.csv");
+    std::fs::write(&stations, csv).unwrap();
+    let mc = json(&[
+        "budget",
+        "--stations",
+        stations.to_str().unwrap(),
+        "--monte-carlo",
+        "2",
+        "--mode",
+        "continuous",
+        "--speed",
+        "0.8",
+        "--format",
+        "json",
+        "-q",
+    ]);
+    let analytic = |k: &str| mc["td"][format!("analytic_sigma_{k}_m")].as_f64().unwrap();
+    let (major, minor) = (value(&html, "td-semi-major-m"), value(&html, "td-semi-minor-m"));
+    let want = analytic("ellipse_major");
+    assert!(want > 0.1, "{want}");
+    assert!(
+        (major / want - 1.0).abs() < 0.05,
+        "TD major: report {major}, model {want}"
+    );
+    assert!(minor >= analytic("ellipse_minor") - 0.0005, "TD minor {minor}");
     assert_eq!(body_rows(section(&html, "log1-ellipses")).len(), st.len());
 }
 

@@ -40,7 +40,10 @@
 //! `sigma_A^2 = sigma_A0^2 + (sigma_dw I1)^2 + (sigma_dw1 I2)^2 + I_acc^2`, `I1 = int dt/|stheta spsi|`,
 //! `I2 = int |t - t1| dt/|stheta spsi|`, and `I_acc = int (|dA'/dpsi| sigma_psi + |dA'/dtheta| sigma_theta) dt`
 //! the accelerometer biases' share (eqs. 8-9's toolface and inclination errors; summed as
-//! if fully correlated, a bound).
+//! if fully correlated, a bound), and `(sigma_s I_s)^2` the residual gyro scale factor's
+//! (`gyro_scale`, `sigma_s`): a scale error `s` adds `s wx` to the corrected reading, so
+//! `I_s = int wx dt / (stheta spsi)` (signed: the turn the gyro saw, earth rate included).
+//! The closure below models the drift alone: its posterior sigma leaves these shares out.
 //!
 //! # Closure (beyond the paper)
 //! Every later point station with an azimuth is an anchor. Over the stretch from the
@@ -341,6 +344,12 @@ struct Integrator {
     /// The azimuth error the accelerometer biases integrate to (taken fully correlated:
     /// a bound), rad.
     i_acc: f64,
+    /// `int wx / (stheta spsi) dt` (signed), rad: the azimuth error per unit residual
+    /// gyro scale-factor error, since `dA'/dwx = -1/(stheta spsi)` and a scale error `s`
+    /// adds `s wx` to the corrected reading.
+    i_scale: f64,
+    /// 1-sigma residual gyro scale-factor error (the spec's `gyro_scale`), dimensionless.
+    sigma_scale: f64,
     stations: Vec<ContinuousStation>,
     last: Option<ContinuousStation>,
     /// Inclination and toolface while standing at the frontier, rad.
@@ -689,6 +698,8 @@ impl ContinuousProcessor {
             },
             sigma_accel_z: spec.accel_bias_mps2,
             i_acc: 0.0,
+            i_scale: 0.0,
+            sigma_scale: spec.gyro_scale,
             stations: Vec::new(),
             last: None,
             rest_at_frontier: None,
@@ -970,6 +981,7 @@ impl Integrator {
             self.azimuth_rad = a + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             self.i_acc += h * self.accel_sensitivity(a, &mid);
             let w = 1.0 / (st_mid * sp_mid);
+            self.i_scale += h * mid.gyro_rps * w;
             self.i1 += h * w;
             self.i2 += h * w * (mid.t_s - self.t1_s).abs();
             // dA/ds for the bridges, only from real motion.
@@ -1050,6 +1062,7 @@ impl Integrator {
             .hypot(self.sigma_dw * self.i1)
             .hypot(self.sigma_dw1 * self.i2)
             .hypot(self.i_acc)
+            .hypot(self.sigma_scale * self.i_scale)
     }
 
     /// Restarts the azimuth and its sigma from a mid-run station (module doc).
@@ -1065,7 +1078,7 @@ impl Integrator {
             }
             None => self.sigma_azimuth(),
         };
-        (self.i1, self.i2, self.i_acc) = (0.0, 0.0, 0.0);
+        (self.i1, self.i2, self.i_acc, self.i_scale) = (0.0, 0.0, 0.0, 0.0);
         self.t1_s = r.t1_s;
         self.sigma_dw = r.sigma_dw_rps;
         self.sigma_dw1 = r.sigma_dw1_rps_per_s;

@@ -36,6 +36,10 @@
 //!   Gauss-Markov rate of correlation time [`BIAS_INSTABILITY_CORRELATION_S`] integrates like
 //!   a random walk of `sqrt(2 tau_c) sigma`), `sqrt(sum dt / stheta^2)` (SPE 90408's
 //!   GXY-GRW, systematic as the ISCWSA convention has it).
+//! - **Gyro scale factor** (`GSF-I`): the start station's share as every alignment term,
+//!   plus what the same scale error `s` makes of the rate the gyro reads in the run,
+//!   `dA' = -s wx / stheta` with `wx / stheta = Omega sphi + Omega cphi cA ctheta / stheta - A'`
+//!   (one term: the two shares are fully correlated).
 //! - **g-sensitivity and gyro misalignment in the run** (`GGS-X-C`, `GGS-Z-C`, `GMIS-Y-C`):
 //!   the rate errors `k . n` (less what the start station absorbed) and `a_y wy`
 //!   (`wy = -theta' + Omega cphi sA` in the apsidal plane).
@@ -181,6 +185,19 @@ impl Pieces {
         format!("XY_Gyro_Drift * {} + {increment}", self.decay)
     }
 
+    /// The azimuth error a unit gyro scale error adds over the course (rad): in the
+    /// apsidal plane `wx / stheta = Omega sphi + Omega cphi cA ctheta / stheta - A'`, and a
+    /// scale error `s` makes `dA' = -s wx / stheta`. The course's turn is taken as
+    /// `Asin(Sin(AzT - AzTPrev))` (courses turn by far less than 90 deg).
+    fn scale_increment(&self) -> String {
+        format!(
+            "-(EarthRate * Sin(Latitude) * {dt} + EarthRate * Cos(Latitude) * (Cos(AzT) + Cos(AzTPrev)) / 2 * Cos({i}) / Sin({i}) * {dt} - Asin(Sin(AzT - AzTPrev)) * {share})",
+            dt = self.dt,
+            i = self.imid,
+            share = self.share
+        )
+    }
+
     /// The rate error's share of the apsidal-plane kinematics over the course,
     /// `(dtheta - Omega cphi sA dt)` (rad), for the toolface and y-axis terms.
     fn wy(&self) -> String {
@@ -213,12 +230,16 @@ pub fn continuous_model(spec: &SensorSpec, acq: &Acquisition, speed_mps: f64, st
         if t.azimuth_formula.trim() == "0" {
             continue;
         }
-        let azi = format!(
+        let mut azi = format!(
             "(1 - {pre}) * XY_Gyro_Drift * {decay} + {pre} * ({f})",
             pre = p.pre,
             decay = p.decay,
             f = t.azimuth_formula
         );
+        if t.name == "GSF" {
+            // The same scale error goes on reading the run's rate (module doc).
+            azi = format!("{azi} + {}", p.scale_increment());
+        }
         terms.push(term(&format!("{}-I", t.name), t.value, &t.units, Systematic, "0", &azi));
     }
     let s_pos = spec.gyro_position_sigma_rps(acq.tau_s);
@@ -592,6 +613,37 @@ mod tests {
         let c = cov(&b, &well);
         assert!(c[0].sigma_lateral_m() < 1e-12, "nothing at the start station");
         let weight = |k: usize| rate * step * k as f64 / (v * inc.sin());
+        let mut sum = 0.0;
+        for k in 1..n - 1 {
+            sum += weight(k) * step;
+        }
+        sum += weight(n - 1) * 0.5 * step;
+        let want = inc.sin() * sum;
+        let got = c[n - 1].sigma_lateral_m();
+        assert!((got / want - 1.0).abs() < 1e-6, "{got} {want}");
+    }
+
+    #[test]
+    fn a_scale_error_reads_the_earth_rate_of_the_run() {
+        // GSF-I alone, heading north on a straight hole (no feedback, no turn, nothing at
+        // the start station, whose GSF weight has sA = 0): the gyro reads
+        // wx = Omega sphi stheta + Omega cphi ctheta, so the azimuth error at MD is
+        // -s (Omega sphi + Omega cphi ctheta / stheta) (MD - start) / v.
+        let acq = Acquisition::default();
+        let spec = SensorSpec {
+            gyro_scale: 0.01,
+            ..SensorSpec::default()
+        };
+        let (v, step, n, inc) = (0.8, 25.0, 30, 35f64.to_radians());
+        let well = straight(200.0, step, n, inc.to_degrees(), 0.0);
+        let start = RunStart::after_station(200.0, inc, &acq, 5.0);
+        let gsf = only(&continuous_model(&spec, &acq, v, &start), "GSF-I");
+        assert_eq!(gsf.terms.len(), 1);
+        let c = cov(&gsf, &well);
+        assert!(c[0].sigma_lateral_m() < 1e-12, "nothing at the start station");
+        let (sphi, cphi) = SITE.latitude_rad.sin_cos();
+        let rate = 0.01 * EARTH_RATE_RPS * (sphi + cphi * inc.cos() / inc.sin());
+        let weight = |k: usize| rate * step * k as f64 / v;
         let mut sum = 0.0;
         for k in 1..n - 1 {
             sum += weight(k) * step;
