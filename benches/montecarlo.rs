@@ -9,9 +9,7 @@
 //!
 //! `cargo bench --bench montecarlo -- --warm-up-time 1 --measurement-time 20`
 
-use clap::Parser;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use gyrosurvey::cmd::{run, Cli};
 use std::path::{Path, PathBuf};
 
 const SURVEYS: u64 = 4;
@@ -41,7 +39,6 @@ fn monte_carlo(c: &mut Criterion) {
     for rate in [100, 10] {
         let sensor = sensor_at(rate, &dir);
         let args: Vec<String> = [
-            "gyrosurvey",
             "budget",
             "--monte-carlo",
             &SURVEYS.to_string(),
@@ -59,7 +56,14 @@ fn monte_carlo(c: &mut Criterion) {
         .map(|s| s.to_string())
         .collect();
         g.bench_function(format!("{SURVEYS} point surveys x 30 stations, {rate} Hz"), |b| {
-            b.iter(|| run(Cli::parse_from(&args)).expect("budget --monte-carlo"))
+            // The whole command as a process (the command line is the binary's own).
+            b.iter(|| {
+                let st = std::process::Command::new(env!("CARGO_BIN_EXE_gyrosurvey"))
+                    .args(&args)
+                    .status()
+                    .expect("gyrosurvey runs");
+                assert!(st.success(), "budget --monte-carlo");
+            })
         });
     }
     g.finish();

@@ -1,8 +1,13 @@
 //! `gyrosurvey`: parse, dispatch, print the error chain, exit (0 ok, 1 data or device
 //! failure, 2 usage error from clap).
 
+mod cmd;
+
+// The library's modules under the names the command files use (`crate::core`, ...).
+use gyrosurvey::{core, device, error, io, report, survey, units};
+
 use clap::Parser;
-use gyrosurvey::cmd::{run, Cli};
+use cmd::{run, Cli};
 
 fn main() {
     let cli = Cli::parse();

@@ -351,7 +351,6 @@ pub struct Analysis {
     pub tau0_s: f64,
     pub points: Vec<Point>,
     pub noise: NoiseTerms,
-    pub noise_curve: Vec<CurvePoint>,
     pub recommendation: Option<(Recommendation, f64)>,
 }
 
@@ -437,7 +436,6 @@ pub fn run(args: Args) -> Result<()> {
         tau0_s,
         points,
         noise,
-        noise_curve,
         recommendation,
     };
     if let Some(p) = &args.plot {

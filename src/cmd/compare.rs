@@ -4,19 +4,14 @@
 //! against depth with the tolerance bands. The exit status is 0 on any verdict (pass,
 //! fail or insufficient: the verdict is the answer) and 1 when an input is bad.
 //!
-//! Also the adapter of the repeatability check ([`check_repeatability`]) for `survey`.
-//!
 //! ```text
 //! gyrosurvey compare inrun.csv outrun.csv --plot diff.svg
 //! gyrosurvey compare plan.stations.csv survey.json --match nearest --depth-tol-m 1 --format json
 //! ```
 
-use super::compass::{compass_file, Compassed, SolveArgs};
-use super::continuous::{continuous_file, is_continuous_log, RunArgs};
+use super::compass::SolveArgs;
 use super::Common;
-use crate::core::qc::{
-    self, CompareOptions, Comparison, Matching, RepeatOptions, StationDiff, SurveyPoint, Tolerances,
-};
+use crate::core::qc::{self, CompareOptions, Comparison, Matching, StationDiff, SurveyPoint, Tolerances};
 use crate::core::trajectory::TieIn;
 use crate::error::{DataError, Location};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
@@ -58,7 +53,7 @@ pub struct Args {
     pub depth_tol_m: f64,
     /// A known point of the well, `MD,N,E,TVD` in metres, starting both trajectories;
     /// default: vertical from MD 0 at the origin.
-    #[arg(long, value_name = "MD,N,E,TVD", value_parser = super::survey::parse_tie_in, allow_hyphen_values = true)]
+    #[arg(long, value_name = "MD,N,E,TVD", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
     pub tie_in: Option<TieIn>,
     /// Plot the differences against depth with the tolerance bands (.svg or .png).
     #[arg(long, value_name = "FILE")]
@@ -177,11 +172,19 @@ fn has_inclination_column(path: &Path) -> Result<bool> {
 }
 
 fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
-    let c = if is_continuous_log(path) {
-        continuous_file(path, &RunArgs::default(), solve, common)?
-    } else {
-        compass_file(path, solve, common)?
+    let settings = crate::survey::Settings {
+        compass: solve.settings(),
+        sources: common.sources(),
+        ..Default::default()
     };
+    let c = crate::survey::process(
+        crate::survey::Input::open(path)?,
+        &settings,
+        &mut super::progress(common.quiet),
+    )?;
+    for n in &c.facts.notes {
+        super::note(common.quiet, n);
+    }
     let near_vertical = crate::core::continuous::Flag::NearVertical.name();
     let points: Vec<SurveyPoint> = c
         .solutions
@@ -617,100 +620,4 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
     )?;
     writeln!(w, "Verdict: {}", s.verdict.to_uppercase())?;
     Ok(())
-}
-
-/// One repeat pair of a survey in edge units: for `survey`'s QC and its report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RepeatRow {
-    /// The two stations' numbers (`StationSolution::station`) and depths.
-    pub station_1: usize,
-    pub station_2: usize,
-    pub md_1_m: f64,
-    pub md_2_m: f64,
-    /// Second minus first, and the tolerance (k combined sigmas; null: no sigma).
-    pub d_inclination_deg: f64,
-    pub inclination_tol_deg: Option<f64>,
-    /// Null where either station is vertical (no azimuth).
-    pub d_azimuth_deg: Option<f64>,
-    pub azimuth_tol_deg: Option<f64>,
-    /// `pass` or `fail`.
-    pub verdict: &'static str,
-}
-
-/// The repeatability check of one compassed survey ([`qc::repeatability`]): stations within
-/// `opts.depth_tol_m` of each other must agree within `opts.k_sigma` combined predicted
-/// sigmas. Adds `repeatability` to the QC of both stations of every failed pair (so
-/// `survey`'s QC summary counts them) and returns every pair.
-pub fn check_repeatability(c: &mut Compassed, opts: &RepeatOptions) -> Vec<RepeatRow> {
-    let pairs = qc::repeatability(&c.solutions, opts);
-    qc::mark_repeatability(&mut c.solutions, &pairs);
-    let deg = |x: Option<f64>| x.map(f64::to_degrees);
-    pairs
-        .iter()
-        .map(|p| {
-            let (s1, s2) = (&c.solutions[p.first], &c.solutions[p.second]);
-            RepeatRow {
-                station_1: s1.station,
-                station_2: s2.station,
-                md_1_m: s1.md_m,
-                md_2_m: s2.md_m,
-                d_inclination_deg: p.d_inclination_rad.to_degrees(),
-                inclination_tol_deg: deg(p.inclination_tol_rad),
-                d_azimuth_deg: deg(p.d_azimuth_rad),
-                azimuth_tol_deg: deg(p.azimuth_tol_rad),
-                verdict: if p.passed() { "pass" } else { "fail" },
-            }
-        })
-        .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::core::compass::{Method, StationSolution};
-    use crate::core::earth::Site;
-
-    #[test]
-    fn check_repeatability_marks_both_stations_of_a_failed_pair() {
-        let site = Site::at_latitude(1.0);
-        let station = |n: usize, md_m: f64, inc_deg: f64, azi_deg: f64| StationSolution {
-            inclination_rad: Some(inc_deg.to_radians()),
-            azimuth_rad: Some(azi_deg.to_radians()),
-            sigma_inclination_rad: Some(0.01f64.to_radians()),
-            sigma_azimuth_rad: Some(0.2f64.to_radians()),
-            ..StationSolution::empty(n, md_m, Method::Lsq, &site)
-        };
-        let mut c = Compassed {
-            file: "run.csv".into(),
-            metadata: Default::default(),
-            site,
-            method: Method::Lsq,
-            // 3 combined sigmas: 0.042 deg of inclination, 0.85 deg of azimuth.
-            solutions: vec![
-                station(1, 500.0, 20.0, 100.0),
-                station(2, 600.0, 25.0, 110.0),
-                station(3, 600.2, 25.01, 111.0), // azimuth 1.0 deg off: fails
-                station(4, 500.3, 20.03, 100.5), // within both
-            ],
-            drift_closures: Vec::new(),
-            records: None,
-            rejected_rows: 0,
-        };
-        let rows = check_repeatability(&mut c, &RepeatOptions::default());
-        assert_eq!(rows.len(), 2);
-        assert_eq!((rows[0].station_1, rows[0].station_2, rows[0].verdict), (1, 4, "pass"));
-        assert_eq!((rows[1].station_1, rows[1].station_2, rows[1].verdict), (2, 3, "fail"));
-        assert!((rows[1].d_azimuth_deg.unwrap() - 1.0).abs() < 1e-9);
-        assert!((rows[1].azimuth_tol_deg.unwrap() - 3.0 * 0.2 * 2f64.sqrt()).abs() < 1e-9);
-        let marked: Vec<&[String]> = c.solutions.iter().map(|s| s.qc.as_slice()).collect();
-        assert_eq!(
-            marked,
-            [
-                &[][..],
-                &["repeatability".to_string()][..],
-                &["repeatability".to_string()][..],
-                &[][..]
-            ]
-        );
-    }
 }

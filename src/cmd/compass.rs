@@ -1,23 +1,19 @@
 //! `gyrosurvey compass INPUT`: point compassing from a raw log or a position summary.
 //!
-//! A raw log is ingested first (calibration, station finding: `ingest`); a position
-//! summary (`*.positions.csv`, FORMATS.md section 2) is used as it is, calibrated
-//! unless its metadata says `calibrated = yes`. Output per CLI.md: one row (CSV), table
-//! line or JSON object per station, units in the names.
+//! The work is [`crate::survey::compass`]: a raw log is ingested first (calibration,
+//! station finding); a position summary (`*.positions.csv`, FORMATS.md section 2) is used
+//! as it is, calibrated by the one rule. Output per CLI.md: one row (CSV), table line or
+//! JSON object per station, units in the names.
 
-use super::ingest::{ingest_path, IngestOptions};
 use super::Common;
-use crate::core::compass::{solve_station, CompassOptions, Method, StationSolution};
-use crate::core::earth::{normal_gravity_mps2, Site};
-use crate::core::sample::{Sample, StationPositions};
-use crate::core::sensor::Calibration;
-use crate::core::stations::FinderOptions;
-use crate::io::meta::Metadata;
+use crate::core::compass::{Method, StationSolution};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+pub use crate::survey::compass::{site_of, Compassed, Loaded};
+use crate::survey::{CompassSettings, Input};
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use serde::Serialize;
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -74,193 +70,41 @@ pub fn run(args: Args) -> Result<()> {
     })
 }
 
-/// One input's compassing: where, how, and the stations' answers.
-#[derive(Debug, Clone)]
-pub struct Compassed {
-    pub file: String,
-    pub metadata: Metadata,
-    pub site: Site,
-    pub method: Method,
-    pub solutions: Vec<StationSolution>,
-    /// Raw-log facts when the input was a log (records, rejected rows).
-    pub records: Option<u64>,
-    pub rejected_rows: u64,
-    /// A continuous run's drift closures at its later point stations (empty otherwise).
-    pub drift_closures: Vec<crate::core::continuous::Closure>,
-}
-
-/// A compassing input read, calibrated and split into stations, before solving.
-#[derive(Debug, Clone)]
-pub struct Loaded {
-    pub file: String,
-    pub metadata: Metadata,
-    pub stations: Vec<StationPositions>,
-    pub records: Option<u64>,
-    pub rejected_rows: u64,
-    /// The calibration applied (from the command line or the file's metadata).
-    pub calibration: Option<Calibration>,
-}
-
-/// The first half of [`compass_file`]: reads `path` (a raw log through `ingest`, or a
-/// position summary, calibrated unless it says `calibrated = yes`) into stations.
-pub fn load_stations(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Loaded> {
-    let file = path.display().to_string();
-    let cli_cal = match &common.calibration {
-        Some(p) => Some(crate::io::calibration::read_calibration(p)?),
-        None => None,
-    };
-    let (metadata, stations, records, rejected, applied_cal) = if is_position_summary(path)? {
-        let f = std::fs::File::open(path).with_context(|| format!("cannot open {file}"))?;
-        let (meta, mut stations) = crate::io::positions::read_positions(std::io::BufReader::new(f), &file)?;
-        let already = meta.get("calibrated").is_some_and(|v| v.eq_ignore_ascii_case("yes"));
-        let cal = match (&cli_cal, meta.get("calibration")) {
-            (Some(c), _) => Some(c.clone()),
-            (None, Some(rel)) if !already => Some(crate::io::calibration::read_calibration(&sibling(path, rel))?),
-            _ => None,
-        };
-        if let (Some(c), false) = (&cal, already) {
-            calibrate_positions(&mut stations, c);
+impl SolveArgs {
+    /// The library's compass settings.
+    pub fn settings(&self) -> CompassSettings {
+        CompassSettings {
+            method: self.method,
+            sensor: self.sensor.clone(),
+            tau_s: self.tau,
+            vertical_rad: self.vertical_deg.to_radians(),
+            qc_sigmas: self.qc_sigmas,
+            skip_bad_rows: self.skip_bad_rows,
         }
-        (meta, stations, None, 0, cal)
-    } else {
-        let finder = FinderOptions {
-            tau_s: solve.tau,
-            ..FinderOptions::default()
-        };
-        let opts = IngestOptions {
-            calibration: cli_cal.clone(),
-            skip_bad_rows: solve.skip_bad_rows,
-            quiet: common.quiet,
-            finder,
-        };
-        let ing = ingest_path(path, &opts)?;
-        let cal = ing.calibration.clone();
-        (ing.metadata, ing.stations, Some(ing.records), ing.rejected_rows, cal)
-    };
-    Ok(Loaded {
-        file,
-        metadata,
-        stations,
-        records,
-        rejected_rows: rejected,
-        calibration: applied_cal,
-    })
+    }
 }
 
-/// Reads `path` (log or position summary), finds and solves its stations.
+/// [`crate::survey::compass::compass`] of the file at `path` (`-`: standard input) with a
+/// progress bar.
 pub fn compass_file(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Compassed> {
-    let Loaded {
-        file,
-        metadata,
-        stations,
-        records,
-        rejected_rows: rejected,
-        calibration: applied_cal,
-    } = load_stations(path, solve, common)?;
-    let site = site_of(&metadata, common.latitude, &file)?;
-    let spec = match &solve.sensor {
-        Some(p) => crate::io::sensor_file::read_sensor_file(p)?.spec(),
-        None => Default::default(),
-    };
-    let default_tau_s = match solve.tau {
-        Some(t) => t,
-        None => metadata.get_f64("tau_s", &file)?.unwrap_or(40.0),
-    };
-    let opts = CompassOptions {
-        method: solve.method,
-        spec,
-        default_tau_s,
-        vertical_rad: solve.vertical_deg.to_radians(),
-        gyro_axis: applied_cal
-            .as_ref()
-            .map(Calibration::gyro_axis)
-            .unwrap_or_else(nalgebra::Vector3::x),
-        qc_sigmas: solve.qc_sigmas,
-    };
-    let solutions = stations.iter().map(|st| solve_station(st, &site, &opts)).collect();
-    Ok(Compassed {
-        file,
-        metadata,
-        site,
-        method: solve.method,
-        solutions,
-        drift_closures: Vec::new(),
-        records,
-        rejected_rows: rejected,
-    })
+    let input = Input::open(path)?;
+    crate::survey::compass::compass(
+        input,
+        &solve.settings(),
+        &common.sources(),
+        &mut super::progress(common.quiet),
+    )
 }
 
-/// The site of a survey: latitude from the command line or the file's `latitude_deg`,
-/// gravity from `gravity_mps2` or WGS-84 normal gravity.
-pub fn site_of(meta: &Metadata, latitude_deg: Option<f64>, file: &str) -> Result<Site> {
-    let lat = match latitude_deg.or(meta.latitude_deg(file)?) {
-        Some(l) if (-90.0..=90.0).contains(&l) => l,
-        Some(l) => bail!("{file}: latitude {l} deg is outside [-90, 90]"),
-        None => bail!("{file}: no latitude: the file has no `latitude_deg` and --latitude was not given"),
-    };
-    let lat_rad = lat.to_radians();
-    let g = meta
-        .get_f64("gravity_mps2", file)?
-        .unwrap_or_else(|| normal_gravity_mps2(lat_rad));
-    Ok(Site {
-        latitude_rad: lat_rad,
-        gravity_mps2: g,
-    })
-}
-
-/// A path named in a file's metadata, relative to that file's folder.
-pub fn sibling(path: &Path, rel: &str) -> PathBuf {
-    let p = Path::new(rel);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        path.parent().unwrap_or(Path::new(".")).join(p)
-    }
-}
-
-/// True when `path` is a position summary: its first line says `# gyrosurvey-positions`,
-/// or its header has `station` and `position` columns.
-fn is_position_summary(path: &Path) -> Result<bool> {
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut r = std::io::BufReader::new(f);
-    let mut line = String::new();
-    for _ in 0..64 {
-        line.clear();
-        // A binary file is not a summary; the log reader will say what is wrong with it.
-        if r.read_line(&mut line).unwrap_or(0) == 0 {
-            return Ok(false);
-        }
-        let l = line.trim();
-        if l.starts_with("# gyrosurvey-positions") {
-            return Ok(true);
-        }
-        if !l.starts_with('#') {
-            let cols: Vec<&str> = l.split(',').map(str::trim).collect();
-            return Ok(cols.contains(&"station") && cols.contains(&"position"));
-        }
-    }
-    Ok(false)
-}
-
-/// Applies a calibration to averaged positions (the corrections are linear, so the
-/// calibrated average is the average of calibrated samples).
-fn calibrate_positions(stations: &mut [StationPositions], cal: &Calibration) {
-    for st in stations {
-        for p in &mut st.positions {
-            let mut s = Sample {
-                t_s: p.t_s,
-                depth_m: None,
-                frame_rad: p.frame_rad,
-                gyro_rps: p.gyro_rps,
-                accel_mps2: p.accel_mps2,
-                temp_c: None,
-            };
-            cal.apply(&mut s);
-            p.gyro_rps = s.gyro_rps;
-            p.accel_mps2 = s.accel_mps2;
-            p.frame_rad = s.frame_rad;
-        }
-    }
+/// [`crate::survey::compass::load_stations`] of the file at `path`.
+pub fn load_stations(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Loaded> {
+    let input = Input::open(path)?;
+    crate::survey::compass::load_stations(
+        input,
+        &solve.settings(),
+        &common.sources(),
+        &mut super::progress(common.quiet),
+    )
 }
 
 /// A continuous run's drift closure at a point station, in edge units: the integrated

@@ -6,25 +6,22 @@
 //! gyrosurvey ingest well.csv -o well.positions.csv --tau 40
 //! ```
 //!
-//! The log is streamed: memory does not grow with its length. The calibration is
-//! `--calibration FILE`, else the file the log's `calibration` metadata names (relative
-//! to the log's directory); a log that says `calibrated = yes` is not calibrated again.
+//! The work is [`crate::survey::ingest`]: the log is streamed (memory does not grow with
+//! its length) and calibrated by the one rule ([`crate::survey::calibration`]).
 //! `--tau` (else the log's `tau_s` metadata) is the averaging time each position must
 //! have been held; shorter positions are reported.
 
 use super::Common;
 use crate::core::sample::StationPositions;
-use crate::core::sensor::Calibration;
-use crate::core::stations::{FinderOptions, FinderStats, StationFinder};
-use crate::io::calibration::read_calibration;
-use crate::io::log_reader::{open_log, ReadOptions};
-use crate::io::meta::Metadata;
+use crate::core::stations::FinderOptions;
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
 use crate::io::positions::write_positions;
+use crate::survey::ingest::{ingest, IngestOptions, Ingested};
+use crate::survey::Input;
 use crate::units::{mps2_to_g, rps_to_dph};
 use anyhow::{bail, Context, Result};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 #[command(
@@ -45,43 +42,6 @@ pub struct Args {
     pub common: Common,
 }
 
-/// How to ingest (what `compass` and `survey` pass too).
-#[derive(Debug, Clone, Default)]
-pub struct IngestOptions {
-    /// Overrides the log's `calibration` metadata.
-    pub calibration: Option<Calibration>,
-    pub skip_bad_rows: bool,
-    /// No progress bar.
-    pub quiet: bool,
-    /// `tau_s` None: the log's `tau_s` metadata, if any.
-    pub finder: FinderOptions,
-}
-
-/// A log ingested: its facts and its stations.
-#[derive(Debug, Clone)]
-pub struct Ingested {
-    pub file: String,
-    /// The log's metadata, plus `calibrated = yes` when a calibration was applied.
-    pub metadata: Metadata,
-    /// The log's columns (header order).
-    pub columns: Vec<String>,
-    /// Samples read.
-    pub records: u64,
-    /// Rows skipped (with `skip_bad_rows`), and the messages of the first few.
-    pub rejected_rows: u64,
-    pub rejected: Vec<String>,
-    pub t_first_s: f64,
-    pub t_last_s: f64,
-    /// From the time stamps: (records - 1) / (t_last - t_first); 0 with one record.
-    pub sample_rate_hz: f64,
-    pub stations: Vec<StationPositions>,
-    /// The calibration applied to every sample, if any.
-    pub calibration: Option<Calibration>,
-    /// The averaging time the positions were checked against, s.
-    pub tau_s: Option<f64>,
-    pub finder: FinderStats,
-}
-
 pub fn run(args: Args) -> Result<()> {
     let common = &args.common;
     if let Some(out) = &common.output {
@@ -92,20 +52,15 @@ pub fn run(args: Args) -> Result<()> {
             bail!("--latitude {lat}: outside [-90, 90] deg");
         }
     }
-    let calibration = match &common.calibration {
-        Some(p) => Some(read_calibration(p)?),
-        None => None,
-    };
     let opts = IngestOptions {
-        calibration,
+        calibration: common.calibration.clone(),
         skip_bad_rows: args.skip_bad_rows,
-        quiet: common.quiet,
         finder: FinderOptions {
             tau_s: args.tau,
             ..FinderOptions::default()
         },
     };
-    let mut ing = ingest_path(&args.log, &opts)?;
+    let mut ing = ingest(Input::open(&args.log)?, &opts, &mut super::progress(common.quiet))?;
     match common.latitude {
         Some(lat) => ing.metadata.set("latitude_deg", lat.to_string()),
         // A latitude in the log is checked here, not first where it is used.
@@ -119,90 +74,6 @@ pub fn run(args: Args) -> Result<()> {
             .with_context(|| format!("cannot write {}", out.display()))?;
     }
     emit(None, |w| write_summary(w, common.format, &ing))
-}
-
-/// Reads, calibrates and finds the stations of one log (streaming; a progress bar on
-/// stderr when it is a terminal and not `quiet`).
-pub fn ingest_path(path: &Path, opts: &IngestOptions) -> Result<Ingested> {
-    let file = path.display().to_string();
-    let mut reader = open_log(
-        path,
-        ReadOptions {
-            skip_bad_rows: opts.skip_bad_rows,
-        },
-    )?;
-    let mut metadata = reader.header().metadata.clone();
-    let columns = reader.header().columns.clone();
-    let already = metadata
-        .get("calibrated")
-        .is_some_and(|v| v.eq_ignore_ascii_case("yes"));
-    let calibration = match (&opts.calibration, metadata.get("calibration")) {
-        (Some(_), _) if already => {
-            bail!("{file}: the log is already calibrated (`calibrated = yes`): a calibration is not applied twice")
-        }
-        (Some(c), _) => Some(c.clone()),
-        (None, Some(rel)) if !already => {
-            let cal_path = path.parent().unwrap_or(Path::new("")).join(rel);
-            Some(read_calibration(&cal_path).with_context(|| format!("{file}: the calibration its metadata names"))?)
-        }
-        _ => None,
-    };
-    if calibration.is_some() {
-        metadata.set("calibrated", "yes");
-    }
-    let active = calibration.as_ref().filter(|c| !c.is_neutral());
-    let tau_s = match opts.finder.tau_s {
-        Some(t) => Some(t),
-        None => metadata.get_f64("tau_s", &file)?.filter(|t| *t > 0.0),
-    };
-    let mut finder = StationFinder::new(FinderOptions {
-        tau_s,
-        ..opts.finder.clone()
-    });
-
-    let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
-    let bar = super::progress_bar(size, opts.quiet, "ingest");
-    let mut stations = Vec::new();
-    let (mut t_first_s, mut t_last_s) = (f64::NAN, f64::NAN);
-    while let Some(mut s) = reader.next_sample()? {
-        if let Some(c) = active {
-            c.apply(&mut s);
-        }
-        if t_first_s.is_nan() {
-            t_first_s = s.t_s;
-        }
-        t_last_s = s.t_s;
-        if let Some(st) = finder.push(&s) {
-            stations.push(st);
-        }
-        if reader.rows_read() % (1 << 16) == 0 {
-            bar.set_position(reader.bytes_read());
-        }
-    }
-    bar.finish_and_clear();
-    let (last, stats) = finder.finish_with_stats();
-    stations.extend(last);
-    let records = reader.rows_read();
-    let span = t_last_s - t_first_s;
-    Ok(Ingested {
-        file,
-        metadata,
-        columns,
-        records,
-        rejected_rows: reader.rows_skipped(),
-        rejected: reader.skipped().iter().map(|e| e.to_string()).collect(),
-        t_first_s,
-        t_last_s,
-        sample_rate_hz: if records > 1 && span > 0.0 {
-            (records - 1) as f64 / span
-        } else {
-            0.0
-        },
-        stations,
-        calibration,
-        tau_s,
-        finder: stats,
-    })
 }
 
 /// What the user should know that the summary does not say.
@@ -269,7 +140,7 @@ fn samples_of(st: &StationPositions) -> usize {
 fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()> {
     match format {
         Format::Table => {
-            let cal = match &ing.calibration {
+            let cal = match ing.calibration() {
                 Some(_) => "applied",
                 None => "none",
             };
@@ -383,7 +254,7 @@ fn summary_json(ing: &Ingested) -> serde_json::Value {
         "t_first_s": ing.t_first_s,
         "t_last_s": ing.t_last_s,
         "sample_rate_hz": ing.sample_rate_hz,
-        "calibrated": ing.calibration.is_some(),
+        "calibrated": ing.calibration().is_some(),
         "tau_s": ing.tau_s,
         "samples_averaged": ing.finder.averaged,
         "samples_without_angle": ing.finder.no_angle,

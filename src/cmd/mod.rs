@@ -75,6 +75,52 @@ where
     pub quiet: bool,
 }
 
+impl<F> Common<F>
+where
+    F: clap::ValueEnum + Clone + Send + Sync + 'static,
+{
+    /// Where the site and the calibration come from besides the input.
+    pub fn sources(&self) -> crate::survey::Sources {
+        crate::survey::Sources {
+            latitude_deg: self.latitude,
+            calibration: self.calibration.clone(),
+        }
+    }
+}
+
+/// A progress callback that draws a bar on stderr (hidden when stderr is not a terminal,
+/// or `quiet`), and the notes of a result printed the same way.
+pub fn progress(quiet: bool) -> impl FnMut(crate::survey::Progress) {
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    move |p: crate::survey::Progress| {
+        if p.finished {
+            if let Some(b) = bar.take() {
+                b.finish_and_clear();
+            }
+            return;
+        }
+        let b = bar.get_or_insert_with(|| progress_bar(p.total_bytes.unwrap_or(0), quiet, p.what));
+        b.set_position(p.done_bytes);
+    }
+}
+
+/// Parses `MD,N,E,TVD` (metres).
+pub fn parse_tie_in(s: &str) -> Result<crate::core::trajectory::TieIn, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [md_m, north_m, east_m, tvd_m] if v.iter().all(|x| x.is_finite()) => Ok(crate::core::trajectory::TieIn {
+            md_m,
+            north_m,
+            east_m,
+            tvd_m,
+        }),
+        _ => Err(format!("expected four finite numbers MD,N,E,TVD, got `{s}`")),
+    }
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {

@@ -5,18 +5,17 @@
 //! repeatability check pairs stations repeated at one depth (`cmd::compare`). `--report`
 //! also writes the survey report, one self-contained HTML page ([`crate::report`]).
 
-use super::compare::{check_repeatability, RepeatRow};
-use super::compass::{compass_file, Compassed, SolutionRow, SolveArgs, SOLUTION_COLUMNS, TABLE_COLUMNS};
+use super::compass::{SolutionRow, SolveArgs, SOLUTION_COLUMNS, TABLE_COLUMNS};
 use super::Common;
 use crate::core::compass::BranchDecision;
 use crate::core::qc::RepeatOptions;
-use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryPoint};
+use crate::core::trajectory::{self, TieIn};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, AtomicFile, Format};
 use crate::report::LogReport;
+use crate::survey::{qc_summary, Input, QcSummary, RepeatRow, Settings};
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -29,7 +28,7 @@ pub struct Args {
     pub solve: SolveArgs,
     /// A known point of the well, `MD,N,E,TVD` in metres; default: the hole is vertical
     /// from MD 0 at the origin down to the first station.
-    #[arg(long, value_name = "MD,N,E,TVD", value_parser = parse_tie_in, allow_hyphen_values = true)]
+    #[arg(long, value_name = "MD,N,E,TVD", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
     pub tie_in: Option<TieIn>,
     /// The azimuth a station's branch is decided by where the gyro cannot decide it
     /// (QC `ambiguous`) and no gyro-decided station lies above or below it, deg (the
@@ -47,32 +46,26 @@ pub struct Args {
     pub common: Common,
 }
 
-/// Parses `MD,N,E,TVD` (metres).
-pub fn parse_tie_in(s: &str) -> Result<TieIn, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number")))
-        .collect::<Result<_, _>>()?;
-    match v[..] {
-        [md_m, north_m, east_m, tvd_m] if v.iter().all(|x| x.is_finite()) => Ok(TieIn {
-            md_m,
-            north_m,
-            east_m,
-            tvd_m,
-        }),
-        _ => Err(format!("expected four finite numbers MD,N,E,TVD, got `{s}`")),
-    }
+/// One log's survey, and what the report states about it (with `--report`).
+pub struct Survey {
+    pub survey: crate::survey::Survey,
+    pub report: Option<LogReport>,
 }
 
-/// One log's survey: its compassing and the trajectory through its solved stations.
-pub struct Survey {
-    pub compassed: Compassed,
-    /// Per solution, its trajectory point (None for unsolved stations, left out of the path).
-    pub points: Vec<Option<TrajectoryPoint>>,
-    /// The pairs of stations repeated at one depth and whether they agree.
-    pub repeats: Vec<RepeatRow>,
-    /// What the report states about this log (with `--report`).
-    pub report: Option<LogReport>,
+impl Args {
+    /// The library's settings of every log's survey.
+    pub fn settings(&self) -> Settings {
+        Settings {
+            compass: self.solve.settings(),
+            // `survey` runs continuous logs with the continuous command's defaults.
+            run: crate::survey::RunSettings::default(),
+            sources: self.common.sources(),
+            tie_in: self.tie_in,
+            azimuth_hint_rad: self.azimuth_hint.map(f64::to_radians),
+            vs_azimuth_rad: self.vs_azimuth.to_radians(),
+            repeat: RepeatOptions::default(),
+        }
+    }
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -146,116 +139,17 @@ fn command_line() -> String {
 }
 
 fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
-    // A continuous-mode log (`mode = continuous`) takes the continuous path, with its
-    // defaults (`gyrosurvey continuous` has the options); the output shape is the same.
-    let continuous = super::continuous::is_continuous_log(log);
-    let mut compassed = if continuous {
-        super::continuous::continuous_file(log, &super::continuous::RunArgs::default(), &args.solve, &args.common)?
-    } else {
-        compass_file(log, &args.solve, &args.common)?
+    let settings = args.settings();
+    let input = Input::open(log)?;
+    let survey = crate::survey::run(input, &settings, &mut super::progress(args.common.quiet))?;
+    for n in &survey.compassed.facts.notes {
+        super::note(args.common.quiet, n);
+    }
+    let report = match &args.report {
+        Some(_) => Some(crate::report::gather::log_report(&survey, &settings)?),
+        None => None,
     };
-    // Where the gyro did not decide a station's branch, the survey around it may.
-    crate::core::compass::decide_branches(
-        &mut compassed.solutions,
-        args.azimuth_hint.map(f64::to_radians),
-        args.solve.qc_sigmas,
-    );
-    let repeat_options = RepeatOptions::default();
-    let repeats = check_repeatability(&mut compassed, &repeat_options);
-    let points = trajectory_of(&compassed, args.tie_in.as_ref(), args.vs_azimuth.to_radians())?;
-    let mut survey = Survey {
-        compassed,
-        points,
-        repeats,
-        report: None,
-    };
-    if args.report.is_some() {
-        survey.report = Some(crate::report::gather::log_report(
-            &survey,
-            log,
-            args,
-            continuous,
-            repeat_options,
-        )?);
-    }
-    Ok(survey)
-}
-
-/// The trajectory through the solved stations; vertical stations get their azimuth from
-/// [`trajectory::fill_missing_azimuths`]. Without a tie-in the hole is vertical from MD 0
-/// to the first station (the rule of [`trajectory::compute`]).
-pub(crate) fn trajectory_of(
-    c: &Compassed,
-    tie_in: Option<&TieIn>,
-    vs_azimuth_rad: f64,
-) -> Result<Vec<Option<TrajectoryPoint>>> {
-    let solved: Vec<(usize, f64, Option<f64>)> = c
-        .solutions
-        .iter()
-        .enumerate()
-        .filter_map(|(i, s)| s.inclination_rad.map(|inc| (i, inc, s.azimuth_rad)))
-        .collect();
-    let mut out = vec![None; c.solutions.len()];
-    if solved.is_empty() {
-        return Ok(out);
-    }
-    let azimuths = trajectory::fill_missing_azimuths(&solved.iter().map(|s| s.2).collect::<Vec<_>>());
-    let stations: Vec<SurveyStation> = solved
-        .iter()
-        .zip(&azimuths)
-        .map(|(&(i, inc, _), &az)| SurveyStation {
-            md_m: c.solutions[i].md_m,
-            inclination_rad: inc,
-            azimuth_rad: az,
-        })
-        .collect();
-    let pts = trajectory::compute(&stations, trajectory::Method::MinimumCurvature, tie_in, vs_azimuth_rad)
-        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", c.file))?;
-    for (&(i, _, _), p) in solved.iter().zip(pts) {
-        out[i] = Some(p);
-    }
-    Ok(out)
-}
-
-/// QC counts of one survey.
-#[derive(Debug, Clone, Serialize)]
-pub struct QcSummary {
-    pub stations: usize,
-    pub solved: usize,
-    pub vertical: usize,
-    /// Stations failing each check, by check name.
-    pub failed: BTreeMap<String, usize>,
-    /// Stations that pass every check.
-    pub passed: usize,
-    pub max_sigma_azimuth_deg: Option<f64>,
-}
-
-pub fn qc_summary(c: &Compassed) -> QcSummary {
-    // Row markers of continuous runs (`point_station`, `closure`) are not failures.
-    let fails = |q: &String| !crate::core::continuous::is_marker_name(q);
-    let mut failed = BTreeMap::new();
-    for s in &c.solutions {
-        for q in s.qc.iter().filter(|q| fails(q)) {
-            *failed.entry(q.clone()).or_insert(0) += 1;
-        }
-    }
-    QcSummary {
-        stations: c.solutions.len(),
-        solved: c.solutions.iter().filter(|s| s.inclination_rad.is_some()).count(),
-        vertical: c
-            .solutions
-            .iter()
-            .filter(|s| s.inclination_rad.is_some() && s.azimuth_rad.is_none())
-            .count(),
-        failed,
-        passed: c.solutions.iter().filter(|s| !s.qc.iter().any(fails)).count(),
-        max_sigma_azimuth_deg: c
-            .solutions
-            .iter()
-            .filter_map(|s| s.sigma_azimuth_rad)
-            .map(f64::to_degrees)
-            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
-    }
+    Ok(Survey { survey, report })
 }
 
 /// A station row with its coordinates (the `survey` JSON shape).
@@ -271,10 +165,11 @@ struct Row {
 }
 
 fn rows(s: &Survey) -> Vec<Row> {
-    s.compassed
+    s.survey
+        .compassed
         .solutions
         .iter()
-        .zip(&s.points)
+        .zip(&s.survey.points)
         .map(|(sol, p)| Row {
             solution: SolutionRow::from(sol),
             north_m: p.map(|p| p.north_m),
@@ -313,22 +208,23 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
             let docs: Vec<Doc> = surveys
                 .iter()
                 .map(|s| Doc {
-                    file: &s.compassed.file,
-                    latitude_deg: s.compassed.site.latitude_rad.to_degrees(),
-                    method: s.compassed.method.name(),
-                    records: s.compassed.records,
-                    rejected_rows: s.compassed.rejected_rows,
+                    file: &s.survey.compassed.file,
+                    latitude_deg: s.survey.compassed.site.latitude_rad.to_degrees(),
+                    method: s.survey.compassed.method.name(),
+                    records: s.survey.compassed.records,
+                    rejected_rows: s.survey.compassed.rejected_rows,
                     stations: rows(s),
-                    closure: s.points.iter().rev().flatten().next().map(|p| {
+                    closure: s.survey.points.iter().rev().flatten().next().map(|p| {
                         let (d, a) = trajectory::closure(p);
                         Closure {
                             distance_m: d,
                             direction_deg: a.to_degrees(),
                         }
                     }),
-                    qc_summary: qc_summary(&s.compassed),
-                    repeatability: &s.repeats,
+                    qc_summary: qc_summary(&s.survey.compassed),
+                    repeatability: &s.survey.repeats,
                     drift_closures: s
+                        .survey
                         .compassed
                         .drift_closures
                         .iter()
@@ -349,7 +245,7 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
             for s in surveys {
                 for r in rows(s) {
                     let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
-                    let mut cells = vec![s.compassed.file.clone()];
+                    let mut cells = vec![s.survey.compassed.file.clone()];
                     cells.extend(r.solution.csv_cells());
                     cells.extend([o(r.north_m), o(r.east_m), o(r.tvd_m), o(r.dls_deg_30m), o(r.vsec_m)]);
                     out.write_record(&cells)?;
@@ -370,7 +266,7 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
 }
 
 fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
-    let c = &s.compassed;
+    let c = &s.survey.compassed;
     writeln!(
         w,
         "Survey {}: {} stations, method {}, latitude {:.4} deg{}",
@@ -428,12 +324,12 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
             "Azimuth branch not decided by the gyro (QC ambiguous): {cont} decided by continuity, {hint} by the hint, {undecided} undecided (both branches listed)"
         )?;
     }
-    if !s.repeats.is_empty() {
-        let failed: Vec<&RepeatRow> = s.repeats.iter().filter(|p| p.verdict != "pass").collect();
+    if !s.survey.repeats.is_empty() {
+        let failed: Vec<&RepeatRow> = s.survey.repeats.iter().filter(|p| p.verdict != "pass").collect();
         writeln!(
             w,
             "Repeatability: {} pairs of repeated stations, {} failed",
-            s.repeats.len(),
+            s.survey.repeats.len(),
             failed.len()
         )?;
         for p in failed {
@@ -451,7 +347,7 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
             )?;
         }
     }
-    if let Some(p) = s.points.iter().rev().flatten().next() {
+    if let Some(p) = s.survey.points.iter().rev().flatten().next() {
         let (d, a) = trajectory::closure(p);
         writeln!(
             w,

@@ -429,14 +429,6 @@ pub struct Extra<'a> {
     pub cells: &'a (dyn Fn(usize, usize) -> &'a str + Sync),
 }
 
-impl Extra<'static> {
-    /// No extra columns.
-    pub const NONE: Extra<'static> = Extra {
-        names: &[],
-        cells: &|_, _| "",
-    };
-}
-
 /// A computed trajectory and what it was computed with, ready to print.
 pub struct Report<'a> {
     /// The input's length unit; outputs answer in it (`_m` or `_ft` keys).

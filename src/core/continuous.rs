@@ -226,6 +226,8 @@ pub struct ContinuousResult {
     pub stations: Vec<ContinuousStation>,
     /// The point stations found (the start station first, when there is one).
     pub point_stations: Vec<StationSolution>,
+    /// The same stations' positions as the finder averaged them (in the same order).
+    pub point_positions: Vec<StationPositions>,
     pub closures: Vec<Closure>,
     /// Accelerometer x, y biases removed from the run, m/s^2.
     pub accel_bias_mps2: Vector3<f64>,
@@ -508,9 +510,11 @@ impl ContinuousProcessor {
                 first.flags.sort();
             }
         }
+        let (point_positions, point_stations) = self.point_stations.into_iter().unzip();
         Ok(ContinuousResult {
             stations: integ.stations,
-            point_stations: self.point_stations.into_iter().map(|(_, s)| s).collect(),
+            point_stations,
+            point_positions,
             closures,
             accel_bias_mps2: self.accel_bias,
             samples: self.samples,

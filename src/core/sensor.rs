@@ -218,10 +218,14 @@ pub struct Acquisition {
     pub sample_rate_hz: f64,
 }
 
+/// The averaging time per frame position where neither the caller nor the input says
+/// (the paper's 40 s), s.
+pub const DEFAULT_TAU_S: f64 = 40.0;
+
 impl Default for Acquisition {
     fn default() -> Self {
         Acquisition {
-            tau_s: 40.0,
+            tau_s: DEFAULT_TAU_S,
             turn_time_s: 5.0,
             sample_rate_hz: 100.0,
         }

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name plots use for the bundled font.
-pub(crate) const FAMILY: &str = "sans-serif";
+pub const FAMILY: &str = "sans-serif";
 
 /// A plotted point: `(tau_s, dev, confidence bounds)`.
 pub type PlotPoint = (f64, f64, Option<(f64, f64)>);

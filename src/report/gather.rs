@@ -1,92 +1,60 @@
-//! The reading side of the report: what `survey` computed for one log, and what a report
-//! states besides, read again from the files the survey used: the log's identity and its
-//! averaging windows (the station finder once more), the sensor and calibration files as
-//! written, a continuous run's speed and its point stations' own checks, and the error
-//! model's covariances. Only `survey --report` pays for these passes.
+//! The gathering side of the report: everything it states about one log, from what the
+//! survey computed in its one reading of the log ([`crate::survey::Survey`]: the answers,
+//! the log's identity, its averaging windows, a continuous run's speed and its point
+//! stations' own checks, the calibration applied and why), the settings it ran with, the
+//! sensor and calibration files as written, and the error model's covariances.
 
-use super::facts::SpeedMeter;
 use super::{model, Averaging, Ellipses, FileId, LogReport, Mode, Sensor, SettingsFile};
-use crate::cmd::compass::{compass_file, sibling};
-use crate::cmd::continuous::RunArgs;
-use crate::cmd::ingest::{ingest_path, IngestOptions, Ingested};
-use crate::cmd::survey::{qc_summary, Args, Survey};
-use crate::cmd::Common;
 use crate::core::budget::model::ModelSpec;
 use crate::core::budget::probe_continuous::RunStart;
 use crate::core::budget::probe_model::point_model;
 use crate::core::compass::StationSolution;
-use crate::core::qc::RepeatOptions;
 use crate::core::sensor::{Acquisition, SensorSpec};
-use crate::core::stations::FinderOptions;
-use crate::io::log_reader::{open_log, ReadOptions};
-use crate::io::meta::Metadata;
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
-use crate::units::dph_to_rps;
+use crate::survey::calibration::Applied;
+use crate::survey::{qc_summary, Running, Settings, Survey};
 use anyhow::{Context, Result};
 use std::path::Path;
 
-/// The averaging time compassing assumes where a position's length is not known (as
-/// `compass` and `continuous` take it without `--tau` or a `tau_s` in the log), s.
-const DEFAULT_TAU_S: f64 = 40.0;
-
-/// Everything the report states about the log at `log`, surveyed as `survey` (`continuous`:
-/// it took the continuous path).
-pub fn log_report(
-    survey: &Survey,
-    log: &Path,
-    args: &Args,
-    continuous: bool,
-    repeat_options: RepeatOptions,
-) -> Result<LogReport> {
+/// Everything the report states about one surveyed log, from what the survey computed
+/// with `settings`.
+pub fn log_report(survey: &Survey, settings: &Settings) -> Result<LogReport> {
     let c = &survey.compassed;
+    let facts = &c.facts;
     let file = c.file.as_str();
-    let mode = if continuous { Mode::Continuous } else { Mode::Point };
-    let quiet = Common {
-        quiet: true,
-        ..args.common.clone()
+    let mode = if survey.continuous {
+        Mode::Continuous
+    } else {
+        Mode::Point
     };
-    let (spec, mut acq, sensor) = sensor(args.solve.sensor.as_deref())?;
-    let (calibration, calibration_note) = calibration(log, &c.metadata, args.common.calibration.as_deref())?;
-    // A position summary holds no samples: only a raw log can be read again.
-    let ingested = match c.records {
-        Some(_) => Some(ingest_again(log, args)?),
-        None => None,
-    };
-    let windows_s: Vec<f64> = ingested
-        .iter()
-        .flat_map(|i| &i.stations)
-        .flat_map(|st| &st.positions)
-        .filter_map(|p| p.duration_s)
-        .collect();
-    let (nominal_tau_s, tau_source) = match (args.solve.tau, c.metadata.get_f64("tau_s", file)?) {
-        (Some(t), _) => (t, "--tau"),
-        (None, Some(t)) => (t, "the log's tau_s metadata"),
-        (None, None) => (DEFAULT_TAU_S, "the default: no --tau, no tau_s in the log"),
-    };
+    let (spec, mut acq, sensor) = sensor(settings.compass.sensor.as_deref())?;
+    let (calibration, calibration_note) = calibration(&facts.calibration)?;
     // The model's timing: the windows the stations really held, the log's turn time and
     // sample rate where it states them.
-    acq.tau_s = median(&windows_s).unwrap_or(nominal_tau_s);
+    acq.tau_s = median(&facts.windows_s).unwrap_or(facts.tau.s);
     if let Some(t) = c.metadata.get_f64("turn_time_s", file)? {
         acq.turn_time_s = t;
     }
-    if let Some(hz) = ingested.as_ref().map(|i| i.sample_rate_hz).filter(|&hz| hz > 0.0) {
+    if let Some(hz) = facts.sample_rate_hz {
         acq.sample_rate_hz = hz;
     }
-    let (running, point_checks) = match mode {
-        Mode::Point => (None, Vec::new()),
-        Mode::Continuous => (
-            running_speed(log, args.solve.skip_bad_rows)?,
-            compass_file(log, &args.solve, &quiet)
-                .with_context(|| format!("{file}: the run's point stations"))?
-                .solutions,
-        ),
+    let point_checks: &[StationSolution] = match mode {
+        Mode::Point => &[],
+        Mode::Continuous => &facts.point_checks,
     };
     let model = match mode {
         Mode::Point => Ok(point_model(&spec, &acq)),
-        Mode::Continuous => continuous_model(&spec, &acq, running.as_ref(), &point_checks, ingested.as_ref()),
+        Mode::Continuous => continuous_model(
+            &spec,
+            &acq,
+            facts.running.as_ref(),
+            point_checks,
+            facts.start_first_position_s,
+            settings,
+        ),
     };
     let ellipses = match model {
-        Ok(m) => match model::covariances(&survey.points, args.tie_in.as_ref(), &m, &c.site) {
+        Ok(m) => match model::covariances(&survey.points, settings.tie_in.as_ref(), &m, &c.site) {
             Ok(covariances) => Ellipses::Computed {
                 model: m,
                 acquisition: acq.clone(),
@@ -96,13 +64,18 @@ pub fn log_report(
         },
         Err(why) => Ellipses::Unavailable(why),
     };
+    let log = facts
+        .identity
+        .as_ref()
+        .map(|id| id.file_id())
+        .with_context(|| format!("{file}: the input's identity was not kept"))?;
     Ok(LogReport {
-        log: FileId::of(log)?,
+        log,
         metadata: c.metadata.clone(),
         mode,
         method: c.method,
         site: c.site,
-        latitude_source: match args.common.latitude {
+        latitude_source: match settings.sources.latitude_deg {
             Some(_) => "--latitude".into(),
             None => "the log's latitude_deg metadata".into(),
         },
@@ -112,50 +85,29 @@ pub fn log_report(
         },
         records: c.records,
         rejected_rows: c.rejected_rows,
-        time_span_s: ingested.as_ref().map(|i| (i.t_first_s, i.t_last_s)),
-        sample_rate_hz: ingested.as_ref().map(|i| i.sample_rate_hz).filter(|&hz| hz > 0.0),
+        time_span_s: facts.time_span_s,
+        sample_rate_hz: facts.sample_rate_hz,
         sensor,
         calibration,
         calibration_note,
-        qc_sigmas: args.solve.qc_sigmas,
-        settings: settings(args, mode),
-        tie_in: args.tie_in,
-        vs_azimuth_rad: args.vs_azimuth.to_radians(),
-        running,
+        qc_sigmas: settings.compass.qc_sigmas,
+        settings: settings_list(settings, mode),
+        tie_in: settings.tie_in,
+        vs_azimuth_rad: settings.vs_azimuth_rad,
+        running: facts.running,
         averaging: Averaging {
-            nominal_tau_s,
-            source: tau_source.into(),
-            windows_s,
+            nominal_tau_s: facts.tau.s,
+            source: facts.tau.source.sentence().into(),
+            windows_s: facts.windows_s.clone(),
         },
         solutions: c.solutions.clone(),
         points: survey.points.clone(),
         ellipses,
         qc_summary: qc_summary(c),
-        repeat_options,
+        repeat_options: settings.repeat,
         repeats: survey.repeats.clone(),
-        point_checks,
+        point_checks: point_checks.to_vec(),
     })
-}
-
-/// The station finder over the log once more, as the survey ran it (the same calibration
-/// and averaging time), for the positions' windows and the log's time span.
-fn ingest_again(log: &Path, args: &Args) -> Result<Ingested> {
-    let calibration = match &args.common.calibration {
-        Some(p) => Some(crate::io::calibration::read_calibration(p)?),
-        None => None,
-    };
-    ingest_path(
-        log,
-        &IngestOptions {
-            calibration,
-            skip_bad_rows: args.solve.skip_bad_rows,
-            quiet: true,
-            finder: FinderOptions {
-                tau_s: args.solve.tau,
-                ..FinderOptions::default()
-            },
-        },
-    )
 }
 
 fn median(xs: &[f64]) -> Option<f64> {
@@ -198,52 +150,25 @@ fn short(v: &serde_json::Value) -> String {
     }
 }
 
-/// The calibration the survey applied, as `ingest` chooses it (`--calibration`, else the
-/// file the log's `calibration` metadata names, unless the input says `calibrated = yes`),
-/// and the report's sentence about it.
-fn calibration(log: &Path, meta: &Metadata, cli: Option<&Path>) -> Result<(Option<SettingsFile>, String)> {
-    let already = meta.get("calibrated").is_some_and(|v| v.eq_ignore_ascii_case("yes"));
-    let (path, source) = match (cli, meta.get("calibration")) {
-        (Some(p), _) => (p.to_path_buf(), "--calibration"),
-        (None, Some(_)) if already => {
-            return Ok((
-                None,
-                "none applied here: the input says calibrated = yes (applied when it was made)".into(),
-            ))
-        }
-        (None, Some(rel)) => (sibling(log, rel), "the log's calibration metadata"),
-        (None, None) => {
-            return Ok((
-                None,
-                "none: no --calibration and the log names none (the probe's readings used as logged)".into(),
-            ))
-        }
+/// The calibration the survey applied (the one rule's answer), its file as written, and
+/// the report's sentence about it.
+fn calibration(applied: &Applied) -> Result<(Option<SettingsFile>, String)> {
+    let Some(path) = &applied.file else {
+        return Ok((None, applied.sentence().into()));
     };
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let values = match serde_json::from_str::<serde_json::Value>(&text) {
         Ok(serde_json::Value::Object(m)) => m.into_iter().map(|(k, v)| (k, short(&v))).collect(),
         _ => vec![("(file)".into(), text)],
     };
     Ok((
         Some(SettingsFile {
-            file: FileId::of(&path)?,
-            source: source.into(),
+            file: FileId::of(path)?,
+            source: applied.sentence().into(),
             values,
         }),
         String::new(),
     ))
-}
-
-/// A continuous run's speed from the log's depth against time.
-fn running_speed(log: &Path, skip_bad_rows: bool) -> Result<Option<super::Running>> {
-    let mut reader = open_log(log, ReadOptions { skip_bad_rows })?;
-    let mut meter = SpeedMeter::default();
-    while let Some(s) = reader.next_sample()? {
-        if let Some(d) = s.depth_m {
-            meter.push(s.t_s, d);
-        }
-    }
-    Ok(meter.finish())
 }
 
 /// This probe's continuous-mode model from the run's start station (its depth,
@@ -252,33 +177,32 @@ fn running_speed(log: &Path, skip_bad_rows: bool) -> Result<Option<super::Runnin
 fn continuous_model(
     spec: &SensorSpec,
     acq: &Acquisition,
-    running: Option<&super::Running>,
+    running: Option<&Running>,
     point_checks: &[StationSolution],
-    ingested: Option<&Ingested>,
+    first_position_s: Option<f64>,
+    settings: &Settings,
 ) -> Result<ModelSpec, String> {
     let run = running.ok_or("the log shows no run (the depth never moves), so no running speed")?;
     let start = point_checks
         .iter()
         .find(|s| s.inclination_rad.is_some())
         .ok_or("the log has no solved start station")?;
-    let first_position_s = ingested
-        .and_then(|i| i.stations.iter().find(|st| st.station == start.station))
-        .and_then(|st| st.positions.first())
-        .map(|p| p.t_s)
-        .ok_or("the start station's positions were not found again")?;
+    let first_position_s = first_position_s.ok_or("the start station has no positions")?;
     let start = RunStart {
         md_m: start.md_m,
         inclination_rad: start.inclination_rad.unwrap_or(0.0),
         run_after_s: (run.start_t_s - first_position_s).max(0.0),
         // The drift the start station cannot see: what `continuous` assumes for its sigmas.
-        unseen_bias_rps: dph_to_rps(RunArgs::default().residual_drift_dph),
+        unseen_bias_rps: settings.run.residual_drift_rps,
     };
     Ok(model::continuous(spec, acq, run.mean_mps, &start))
 }
 
 /// The processing settings the report lists.
-fn settings(args: &Args, mode: Mode) -> Vec<(String, String)> {
-    let s = &args.solve;
+fn settings_list(settings: &Settings, mode: Mode) -> Vec<(String, String)> {
+    let s = &settings.compass;
+    // Degrees as given (the radians inside round-trip to the last bit or so).
+    let deg = |rad: f64| (rad.to_degrees() * 1e9).round() / 1e9;
     let method = match s.method.name() {
         "lsq" => "lsq: least squares over the five positions at their measured frame angles and times",
         "closed" => "closed: the corrected closed form (eqs. 4-7, 13)",
@@ -290,27 +214,37 @@ fn settings(args: &Args, mode: Mode) -> Vec<(String, String)> {
             "Vertical threshold".into(),
             format!(
                 "{} deg: below it a station has no azimuth, the frame heading instead",
-                s.vertical_deg
+                deg(s.vertical_rad)
             ),
         ),
         ("QC multiple".into(), format!("{} predicted sigmas", s.qc_sigmas)),
     ];
     if mode == Mode::Continuous {
-        let r = RunArgs::default();
+        let r = &settings.run;
         v.extend([
             ("Station spacing".to_string(), format!("{} m", r.step_m)),
             ("Integration step".into(), format!("{} s", r.block_s)),
             (
                 "Azimuth held below".into(),
-                format!("{:.2} deg of inclination (flag near_vertical)", r.min_inclination_deg),
+                format!(
+                    "{:.2} deg of inclination (flag near_vertical)",
+                    r.min_inclination_rad.to_degrees()
+                ),
             ),
             (
                 "Unseen drift assumed".into(),
-                format!("{:.4} deg/h (1 sigma) in the predicted sigmas", r.residual_drift_dph),
+                format!(
+                    "{:.4} deg/h (1 sigma) in the predicted sigmas",
+                    crate::units::rps_to_dph(r.residual_drift_rps)
+                ),
             ),
             (
                 "Closure".into(),
-                "not applied (survey runs continuous logs with the continuous command's defaults)".into(),
+                if r.closure {
+                    "applied at the run's later point stations".into()
+                } else {
+                    "not applied (survey runs continuous logs with the continuous command's defaults)".into()
+                },
             ),
         ]);
     }

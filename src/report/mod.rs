@@ -23,10 +23,9 @@ pub mod model;
 mod plots;
 mod sections;
 
-pub use facts::{FileId, Running};
+pub use crate::survey::Running;
+pub use facts::FileId;
 
-use crate::cmd::compare::RepeatRow;
-use crate::cmd::survey::QcSummary;
 use crate::core::budget::ipm::StationCovariance;
 use crate::core::budget::model::ModelSpec;
 use crate::core::compass::{Method, StationSolution};
@@ -35,6 +34,7 @@ use crate::core::qc::RepeatOptions;
 use crate::core::sensor::Acquisition;
 use crate::core::trajectory::{TieIn, TrajectoryPoint};
 use crate::io::meta::Metadata;
+use crate::survey::{QcSummary, RepeatRow};
 use anyhow::Result;
 
 /// The items of a log's part of the report, by section id suffix, with their headings, in

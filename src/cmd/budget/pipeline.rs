@@ -26,7 +26,6 @@
 
 use super::super::compass::{compass_file, Compassed, SolveArgs};
 use super::super::continuous::{continuous_file, RunArgs};
-use super::super::survey::trajectory_of;
 use super::super::Common;
 use crate::core::budget::monte_carlo::StationError;
 use crate::core::budget::probe_continuous::RunStart;
@@ -41,6 +40,7 @@ use crate::core::simulate::{
 use crate::core::stations::{FinderOptions, StationFinder};
 use crate::core::trajectory::{self, SurveyStation, TrajectoryPoint};
 use crate::io::meta::Metadata;
+use crate::survey::trajectory_of;
 use crate::units::{dph_to_rps, mps2_to_g, rps_to_dph, wrap_pi, STANDARD_GRAVITY_MPS2};
 use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
@@ -349,6 +349,7 @@ impl Setup {
             drift_closures: Vec::new(),
             records: None,
             rejected_rows: 0,
+            facts: Default::default(),
         };
         let points = trajectory_of(&compassed, None, 0.0)?;
         Ok(compassed

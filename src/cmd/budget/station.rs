@@ -86,7 +86,11 @@ fn setup(args: &Args, log_tau_s: Option<f64>) -> Result<Setup> {
         None => SensorFile::default(),
     };
     let mut spec = file.spec();
-    let tau_s = args.tau.or(file.tau_s).or(log_tau_s).unwrap_or(40.0);
+    let tau_s = args
+        .tau
+        .or(file.tau_s)
+        .or(log_tau_s)
+        .unwrap_or(crate::core::sensor::DEFAULT_TAU_S);
     if !(tau_s.is_finite() && tau_s > 0.0) {
         bail!("--tau {tau_s}: the averaging time must be a finite number of seconds > 0");
     }
@@ -542,8 +546,7 @@ fn from_log(args: &Args, path: &Path) -> Result<Budgeted> {
     let site = site_of(&loaded.metadata, args.common.latitude, &loaded.file)?;
     let setup = setup(args, loaded.metadata.get_f64("tau_s", &loaded.file)?)?;
     let gyro_axis = loaded
-        .calibration
-        .as_ref()
+        .calibration()
         .map_or_else(nalgebra::Vector3::x, |c| c.gyro_axis());
     let rows = loaded
         .stations

@@ -15,7 +15,8 @@
 //! north, [0, 2 pi); inclination from the vertical, [0, pi]; toolface psi of the frame at
 //! position 1, psi = 0 puts +y on the high side.
 
-use crate::core::compass::sigma::{breakdown, Breakdown, Sigmas, Source};
+use crate::core::compass::breakdown;
+use crate::core::compass::sigma::{Breakdown, Sigmas, Source};
 use crate::core::compass::{branch_test, estimate, CompassOptions, Estimate, Method, NOMINAL_RAD};
 use crate::core::earth::Site;
 use crate::core::frames::f_from_g;

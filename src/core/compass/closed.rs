@@ -119,11 +119,13 @@ pub(crate) fn solve(
                 if !eq7_defined && a5.is_some() {
                     Formula::Eq5
                 } else {
-                    let e7 = solve(positions, site, opts, variant, Some(Formula::Eq7))?;
-                    let s7 = sigma::propagate(positions, site, opts, &e7).azimuth_rad;
-                    let s5 = solve(positions, site, opts, variant, Some(Formula::Eq5))
-                        .map(|e5| sigma::propagate(positions, site, opts, &e5).azimuth_rad)
-                        .unwrap_or(f64::INFINITY);
+                    let sigma_of = |f: Formula| -> Result<f64, String> {
+                        let e = solve(positions, site, opts, variant, Some(f))?;
+                        let resolve = |p: &[PositionMean]| solve(p, site, opts, variant, Some(f)).ok();
+                        Ok(sigma::propagate(positions, site, opts, &e, &resolve).azimuth_rad)
+                    };
+                    let s7 = sigma_of(Formula::Eq7)?;
+                    let s5 = sigma_of(Formula::Eq5).unwrap_or(f64::INFINITY);
                     if s5 < s7 {
                         Formula::Eq5
                     } else {

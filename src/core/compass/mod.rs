@@ -108,7 +108,7 @@ impl Default for CompassOptions {
         CompassOptions {
             method: Method::Lsq,
             spec: SensorSpec::default(),
-            default_tau_s: 40.0,
+            default_tau_s: crate::core::sensor::DEFAULT_TAU_S,
             vertical_rad: 0.3f64.to_radians(),
             gyro_axis: Vector3::x(),
             qc_sigmas: 3.0,
@@ -254,12 +254,13 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
     let vertical = est.inclination_rad < opts.vertical_rad;
     let lsq = opts.method == Method::Lsq;
     let (sig, jacobian) = if lsq {
-        let (mut b, jacobian) = sigma::breakdown_with_residuals(&st.positions, site, opts, &est);
+        let resolve = |p: &[PositionMean]| resolve(p, site, opts, &est);
+        let (mut b, jacobian) = sigma::breakdown_with_residuals(&st.positions, site, opts, &est, &resolve);
         b.widen_gyro_noise(est.profile_sigma_rad);
         let sig = b.total();
         (sig, jacobian)
     } else {
-        (sigma::propagate(&st.positions, site, opts, &est), Vec::new())
+        (propagate(&st.positions, site, opts, &est), Vec::new())
     };
     // A closed form is checked against least squares on the same readings: where their
     // azimuths differ by more than k times the closed form's sigma and least squares'
@@ -399,6 +400,48 @@ pub(crate) fn estimate(positions: &[PositionMean], site: &Site, opts: &CompassOp
         Method::Closed => closed::solve(positions, site, opts, closed::Variant::Corrected, None),
         Method::Lsq => lsq::solve(positions, site, opts, None),
     }
+}
+
+/// Re-solves `positions` on `nominal`'s branch with its method and formula (no
+/// re-selection: a perturbation must not switch formulas, nor least squares its minimum):
+/// the propagation's [`sigma::Resolve`].
+pub(crate) fn resolve(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    nominal: &Estimate,
+) -> Option<Estimate> {
+    let formula = nominal.formula;
+    match opts.method {
+        Method::Lsq => {
+            let north = nominal.g_from_f1.row(1).transpose();
+            lsq::solve(positions, site, opts, Some(&north)).ok()
+        }
+        Method::Paper => closed::solve(positions, site, opts, closed::Variant::Paper, Some(formula)).ok(),
+        Method::Closed => closed::solve(positions, site, opts, closed::Variant::Corrected, Some(formula)).ok(),
+    }
+}
+
+/// The station's variances split by source, re-solved by its method ([`sigma::breakdown`]).
+pub(crate) fn breakdown(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    nominal: &Estimate,
+) -> sigma::Breakdown {
+    sigma::breakdown(positions, site, opts, nominal, &|p: &[PositionMean]| {
+        resolve(p, site, opts, nominal)
+    })
+}
+
+/// The specification's errors propagated through the method's solver ([`sigma::propagate`]).
+pub(crate) fn propagate(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    nominal: &Estimate,
+) -> sigma::Sigmas {
+    breakdown(positions, site, opts, nominal).total()
 }
 
 /// Nominal frame angles of the five positions relative to position 1, rad.

@@ -11,7 +11,7 @@
 //! the gyro-only sigmas) are [`sigma_azimuth_eq5`] and [`sigma_azimuth_eq7`]; the tests
 //! check the two against each other.
 
-use super::{closed, lsq, readings, CompassOptions, Estimate, Method};
+use super::{readings, CompassOptions, Estimate, Method};
 use crate::core::earth::{Site, EARTH_RATE_RPS};
 use crate::core::frames::{heading_of, r3};
 use crate::core::sample::PositionMean;
@@ -251,19 +251,10 @@ fn outputs(positions: &[PositionMean], site: &Site, opts: &CompassOptions, e: &E
     ]
 }
 
-/// Re-solves on the nominal answer's branch with its method and formula (no re-selection:
-/// a perturbation must not switch formulas, nor least squares its minimum).
-fn resolve(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nominal: &Estimate) -> Option<Estimate> {
-    let formula = nominal.formula;
-    match opts.method {
-        Method::Lsq => {
-            let north = nominal.g_from_f1.row(1).transpose();
-            lsq::solve(positions, site, opts, Some(&north)).ok()
-        }
-        Method::Paper => closed::solve(positions, site, opts, closed::Variant::Paper, Some(formula)).ok(),
-        Method::Closed => closed::solve(positions, site, opts, closed::Variant::Corrected, Some(formula)).ok(),
-    }
-}
+/// A re-solve of a station's perturbed positions on the nominal answer's branch with its
+/// method and formula (no re-selection: a perturbation must not switch formulas, nor least
+/// squares its minimum); None outside the formula's domain. The caller knows the method.
+pub(crate) type Resolve<'a> = &'a dyn Fn(&[PositionMean]) -> Option<Estimate>;
 
 /// The largest averaged-gyro sigma of a station's positions (each at its own tau), rad/s:
 /// the reading noise the closed forms' eq. (7) test and least squares' profile use.
@@ -297,8 +288,9 @@ pub(crate) fn sensitivities(
     site: &Site,
     opts: &CompassOptions,
     nominal: &Estimate,
+    resolve: Resolve,
 ) -> Vec<Sensitivity> {
-    linearise(positions, site, opts, nominal, false).0
+    linearise(positions, site, opts, nominal, resolve, false).0
 }
 
 /// [`sensitivities`], and with `with_residuals` also the change of the answer's projected
@@ -309,6 +301,7 @@ fn linearise(
     site: &Site,
     opts: &CompassOptions,
     nominal: &Estimate,
+    resolve: Resolve,
     with_residuals: bool,
 ) -> (Vec<Sensitivity>, Vec<Vec<f64>>) {
     let spec = &opts.spec;
@@ -328,10 +321,7 @@ fn linearise(
         let mut d = [f64::INFINITY; OUTPUTS];
         let mut d2 = [f64::INFINITY; OUTPUTS];
         // Out of the formula's domain within one sigma of this source: unbounded.
-        if let (Some(ep), Some(em)) = (
-            resolve(&plus, site, opts, nominal),
-            resolve(&minus, site, opts, nominal),
-        ) {
+        if let (Some(ep), Some(em)) = (resolve(&plus), resolve(&minus)) {
             if with_residuals {
                 let rp = readings::residuals(&plus, site, opts, &ep.g_from_f1);
                 let rm = readings::residuals(&minus, site, opts, &em.g_from_f1);
@@ -486,14 +476,21 @@ pub(crate) fn breakdown(
     site: &Site,
     opts: &CompassOptions,
     nominal: &Estimate,
+    resolve: Resolve,
 ) -> Breakdown {
-    Breakdown::of_sensitivities(&sensitivities(positions, site, opts, nominal))
+    Breakdown::of_sensitivities(&sensitivities(positions, site, opts, nominal, resolve))
 }
 
 /// Propagates the specification's errors through the solver (see the module doc and
 /// [`sensitivities`]): every source, added in quadrature.
-pub(crate) fn propagate(positions: &[PositionMean], site: &Site, opts: &CompassOptions, nominal: &Estimate) -> Sigmas {
-    breakdown(positions, site, opts, nominal).total()
+pub(crate) fn propagate(
+    positions: &[PositionMean],
+    site: &Site,
+    opts: &CompassOptions,
+    nominal: &Estimate,
+    resolve: Resolve,
+) -> Sigmas {
+    breakdown(positions, site, opts, nominal, resolve).total()
 }
 
 /// [`breakdown`], and the Jacobian of the answer's projected gyro residuals for the
@@ -503,8 +500,9 @@ pub(crate) fn breakdown_with_residuals(
     site: &Site,
     opts: &CompassOptions,
     nominal: &Estimate,
+    resolve: Resolve,
 ) -> (Breakdown, Vec<Vec<f64>>) {
-    let (sens, columns) = linearise(positions, site, opts, nominal, true);
+    let (sens, columns) = linearise(positions, site, opts, nominal, resolve, true);
     (Breakdown::of_sensitivities(&sens), columns)
 }
 

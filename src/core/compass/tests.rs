@@ -239,7 +239,7 @@ fn numeric_sigma_matches_the_papers_formulas() {
         };
         for f in [Formula::Eq5, Formula::Eq7] {
             let e = closed::solve(&st.positions, &t.site(), &o, closed::Variant::Corrected, Some(f)).unwrap();
-            let numeric = sigma::propagate(&st.positions, &t.site(), &o, &e).azimuth_rad;
+            let numeric = super::propagate(&st.positions, &t.site(), &o, &e).azimuth_rad;
             let (a, i, p, l) = (az.to_radians(), inc.to_radians(), tf.to_radians(), lat.to_radians());
             let analytic = match f {
                 Formula::Eq5 => sigma::sigma_azimuth_eq5(a, p, l, s1, s2),
@@ -346,7 +346,7 @@ fn least_squares_is_never_worse_than_the_closed_forms() {
             // the profile of its misfit says so, lsq.rs).
             let sig = |m| {
                 let e = estimate(&st.positions, &t.site(), &opts(m)).unwrap();
-                sigma::propagate(&st.positions, &t.site(), &opts(m), &e).azimuth_rad
+                super::propagate(&st.positions, &t.site(), &opts(m), &e).azimuth_rad
             };
             let (p, c, l) = (sig(Method::Paper), sig(Method::Closed), sig(Method::Lsq));
             assert!(c <= p * (1.0 + 1e-9), "inc {inc} az {az}: closed {c} paper {p}");
