@@ -167,10 +167,8 @@ fn sniff(prefix: &[u8], name: &str) -> (Kind, Metadata) {
     (kind, metadata)
 }
 
-/// CRC-32 (ISO-HDLC, the zip/PNG one) of a file's bytes: a file's identity in the report.
-static CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
-
-/// A file as the report names it: the path given, its size, the CRC-32 of its bytes (as
+/// A file as the report names it: the path given, its size, the CRC-32 (ISO-HDLC, the
+/// zip/PNG one) of its bytes (as
 /// 8 hex digits: the same bytes give the same id on any machine) and its modification time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FileId {
@@ -186,7 +184,7 @@ impl FileId {
     pub fn of(path: &Path) -> Result<FileId> {
         let name = path.display().to_string();
         let mut f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
-        let mut digest = CRC32.digest();
+        let mut digest = crc32fast::Hasher::new();
         let mut buf = vec![0u8; 1 << 16];
         let mut bytes = 0u64;
         loop {
@@ -252,7 +250,7 @@ impl Identity {
     /// The bytes read so far as a [`FileId`] (the whole input once it has been read to the end).
     pub fn file_id(&self) -> FileId {
         let (bytes, crc) = match self.tally.lock() {
-            Ok(t) => (t.bytes, t.digest.clone().unwrap_or_else(|| CRC32.digest()).finalize()),
+            Ok(t) => (t.bytes, t.digest.clone().finalize()),
             Err(_) => (0, 0),
         };
         FileId {
@@ -269,7 +267,7 @@ impl Identity {
 #[derive(Default)]
 struct Tally {
     bytes: u64,
-    digest: Option<crc::Digest<'static, u32>>,
+    digest: crc32fast::Hasher,
 }
 
 /// A reader that feeds a shared [`Tally`].
@@ -283,7 +281,7 @@ impl<R: Read> Read for Tallied<R> {
         let n = self.inner.read(buf)?;
         if let Ok(mut t) = self.tally.lock() {
             t.bytes += n as u64;
-            t.digest.get_or_insert_with(|| CRC32.digest()).update(&buf[..n]);
+            t.digest.update(&buf[..n]);
         }
         Ok(n)
     }
