@@ -6,13 +6,13 @@
 
 use super::calibration;
 use super::compass::{sensor_spec, site_of, tau_of, Compassed};
-use super::input::Input;
+use super::input::{Input, OpenLog};
 use super::{CompassSettings, LogFacts, Progress, RunSettings, Sources, SpeedMeter};
 use crate::core::compass::{CompassOptions, StationSolution};
 use crate::core::continuous::{ContinuousOptions, ContinuousProcessor, ContinuousResult, ContinuousStation};
 use crate::core::earth::Site;
 use crate::core::stations::FinderOptions;
-use crate::io::log_reader::{LogReader, ReadOptions};
+use crate::io::log_reader::ReadOptions;
 use crate::units::{rps_to_dph, wrap_360};
 use anyhow::{bail, Context, Result};
 
@@ -29,18 +29,15 @@ pub fn continuous(
             bail!("{what} {v}: must be a finite number > 0");
         }
     }
-    let file = input.name.clone();
-    let path = input.path.clone();
-    let (format, size) = (input.format, input.size);
-    let (raw, identity) = input.into_reader();
-    let mut reader = LogReader::new(
-        raw,
-        &file,
-        format,
-        ReadOptions {
-            skip_bad_rows: settings.skip_bad_rows,
-        },
-    )?;
+    let OpenLog {
+        mut reader,
+        file,
+        path,
+        size,
+        identity,
+    } = input.into_log(ReadOptions {
+        skip_bad_rows: settings.skip_bad_rows,
+    })?;
     let metadata = reader.header().metadata.clone();
     let site = site_of(&metadata, sources.latitude_deg, &file)?;
     let applied = calibration::choose(&file, path.as_deref(), &metadata, sources.calibration.as_deref())?;

@@ -3,11 +3,11 @@
 //! (docs/FORMATS.md sections 1, 2, 4). Memory does not grow with the log's length.
 
 use super::calibration::{self, Applied};
-use super::input::Input;
+use super::input::{Input, OpenLog};
 use super::Progress;
 use crate::core::sample::StationPositions;
 use crate::core::stations::{FinderOptions, FinderStats, StationFinder};
-use crate::io::log_reader::{LogReader, ReadOptions};
+use crate::io::log_reader::ReadOptions;
 use crate::io::meta::Metadata;
 use anyhow::Result;
 use std::path::Path;
@@ -59,18 +59,15 @@ impl Ingested {
 /// Reads, calibrates and finds the stations of the log `input` (streaming), reporting the
 /// bytes read to `progress`.
 pub fn ingest(input: Input, opts: &IngestOptions, progress: &mut dyn FnMut(Progress)) -> Result<Ingested> {
-    let file = input.name.clone();
-    let path = input.path.clone();
-    let (format, size) = (input.format, input.size);
-    let (raw, identity) = input.into_reader();
-    let mut reader = LogReader::new(
-        raw,
-        &file,
-        format,
-        ReadOptions {
-            skip_bad_rows: opts.skip_bad_rows,
-        },
-    )?;
+    let OpenLog {
+        mut reader,
+        file,
+        path,
+        size,
+        identity,
+    } = input.into_log(ReadOptions {
+        skip_bad_rows: opts.skip_bad_rows,
+    })?;
     let mut metadata = reader.header().metadata.clone();
     let columns = reader.header().columns.clone();
     let applied = calibration::choose(&file, path.as_deref(), &metadata, opts.calibration.as_deref())?;

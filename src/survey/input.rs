@@ -120,11 +120,36 @@ impl Input {
         (self.reader, id)
     }
 
+    /// The input as a raw log: its reader (docs/FORMATS.md section 1), its name, its folder's
+    /// file (for the paths its metadata names), its length and its identity.
+    pub fn into_log(self, opts: crate::io::log_reader::ReadOptions) -> Result<OpenLog> {
+        let (file, path, size) = (self.name.clone(), self.path.clone(), self.size);
+        let format = self.format;
+        let (raw, identity) = self.into_reader();
+        let reader = crate::io::log_reader::LogReader::new(raw, &file, format, opts)?;
+        Ok(OpenLog {
+            reader,
+            file,
+            path,
+            size,
+            identity,
+        })
+    }
+
     /// A path named in the input's metadata: relative to the input's folder (standard
     /// input: to the working directory).
     pub fn sibling(&self, rel: &str) -> PathBuf {
         sibling(self.path.as_deref(), rel)
     }
+}
+
+/// A raw log opened from an [`Input`] ([`Input::into_log`]).
+pub struct OpenLog {
+    pub reader: crate::io::log_reader::LogReader<Box<dyn BufRead + Send>>,
+    pub file: String,
+    pub path: Option<PathBuf>,
+    pub size: Option<u64>,
+    pub identity: Identity,
 }
 
 /// A path named in the metadata of the file at `path`: relative to its folder (None, as for
