@@ -2,20 +2,20 @@
 //! running along a [`WellProfile`] with the housing twisting and the frame motor holding
 //! the gyro axis in the apsidal plane; optional mid-run and end stations.
 
-use super::{
-    kinematic_rate, normal, PlanError, Sensors, StationTruth, SurveyErrors, TravelProfile, BIAS_STATION_VARIATION,
-    NOMINAL_FRAME_RAD, SURFACE_TEMP_C, TEMP_GRADIENT_C_PER_M, TRAVEL_ACCEL_MPS2,
-};
+use super::{PlanError, Sensors, StationTruth, SurveyErrors, NOMINAL_FRAME_RAD};
 use super::{PointSurveyPlan, StationPlan, WellProfile};
 use crate::core::earth::Site;
 use crate::core::frames::{f_from_g, heading_of};
+use crate::core::probe::{
+    angular_rate_rps, draw_turn_on_bias, normal, path_specific_force_mps2, temperature_c, turn_duration_s, Attitude,
+    AttitudeRates, RaisedCosineTurn, TravelProfile, TRAVEL_ACCEL_MPS2,
+};
 use crate::core::sample::Sample;
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::units::{wrap_2pi, wrap_pi};
-use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// A continuous survey to simulate: a point station at the start, a run along
 /// the profile at a steady speed with the housing twisting and the frame motor holding the
@@ -252,8 +252,7 @@ impl ContinuousSimulator {
         let toolface_draw = params.gen_range(0.0..TAU);
         let frame_err: [[f64; 5]; 2] =
             std::array::from_fn(|_| std::array::from_fn(|_| spec.frame_position_error_rad * normal(&mut params)));
-        let dw0 = spec.gyro_bias_rps + BIAS_STATION_VARIATION * spec.gyro_bias_rps.abs() * normal(&mut params);
-        let dw1 = spec.gyro_drift_rps_per_s * normal(&mut params);
+        let (dw0, dw1) = draw_turn_on_bias(spec, &mut params);
         let shift = plan.run_bias_shift_rps * normal(&mut params);
         // Drawn after everything else, so a plan without mid-run stations keeps its draws.
         let mid_err: Vec<[f64; 5]> = plan
@@ -320,13 +319,13 @@ impl ContinuousSimulator {
                 travel,
             });
             if let Some(err) = err {
-                let mut st = station_at(t0 + travel.duration_s, to, 0.0, err, 0.0);
+                let mut st = station_at(t0 + travel.duration_s(), to, 0.0, err, 0.0);
                 st.station = mids.len() + 2;
                 st.gyro_bias_rps = dw0 + dw1 * (st.position_mid_s(0) - t_mid1) + shift;
                 t0 = st.t_end_s + plan.lead_s;
                 mids.push(st);
             } else {
-                t0 += travel.duration_s;
+                t0 += travel.duration_s();
             }
             from = to;
         }
@@ -387,7 +386,7 @@ impl ContinuousSimulator {
     }
 
     pub fn errors(&self) -> &SurveyErrors {
-        &self.sensors.errors
+        self.sensors.errors()
     }
 
     pub fn sample_count(&self) -> u64 {
@@ -412,7 +411,7 @@ impl ContinuousSimulator {
         let Some(leg) = k.checked_sub(1).and_then(|k| self.legs.get(k)) else {
             return (self.truth.md_start_m, 0.0, 0.0);
         };
-        if t_s >= leg.t0_s + leg.travel.duration_s {
+        if t_s >= leg.t0_s + leg.travel.duration_s() {
             return (leg.md_to_m, 0.0, 0.0);
         }
         let (s, v, a) = leg.travel.at(t_s - leg.t0_s);
@@ -455,7 +454,11 @@ impl ContinuousSimulator {
                 } else {
                     1.0
                 };
-                return f[k] + (f[k + 1] - f[k]) * 0.5 * (1.0 - (PI * u).cos());
+                let turn = RaisedCosineTurn {
+                    delta_rad: f[k + 1] - f[k],
+                    duration_s: d,
+                };
+                return f[k] + turn.angle_rad(u);
             }
         }
         f[4]
@@ -464,7 +467,7 @@ impl ContinuousSimulator {
 
 /// Duration of the turn after position `k` (0-based) of a station, s.
 fn turn_s(acq: &Acquisition, k: usize) -> f64 {
-    acq.turn_time_s * ((NOMINAL_FRAME_RAD[k + 1] - NOMINAL_FRAME_RAD[k]).abs() / FRAC_PI_2)
+    turn_duration_s(NOMINAL_FRAME_RAD[k + 1] - NOMINAL_FRAME_RAD[k], acq.turn_time_s)
 }
 
 impl Iterator for ContinuousSimulator {
@@ -524,31 +527,31 @@ impl Iterator for ContinuousSimulator {
                 * (1.0 - self.twist_phi * self.twist_phi).max(0.0).sqrt()
                 * normal(&mut self.twist);
         let psi = self.housing_rad + self.frame_rad;
-        let (theta, az) = (p.inclination_rad, p.azimuth_rad);
-        let m = f_from_g(az, theta, psi);
-        let a_rate = p.azimuth_per_m * md_rate;
-        let theta_rate = p.inclination_per_m * md_rate;
-        // The toolface rate over the last step (the frame motor's and the housing's turns).
-        let psi_rate = self.psi_prev_rad.map_or(0.0, |p| (psi - p) / dt);
+        let attitude = Attitude {
+            azimuth_rad: p.azimuth_rad,
+            inclination_rad: p.inclination_rad,
+            toolface_rad: psi,
+        };
+        let m = attitude.m();
+        let rates = AttitudeRates {
+            azimuth_rps: p.azimuth_per_m * md_rate,
+            inclination_rps: p.inclination_per_m * md_rate,
+            // The toolface rate over the last step (the frame motor's and the housing's turns).
+            toolface_rps: self.psi_prev_rad.map_or(0.0, |p| (psi - p) / dt),
+        };
         self.psi_prev_rad = Some(psi);
-        let w_true = kinematic_rate(
+        let w_true = angular_rate_rps(&attitude, &m, &self.plan.site.earth_rate_enu_rps(), &rates);
+        // Specific force: gravity's reaction plus the acceleration of the curved path.
+        let n_true = path_specific_force_mps2(
             &m,
-            &self.plan.site.earth_rate_enu_rps(),
-            theta,
-            psi,
-            a_rate,
-            theta_rate,
-            psi_rate,
+            self.plan.site.gravity_mps2,
+            p.inclination_rad,
+            p.azimuth_rad,
+            p.inclination_per_m,
+            p.azimuth_per_m,
+            md_rate,
+            md_acc,
         );
-        // Specific force: gravity's reaction plus the acceleration of the path,
-        // s'' t + s'^2 dt/ds, with t the down-hole tangent in ENU.
-        let (si, ci) = theta.sin_cos();
-        let (sa, ca) = az.sin_cos();
-        let t_enu = Vector3::new(si * sa, si * ca, -ci);
-        let dt_ds = p.inclination_per_m * Vector3::new(ci * sa, ci * ca, si)
-            + p.azimuth_per_m * Vector3::new(si * ca, -si * sa, 0.0);
-        let acc_enu = md_acc * t_enu + md_rate * md_rate * dt_ds;
-        let n_true = m * (Vector3::new(0.0, 0.0, self.plan.site.gravity_mps2) + acc_enu);
 
         let bias = self.deterministic_bias_rps(t_s);
         let (gyro_rps, accel_mps2) = self.sensors.read(w_true, n_true, bias);
@@ -560,7 +563,7 @@ impl Iterator for ContinuousSimulator {
             frame_rad: Some(self.frame_rad),
             gyro_rps,
             accel_mps2,
-            temp_c: Some(SURFACE_TEMP_C + TEMP_GRADIENT_C_PER_M * md),
+            temp_c: Some(temperature_c(md)),
         })
     }
 

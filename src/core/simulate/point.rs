@@ -28,44 +28,39 @@
 //!
 //! # The sensors
 //!
-//! Attitude `M = f_from_g(A, theta, psi)` with the frame toolface
-//! `psi = housing_toolface + frame_angle` (a frame angle of +90 deg turns the old y axis
-//! into the new x axis, `wx(psi + 90) = wy(psi)`).
+//! The probe model's ([`crate::core::probe`]): attitude `M = f_from_g(A, theta, psi)` with
+//! the frame toolface `psi = housing_toolface + frame_angle` (a frame angle of +90 deg
+//! turns the old y axis into the new x axis, `wx(psi + 90) = wy(psi)`); the gyro on the
+//! frame's x axis reads `(1 + s_g) a . omega + bias(t) + k . n + GM(t) + white`, `omega`
+//! the earth rate plus the kinematic rate of METHOD.md eq. 16 (the rates of A, theta and
+//! the toolface psi), the accelerometers `(1 + s) (I + E) n + b + white`
+//! ([`crate::core::probe::sensors`] says what each term is). In point mode:
 //!
-//! - Gyro on the frame's x axis: `w = (1 + s_g) a . (M Omega_enu + kinematic) + bias(t) +
-//!   k . n + GM(t) + white`, `a` the sensitive axis: x tilted toward y and toward z by the
-//!   residual misalignments `N(0, gyro_misalignment)` drawn once per survey (`a = x` without
-//!   them), `s_g ~ N(0, gyro_scale)` the scale-factor error, drawn once per survey.
-//!   The kinematic rate is METHOD.md eq. 16's (the rates of A, theta and the toolface psi);
-//!   the frame's own rotation is about z and projects on x only through a tilt toward z. `bias(t) = dw0 + dw1 (t - t_mid1)` within a station
-//!   (METHOD.md section 3), `t_mid1` the mid-time of position 1's rest. `dw0` is the
-//!   survey-constant bias `spec.gyro_bias_rps` (its sign as given) plus a per-station
-//!   turn-on variation of sigma `0.1 |gyro_bias|`; `dw1 ~ N(0, gyro_drift)` per station.
-//!   During travel the bias moves linearly from the last station's end value to the next
-//!   one's. `k = spec.gyro_g_sensitivity + residual`, the residual drawn once per survey
-//!   from `N(0, gyro_g_sensitivity_residual)` per axis, `n` the true specific force. GM is
-//!   a first-order Gauss-Markov process of steady-state sigma `gyro_bias_instability_rps`
-//!   and correlation time [`BIAS_INSTABILITY_CORRELATION_S`](super::BIAS_INSTABILITY_CORRELATION_S) (a stand-in for flicker: it
-//!   does not average down within a position). White noise has the per-sample sigma
-//!   `arw * sqrt(fs)`, so an average over tau has sigma `arw / sqrt(tau)`.
-//! - Accelerometers: `n = M (0, 0, g)` turned by the triad's residual misalignment `I + E`
-//!   (each off-diagonal element of E `~ N(0, accel_misalignment)`), with per-axis scale
-//!   `(1 + s_i)`, `s_i ~ N(0, accel_scale)`, bias `b_i ~ N(0, accel_bias)`, all constant over
-//!   the survey, and white noise of per-sample sigma `accel_noise * sqrt(fs)`.
+//! - the constant errors (the gyro's misalignment `a` and scale factor `s_g`, the residual
+//!   of the g-sensitivity `k`, the accelerometers' `E`, `s` and `b`) are drawn once per
+//!   survey ([`SurveyErrors`]);
+//! - `bias(t) = dw0 + dw1 (t - t_mid1)` within a station (METHOD.md section 3), `t_mid1`
+//!   the mid-time of position 1's rest, dw0 and dw1 drawn at every station's turn-on: `dw0`
+//!   is the survey-constant bias `spec.gyro_bias_rps` (its sign as given) plus a variation
+//!   of sigma `0.1 |gyro_bias|`, `dw1 ~ N(0, gyro_drift)`. During travel the bias moves
+//!   linearly from the last station's end value to the next one's;
+//! - GM (the bias instability) and the white noises are stepped at the fixed sample rate.
 //! - Frame: each rest angle is nominal + `N(0, frame_position_error)`; the frame-angle
 //!   sensor reads the actual angle plus its reading error `N(0, frame_angle_reading_error)`,
 //!   drawn per stop (a turn, and the travel after a station, keep the error of the stop
 //!   they leave).
-//! - Temperature: `15 degC + 0.03 degC/m * depth`, informational; no sensor depends on it.
+//! - Temperature: the probe model's ([`temperature_c`]), informational; no sensor depends
+//!   on it.
 //!
 //! The random streams are laid out in the [parent module](super).
 
-use super::{
-    kinematic_rate, normal, PlanError, Sensors, StationTruth, SurveyErrors, TravelProfile, BIAS_STATION_VARIATION,
-    NOMINAL_FRAME_RAD, SURFACE_TEMP_C, TEMP_GRADIENT_C_PER_M, TRAVEL_ACCEL_MPS2,
-};
+use super::{PlanError, Sensors, StationTruth, SurveyErrors, NOMINAL_FRAME_RAD};
 use crate::core::earth::Site;
 use crate::core::frames::{f_from_g, heading_of};
+use crate::core::probe::{
+    axial_signals, draw_turn_on_bias, normal, temperature_c, turn_duration_s, Attitude, AttitudeRates,
+    RaisedCosineTurn, TravelProfile, TRAVEL_ACCEL_MPS2,
+};
 use crate::core::sample::Sample;
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::units::{wrap_2pi, wrap_pi};
@@ -225,10 +220,8 @@ enum Motion {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Kinematics {
     pose: Pose,
-    /// A', theta' and psi' (housing plus frame), rad/s: the kinematic rates of eq. 16.
-    azimuth_rate_rps: f64,
-    inclination_rate_rps: f64,
-    toolface_rate_rps: f64,
+    /// A', theta' and psi' (housing plus frame): the kinematic rates of eq. 16.
+    rates: AttitudeRates,
     /// d^2(md)/dt^2, m/s^2 (positive: speeding up down-hole).
     md_accel_mps2: f64,
 }
@@ -263,9 +256,7 @@ impl Segment {
         let p = self.from;
         let still = |pose| Kinematics {
             pose,
-            azimuth_rate_rps: 0.0,
-            inclination_rate_rps: 0.0,
-            toolface_rate_rps: 0.0,
+            rates: AttitudeRates::default(),
             md_accel_mps2: 0.0,
         };
         match self.motion {
@@ -273,8 +264,8 @@ impl Segment {
             Motion::Travel { delta: d, profile } => {
                 // A segment exists only for a move of nonzero length (`push`).
                 let (s, v, a) = profile.at(t_s - self.t0_s);
-                let u = s / profile.distance_m;
-                let du = v / profile.distance_m;
+                let u = s / profile.distance_m();
+                let du = v / profile.distance_m();
                 let pose = Pose {
                     md_m: p.md_m + u * d.md_m,
                     inclination_rad: p.inclination_rad + u * d.inclination_rad,
@@ -284,23 +275,27 @@ impl Segment {
                 };
                 Kinematics {
                     pose,
-                    azimuth_rate_rps: d.azimuth_rad * du,
-                    inclination_rate_rps: d.inclination_rad * du,
-                    toolface_rate_rps: (d.housing_toolface_rad + d.frame_rad) * du,
+                    rates: AttitudeRates {
+                        azimuth_rps: d.azimuth_rad * du,
+                        inclination_rps: d.inclination_rad * du,
+                        toolface_rps: (d.housing_toolface_rad + d.frame_rad) * du,
+                    },
                     md_accel_mps2: a * d.md_m.signum(),
                 }
             }
             Motion::Turn { delta_rad } => {
-                let d = self.t1_s - self.t0_s;
+                // `fraction` is 1 for an instant turn, whose rate is 0.
+                let turn = RaisedCosineTurn {
+                    delta_rad,
+                    duration_s: self.t1_s - self.t0_s,
+                };
                 Kinematics {
-                    // The raised cosine's rate; `fraction` is 1 for an instant turn.
-                    toolface_rate_rps: if d > 0.0 {
-                        delta_rad * 0.5 * PI * (PI * u).sin() / d
-                    } else {
-                        0.0
+                    rates: AttitudeRates {
+                        toolface_rps: turn.rate_rps(u),
+                        ..AttitudeRates::default()
                     },
                     ..still(Pose {
-                        frame_rad: p.frame_rad + delta_rad * 0.5 * (1.0 - (PI * u).cos()),
+                        frame_rad: p.frame_rad + turn.angle_rad(u),
                         ..p
                     })
                 }
@@ -373,8 +368,7 @@ impl PointSimulator {
             // Draw everything, used or not, so the streams stay aligned (module doc).
             let toolface_draw = params.gen_range(0.0..TAU);
             let frame_err: [f64; 5] = std::array::from_fn(|_| spec.frame_position_error_rad * normal(params));
-            let dw0 = spec.gyro_bias_rps + BIAS_STATION_VARIATION * spec.gyro_bias_rps.abs() * normal(params);
-            let dw1 = spec.gyro_drift_rps_per_s * normal(params);
+            let (dw0, dw1) = draw_turn_on_bias(spec, params);
 
             let housing = wrap_2pi(st.housing_toolface_rad.unwrap_or(toolface_draw));
             let frames: [f64; 5] = std::array::from_fn(|k| NOMINAL_FRAME_RAD[k] + frame_err[k]);
@@ -389,7 +383,7 @@ impl PointSimulator {
             let profile = last.map(|(from, _)| {
                 TravelProfile::new((st.md_m - from.md_m).abs(), plan.travel_speed_mps, TRAVEL_ACCEL_MPS2)
             });
-            let t_arrive = t + profile.map_or(0.0, |p| p.duration_s);
+            let t_arrive = t + profile.map_or(0.0, |p| p.duration_s());
             let mut windows = [(0.0, 0.0); 5];
             let mut turns = [(0.0, 0.0); 4];
             let mut tw = t_arrive + plan.settle_s;
@@ -397,8 +391,7 @@ impl PointSimulator {
                 windows[k] = (tw, tw + hold_s);
                 tw += hold_s;
                 if k < 4 {
-                    let turn_s =
-                        acq.turn_time_s * ((NOMINAL_FRAME_RAD[k + 1] - NOMINAL_FRAME_RAD[k]).abs() / FRAC_PI_2);
+                    let turn_s = turn_duration_s(NOMINAL_FRAME_RAD[k + 1] - NOMINAL_FRAME_RAD[k], acq.turn_time_s);
                     turns[k] = (tw, tw + turn_s);
                     tw += turn_s;
                 }
@@ -498,7 +491,7 @@ impl PointSimulator {
 
     /// The survey-constant errors drawn from the seed.
     pub fn errors(&self) -> &SurveyErrors {
-        &self.sensors.errors
+        self.sensors.errors()
     }
 
     /// Total number of samples the stream yields.
@@ -516,21 +509,13 @@ impl PointSimulator {
     fn signals(&self, seg: &Segment, t_s: f64) -> (Vector3<f64>, Vector3<f64>, Pose) {
         let k = seg.at(t_s);
         let pose = k.pose;
-        let psi = pose.housing_toolface_rad + pose.frame_rad;
-        let m = f_from_g(pose.azimuth_rad, pose.inclination_rad, psi);
-        let omega = kinematic_rate(
-            &m,
-            &self.site.earth_rate_enu_rps(),
-            pose.inclination_rad,
-            psi,
-            k.azimuth_rate_rps,
-            k.inclination_rate_rps,
-            k.toolface_rate_rps,
-        );
-        // Specific force: gravity's reaction plus the probe's acceleration along the hole;
-        // down-hole is -z in F.
-        let mut n = m.column(2) * self.site.gravity_mps2;
-        n.z -= k.md_accel_mps2;
+        let attitude = Attitude {
+            azimuth_rad: pose.azimuth_rad,
+            inclination_rad: pose.inclination_rad,
+            toolface_rad: pose.housing_toolface_rad + pose.frame_rad,
+        };
+        // The specific force: gravity's reaction and the acceleration along the hole.
+        let (omega, n) = axial_signals(&self.site, &attitude, &k.rates, k.md_accel_mps2);
         (omega, n, pose)
     }
 }
@@ -557,7 +542,7 @@ impl Iterator for PointSimulator {
             frame_rad: Some(pose.frame_rad + seg.frame_reading_error_rad),
             gyro_rps,
             accel_mps2,
-            temp_c: Some(SURFACE_TEMP_C + TEMP_GRADIENT_C_PER_M * pose.md_m),
+            temp_c: Some(temperature_c(pose.md_m)),
         })
     }
 
@@ -573,7 +558,7 @@ impl ExactSizeIterator for PointSimulator {}
 mod tests {
     use super::*;
     use crate::core::earth::EARTH_RATE_RPS;
-    use crate::core::simulate::perfect_sensor;
+    use crate::core::simulate::{perfect_sensor, BIAS_STATION_VARIATION};
     use crate::units::{dph_to_rps, dprh_to_rprs, g_to_mps2};
     use nalgebra::Matrix3;
 
