@@ -12,26 +12,35 @@
 //!
 //! # The sensors (METHOD.md sections 2-3)
 //!
-//! The probe sits at a [`Pose`] (or runs along a [`ProfileRun`]). With the frame at angle f
-//! the frame toolface is `psi = housing_toolface + f` and `M = f_from_g(A, theta, psi)`:
+//! The probe model's ([`crate::core::probe`]), the one the simulators use. The probe sits
+//! at a [`Pose`] (or runs along a [`ProfileRun`]). With the frame at angle f the frame
+//! toolface is `psi = housing_toolface + f` and `M = f_from_g(A, theta, psi)`:
 //!
-//! - gyro (frame x axis): `e_x . (M Omega_enu) + theta' cos psi - A' sin theta sin psi +
-//!   bias + drift t + k . n + GM + white`, the kinematic terms of eq. 16 only while the
-//!   probe moves. Per boot, `bias = gyro_bias + N(0, 0.1 |gyro_bias|)` (turn-on to turn-on
-//!   repeatability) and `drift ~ N(0, gyro_drift)`, t the probe time; GM is a first-order
-//!   Gauss-Markov process of sigma `gyro_bias_instability` and correlation time
-//!   [`BIAS_INSTABILITY_CORRELATION_S`]; the white noise has per-sample sigma
-//!   `arw sqrt(rate)`; `k` is `gyro_g_sensitivity` plus a residual drawn once per probe.
+//! - gyro (frame x axis): `(1 + s_g) a . omega + bias + drift t + k . n + GM + white`,
+//!   `omega` the earth rate `M Omega_enu` plus the kinematic rates of eq. 16 (A' and
+//!   theta' while the probe runs, the frame motor's rate while it turns; the latter is
+//!   about z and reaches the gyro only through its axis's tilt toward z). The constant
+//!   errors (the axis `a`'s misalignment, the scale factor `s_g`, `k` the specification's
+//!   g-sensitivity plus a drawn residual) are drawn once per probe. Per boot, `bias =
+//!   gyro_bias + N(0, 0.1 |gyro_bias|)` (turn-on to turn-on repeatability) and `drift ~
+//!   N(0, gyro_drift)`, t the probe time; GM is the Gauss-Markov bias instability, stepped
+//!   over the time since the last sample (samples need not be evenly spaced); the white
+//!   noise has per-sample sigma `arw sqrt(rate)`.
 //! - accelerometers: `n = M (0, 0, g)` less the probe's acceleration along the hole (on
-//!   z), read as `(1 + s) n + b + white`, `s`, `b` drawn once per probe from
-//!   `accel_scale`, `accel_bias`, white of per-sample sigma `accel_noise sqrt(rate)`.
+//!   z), read as `(1 + s) (I + E) n + b + white`, `E`, `s`, `b` drawn once per probe,
+//!   white of per-sample sigma `accel_noise sqrt(rate)`. The run's path curvature
+//!   (centripetal acceleration) is left out, as in the point simulator's travel.
 //! - frame: a rotation follows a raised cosine (zero rate at both ends) taking
 //!   `turn_time_s` per 90 degrees, and stops `N(0, frame_position_error)` off its target;
 //!   the frame-angle sensor reads where it stopped.
-//! - temperature `15 + 0.03 md` degC; depth: the pose's or the run's measured depth.
+//! - temperature: the probe model's; depth: the pose's or the run's measured depth.
 //!
-//! Randomness comes from ChaCha8 streams of `seed`: the probe's constants from stream 0,
-//! each boot's bias, drift and stop errors from stream `2 boot`, its noise from `2 boot + 1`.
+//! Randomness comes from ChaCha8 streams of `seed`: the probe's constant errors from
+//! stream 0 (the g-sensitivity residual, the accelerometer biases, their scale factors)
+//! and stream `u64::MAX - 3` (the misalignments, then the gyro's scale factor; a
+//! stream of their own, so that a probe without them draws everything else as before),
+//! each boot's bias, drift and stop errors from stream `2 boot`, its noise from
+//! `2 boot + 1`.
 
 use super::frame::{encode_frame, wire_len, Decoder, RawFrame};
 use super::line::Line;
@@ -40,13 +49,16 @@ use super::message::{
     ProbeSample, RotateMode, RotateOutcome, Status, PROTOCOL_VERSION,
 };
 use crate::core::earth::Site;
-use crate::core::frames::f_from_g;
+use crate::core::probe::{
+    axial_signals, draw_alignment, draw_turn_on_bias, normal, temperature_c, turn_duration_s, white_noise_sigmas,
+    Attitude, AttitudeRates, GaussMarkov, RaisedCosineTurn, SensorErrors, SensorModel, TravelProfile,
+    BIAS_INSTABILITY_CORRELATION_S, TRAVEL_ACCEL_MPS2,
+};
 use crate::core::sensor::SensorSpec;
-use crate::core::simulate::{WellProfile, BIAS_INSTABILITY_CORRELATION_S, BIAS_STATION_VARIATION, TRAVEL_ACCEL_MPS2};
+use crate::core::simulate::WellProfile;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::io::{self, ErrorKind};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -157,10 +169,8 @@ impl ProbeConfig {
     }
 }
 
-/// A standard normal draw.
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    rng.sample(StandardNormal)
-}
+/// The random stream of the probe's alignment errors (see the module doc).
+const ALIGNMENT_STREAM: u64 = u64::MAX - 3;
 
 fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
@@ -168,15 +178,14 @@ fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     r
 }
 
-/// The sensor errors of one probe (survey constants) and of its current boot.
+/// The sensors of one probe: the probe model with the probe's constant errors, and the
+/// turn-on bias, drift and noise state of its current boot.
 #[derive(Debug, Clone)]
 struct Sensors {
-    g_sensitivity: Vector3<f64>,
-    accel_bias: Vector3<f64>,
-    accel_scale: Vector3<f64>,
+    model: SensorModel,
     bias_rps: f64,
     drift_rps_per_s: f64,
-    gm_rps: f64,
+    gm: GaussMarkov,
     gm_t_us: u64,
     /// Stop errors of the frame motor (drawn per rotation).
     stops: ChaCha8Rng,
@@ -191,80 +200,56 @@ impl Sensors {
         let residual = draw3(s.gyro_g_sensitivity_residual_rps_per_mps2);
         let accel_bias = draw3(s.accel_bias_mps2);
         let accel_scale = draw3(s.accel_scale);
-        let mut boot = rng(cfg.seed, 2 * boot_count as u64);
-        let bias_rps = s.gyro_bias_rps + BIAS_STATION_VARIATION * s.gyro_bias_rps.abs() * normal(&mut boot);
-        let drift_rps_per_s = s.gyro_drift_rps_per_s * normal(&mut boot);
-        let mut noise = rng(cfg.seed, 2 * boot_count as u64 + 1);
-        let gm_rps = s.gyro_bias_instability_rps * normal(&mut noise);
-        Sensors {
-            g_sensitivity: s.gyro_g_sensitivity_rps_per_mps2 + residual,
-            accel_bias,
+        let (gyro_misalignment_rad, accel_misalignment, gyro_scale) =
+            draw_alignment(s, &mut rng(cfg.seed, ALIGNMENT_STREAM));
+        let model = SensorModel::new(SensorErrors {
+            gyro_g_sensitivity_rps_per_mps2: s.gyro_g_sensitivity_rps_per_mps2 + residual,
+            accel_bias_mps2: accel_bias,
             accel_scale,
+            gyro_misalignment_rad,
+            accel_misalignment,
+            gyro_scale,
+        });
+        let mut boot = rng(cfg.seed, 2 * boot_count as u64);
+        let (bias_rps, drift_rps_per_s) = draw_turn_on_bias(s, &mut boot);
+        let mut noise = rng(cfg.seed, 2 * boot_count as u64 + 1);
+        let gm = GaussMarkov::start(s.gyro_bias_instability_rps, BIAS_INSTABILITY_CORRELATION_S, &mut noise);
+        Sensors {
+            model,
             bias_rps,
             drift_rps_per_s,
-            gm_rps,
+            gm,
             gm_t_us: 0,
             stops: boot,
             noise,
         }
     }
 
-    /// One reading of the gyro and the accelerometers at `t_us` from the true signals.
+    /// One reading of the gyro (rad/s) and the accelerometers (m/s^2) at `t_us` from the
+    /// true angular rate and specific force in F. Draws, in this order: the bias
+    /// instability's step, the gyro's white noise, the three accelerometers' white noises.
     fn read(
         &mut self,
         spec: &SensorSpec,
         rate_hz: f64,
         t_us: u64,
-        w_true: f64,
+        omega_f_rps: Vector3<f64>,
         n_true: Vector3<f64>,
     ) -> (f64, Vector3<f64>) {
         // Exact discretisation of the Gauss-Markov process over the time since its last
         // update (samples need not be evenly spaced: sampling stops and starts).
         let dt = t_us.saturating_sub(self.gm_t_us) as f64 * 1e-6;
-        let phi = (-dt / BIAS_INSTABILITY_CORRELATION_S).exp();
-        let step = spec.gyro_bias_instability_rps * (1.0 - phi * phi).max(0.0).sqrt();
-        self.gm_rps = phi * self.gm_rps + step * normal(&mut self.noise);
+        let phi = self.gm.decay_over(dt);
+        self.gm.advance(phi, &mut self.noise);
         self.gm_t_us = t_us;
         let t_s = t_us as f64 * 1e-6;
-        let white = spec.gyro_arw_rprs * rate_hz.sqrt() * normal(&mut self.noise);
-        let gyro =
-            w_true + self.bias_rps + self.drift_rps_per_s * t_s + self.g_sensitivity.dot(&n_true) + self.gm_rps + white;
-        let sigma = spec.accel_noise_mps2_rhz * rate_hz.sqrt();
-        let noise = Vector3::from_fn(|_, _| sigma * normal(&mut self.noise));
-        let accel = n_true + n_true.component_mul(&self.accel_scale) + self.accel_bias + noise;
+        let (gyro_sigma, accel_sigma) = white_noise_sigmas(spec, rate_hz);
+        let white = gyro_sigma * normal(&mut self.noise);
+        let bias = self.bias_rps + self.drift_rps_per_s * t_s;
+        let gyro = self.model.gyro_rps(&omega_f_rps, &n_true, bias) + self.gm.value + white;
+        let noise = Vector3::from_fn(|_, _| accel_sigma * normal(&mut self.noise));
+        let accel = self.model.accel_mps2(&n_true) + noise;
         (gyro, accel)
-    }
-}
-
-/// Distance, speed and acceleration `tau_s` into a move of `distance_m` at up to
-/// `speed_mps`, accelerating and braking at `accel_mps2` (triangular when too short).
-fn travel(distance_m: f64, speed_mps: f64, accel_mps2: f64, tau_s: f64) -> (f64, f64, f64) {
-    if tau_s <= 0.0 || distance_m <= 0.0 {
-        return (0.0, 0.0, 0.0);
-    }
-    let mut ramp_s = speed_mps / accel_mps2;
-    let mut peak = speed_mps;
-    let mut cruise_s = 0.0;
-    if distance_m < speed_mps * ramp_s {
-        ramp_s = (distance_m / accel_mps2).sqrt();
-        peak = accel_mps2 * ramp_s;
-    } else {
-        cruise_s = (distance_m - speed_mps * ramp_s) / speed_mps;
-    }
-    let total_s = 2.0 * ramp_s + cruise_s;
-    if tau_s < ramp_s {
-        (0.5 * accel_mps2 * tau_s * tau_s, accel_mps2 * tau_s, accel_mps2)
-    } else if tau_s < ramp_s + cruise_s {
-        (0.5 * accel_mps2 * ramp_s * ramp_s + peak * (tau_s - ramp_s), peak, 0.0)
-    } else if tau_s < total_s {
-        let left = total_s - tau_s;
-        (
-            distance_m - 0.5 * accel_mps2 * left * left,
-            accel_mps2 * left,
-            -accel_mps2,
-        )
-    } else {
-        (distance_m, 0.0, 0.0)
     }
 }
 
@@ -293,12 +278,31 @@ impl Motor {
         }
     }
 
-    fn angle(&self, t_us: u64) -> f64 {
-        if t_us >= self.t0_us + self.dur_us || self.dur_us == 0 {
-            return self.to_rad;
+    fn turn(&self) -> RaisedCosineTurn {
+        RaisedCosineTurn {
+            delta_rad: self.to_rad - self.from_rad,
+            duration_s: self.dur_us as f64 * 1e-6,
         }
-        let u = t_us.saturating_sub(self.t0_us) as f64 / self.dur_us as f64;
-        self.from_rad + (self.to_rad - self.from_rad) * 0.5 * (1.0 - (PI * u).cos())
+    }
+
+    /// The fraction of the move's time gone at `t_us`, None outside the move.
+    fn fraction(&self, t_us: u64) -> Option<f64> {
+        if t_us >= self.t0_us + self.dur_us || self.dur_us == 0 {
+            return None;
+        }
+        Some(t_us.saturating_sub(self.t0_us) as f64 / self.dur_us as f64)
+    }
+
+    fn angle(&self, t_us: u64) -> f64 {
+        match self.fraction(t_us) {
+            Some(u) => self.from_rad + self.turn().angle_rad(u),
+            None => self.to_rad,
+        }
+    }
+
+    /// The frame's rate at `t_us`, rad/s (0 at rest).
+    fn rate_rps(&self, t_us: u64) -> f64 {
+        self.fraction(t_us).map_or(0.0, |u| self.turn().rate_rps(u))
     }
 
     fn moving(&self, t_us: u64) -> bool {
@@ -521,7 +525,7 @@ impl Probe {
                 };
                 let from = self.motor.angle(t_us);
                 let stop = target + self.cfg.spec.frame_position_error_rad * normal(&mut self.sensors.stops);
-                let dur_s = (stop - from).abs() / FRAC_PI_2 * self.cfg.turn_time_s;
+                let dur_s = turn_duration_s(stop - from, self.cfg.turn_time_s);
                 self.motor = Motor {
                     from_rad: from,
                     to_rad: stop,
@@ -626,7 +630,7 @@ impl Probe {
         };
         let (lo, hi) = run.profile.md_range_m();
         let tau = t_us as f64 * 1e-6 - run.start_s;
-        let (d, v, a) = travel(hi - lo, run.speed_mps, TRAVEL_ACCEL_MPS2, tau);
+        let (d, v, a) = TravelProfile::new(hi - lo, run.speed_mps, TRAVEL_ACCEL_MPS2).at_or_rest(tau);
         let md = lo + d;
         let p = run.profile.at(md);
         let pose = Pose {
@@ -642,6 +646,28 @@ impl Probe {
         self.kinematics(t_us).0
     }
 
+    /// The pose, the frame angle (rad) and the sensors' readings (gyro rad/s, accelerometers
+    /// m/s^2) at `t_us`, sampling at `rate_hz`: the probe model's true signals at the
+    /// probe's attitude and rates, read through its sensors.
+    fn reading(&mut self, t_us: u64, rate_hz: f64) -> (Pose, f64, f64, Vector3<f64>) {
+        let (pose, inc_rate, azi_rate, md_accel) = self.kinematics(t_us);
+        let frame = self.motor.angle(t_us);
+        let attitude = Attitude {
+            azimuth_rad: pose.azimuth_rad,
+            inclination_rad: pose.inclination_rad,
+            toolface_rad: pose.housing_toolface_rad + frame,
+        };
+        let rates = AttitudeRates {
+            azimuth_rps: azi_rate,
+            inclination_rps: inc_rate,
+            toolface_rps: self.motor.rate_rps(t_us),
+        };
+        // Down-hole is -z in F: an acceleration into the hole lowers the specific force on z.
+        let (omega, n) = axial_signals(&self.cfg.site, &attitude, &rates, md_accel);
+        let (gyro, accel) = self.sensors.read(&self.cfg.spec, rate_hz, t_us, omega, n);
+        (pose, frame, gyro, accel)
+    }
+
     /// The sample taken at `t_us`: the next of the run (index 0 and the rate's noise when
     /// not sampling, which [`Probe::advance`] never asks for).
     fn sample(&mut self, t_us: u64) -> Message {
@@ -652,19 +678,7 @@ impl Probe {
             }
             None => (0, 1.0),
         };
-        let (pose, inc_rate, azi_rate, md_accel) = self.kinematics(t_us);
-        let frame = self.motor.angle(t_us);
-        let psi = pose.housing_toolface_rad + frame;
-        let m = f_from_g(pose.azimuth_rad, pose.inclination_rad, psi);
-        let earth_x = m.row(0).transpose().dot(&self.cfg.site.earth_rate_enu_rps());
-        // METHOD.md eq. 16, x row; the frame's own turn is about z and adds nothing on x.
-        let kinematic_x = inc_rate * psi.cos() - azi_rate * pose.inclination_rad.sin() * psi.sin();
-        // Down-hole is -z in F: an acceleration into the hole lowers the specific force on z.
-        let mut n = m.column(2) * self.cfg.site.gravity_mps2;
-        n.z -= md_accel;
-        let (gyro, accel) = self
-            .sensors
-            .read(&self.cfg.spec, rate_hz, t_us, earth_x + kinematic_x, n);
+        let (pose, frame, gyro, accel) = self.reading(t_us, rate_hz);
         Message::Sample(ProbeSample {
             index,
             probe_time_us: t_us,
@@ -680,11 +694,6 @@ impl Probe {
             },
         })
     }
-}
-
-/// The emulator's temperature model: 15 degC at the surface, 0.03 degC/m down.
-fn temperature_c(md_m: f64) -> f64 {
-    15.0 + 0.03 * md_m
 }
 
 /// True when sample frames at `rate_hz` take at most 90 % of a line at `baud` (8N1: 10
@@ -1154,6 +1163,7 @@ fn is_transient(e: &io::Error) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::frames::f_from_g;
     use crate::core::simulate::perfect_sensor;
 
     fn cfg() -> ProbeConfig {
@@ -1367,23 +1377,5 @@ mod tests {
         let delta = out.len() as i64 - clean.len() as i64;
         assert!(delta.abs() < 500, "{delta}");
         assert!(out.len() != clean.len());
-    }
-
-    #[test]
-    fn travel_profile_is_continuous() {
-        let (d, v, a) = (100.0, 1.0, 0.5);
-        let mut last = 0.0;
-        for i in 0..2400 {
-            let (x, s, _) = travel(d, v, a, i as f64 * 0.05);
-            assert!(x >= last - 1e-12 && s <= v + 1e-12);
-            assert!(x - last <= v * 0.05 + 1e-9);
-            last = x;
-        }
-        assert_eq!(travel(d, v, a, 1000.0).0, d);
-        // A short move never reaches full speed: 0.5 m at 0.5 m/s^2 peaks at 0.5 m/s.
-        let peak = (0..400)
-            .map(|i| travel(0.5, 1.0, 0.5, i as f64 * 0.01).1)
-            .fold(0.0, f64::max);
-        assert!((peak - 0.5).abs() < 0.01, "{peak}");
     }
 }
