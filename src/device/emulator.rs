@@ -1378,4 +1378,111 @@ mod tests {
         assert!(delta.abs() < 500, "{delta}");
         assert!(out.len() != clean.len());
     }
+
+    #[test]
+    fn the_emulator_and_the_point_simulator_read_the_same_probe_model() {
+        use crate::core::sample::Sample;
+        use crate::core::sensor::Acquisition;
+        use crate::core::simulate::{PointSimulator, PointSurveyPlan, StationPlan};
+        use crate::units::dph_to_rps;
+        // One station: the simulator's five positions and the turns between them, with
+        // every constant error and a turn-on bias but no noise, no stop error and no
+        // frame-reading error, so that each sample is its expected value.
+        let site = Site::at_latitude(61.2f64.to_radians());
+        let spec = SensorSpec {
+            gyro_bias_rps: dph_to_rps(3.0),
+            gyro_g_sensitivity_rps_per_mps2: Vector3::new(1e-7, -2e-7, 3e-7),
+            gyro_g_sensitivity_residual_rps_per_mps2: 2e-8,
+            accel_bias_mps2: 1e-3,
+            accel_scale: 1e-3,
+            gyro_misalignment_rad: 0.3f64.to_radians(),
+            accel_misalignment_rad: 0.3f64.to_radians(),
+            gyro_scale: 1e-3,
+            ..perfect_sensor()
+        };
+        let station = StationPlan {
+            md_m: 250.0,
+            inclination_rad: 35f64.to_radians(),
+            azimuth_rad: 250f64.to_radians(),
+            housing_toolface_rad: Some(20f64.to_radians()),
+        };
+        let plan = PointSurveyPlan {
+            spec: spec.clone(),
+            acquisition: Acquisition {
+                tau_s: 4.0,
+                turn_time_s: 2.0,
+                sample_rate_hz: 10.0,
+            },
+            settle_s: 2.0,
+            rest_margin_s: 1.0,
+            seed: 5,
+            ..PointSurveyPlan::new(vec![station], site)
+        };
+        let sim = PointSimulator::new(&plan);
+        let errors = sim.errors().clone();
+        let truth = sim.truth()[0].clone();
+        let samples: Vec<Sample> = sim.collect();
+        let (toward_y, toward_z) = errors.gyro_misalignment_rad;
+        assert!(
+            toward_y != 0.0 && toward_z.abs() > 1e-3 && errors.gyro_scale != 0.0,
+            "{errors:?}"
+        );
+
+        // The emulated probe at the same attitude with the simulator's errors and turn-on bias.
+        let mut cfg = ProbeConfig::new(
+            site,
+            Pose {
+                md_m: truth.md_m,
+                inclination_rad: truth.inclination_rad,
+                azimuth_rad: truth.azimuth_rad,
+                housing_toolface_rad: truth.housing_toolface_rad,
+            },
+        );
+        cfg.spec = spec;
+        cfg.turn_time_s = plan.acquisition.turn_time_s;
+        let mut probe = Probe::new(cfg);
+        probe.sensors.model = SensorModel::new(errors);
+        probe.sensors.bias_rps = truth.gyro_bias_rps;
+        probe.sensors.drift_rps_per_s = truth.gyro_drift_rps_per_s;
+
+        // The frame where the simulator has it: at rest at each position, turning between.
+        let (w, f) = (truth.position_windows_s, truth.frame_angles_rad);
+        let us = |t_s: f64| (t_s * 1e6).round() as u64;
+        let (mut gyro_rel, mut accel_rel, mut frame_abs, mut turning) = (0.0f64, 0.0f64, 0.0f64, 0);
+        let mut largest_turn_rps = 0.0f64;
+        for s in &samples {
+            let t_us = us(s.t_s);
+            probe.motor = match (0..4).find(|&k| s.t_s >= w[k].1 && s.t_s < w[k + 1].0) {
+                Some(k) => {
+                    turning += 1;
+                    Motor {
+                        from_rad: f[k],
+                        to_rad: f[k + 1],
+                        t0_us: us(w[k].1),
+                        dur_us: us(w[k + 1].0) - us(w[k].1),
+                        target_rad: f[k + 1],
+                        cmd_seq: None,
+                    }
+                }
+                None => Motor::at_rest(f[(0..5).rev().find(|&k| s.t_s >= w[k].0).unwrap_or(0)]),
+            };
+            let (pose, frame, gyro, accel) = probe.reading(t_us, plan.acquisition.sample_rate_hz);
+            assert_eq!(Some(pose.md_m), s.depth_m);
+            assert_eq!(Some(temperature_c(pose.md_m)), s.temp_c);
+            frame_abs = frame_abs.max((frame - s.frame_rad.unwrap_or(f64::NAN)).abs());
+            gyro_rel = gyro_rel.max((gyro - s.gyro_rps).abs() / s.gyro_rps.abs());
+            accel_rel = accel_rel.max((accel - s.accel_mps2).norm() / s.accel_mps2.norm());
+            if probe.motor.moving(t_us) {
+                largest_turn_rps = largest_turn_rps.max(probe.motor.rate_rps(t_us).abs());
+            }
+        }
+        // 4 turns of 2, 2, 2 and 6 s at 10 Hz; the frame's rate peaks at pi^2/8 rad/s in
+        // each, and shows in the gyro through its axis's tilt toward z.
+        assert_eq!(turning, 120);
+        assert!((largest_turn_rps - PI * PI / 8.0).abs() < 1e-9, "{largest_turn_rps}");
+        assert!(frame_abs < 1e-12, "frame {frame_abs}");
+        assert!(gyro_rel < 1e-12, "gyro {gyro_rel}");
+        assert!(accel_rel < 1e-12, "accelerometers {accel_rel}");
+        eprintln!("same probe model: {} samples ({turning} turning), largest relative differences gyro {gyro_rel:.1e}, accelerometers {accel_rel:.1e}, frame {frame_abs:.1e} rad", samples.len());
+    }
 }
