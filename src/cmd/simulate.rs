@@ -546,7 +546,7 @@ fn build_plan(a: &PointArgs) -> Result<PointSurveyPlan> {
     })
 }
 
-/// The truth file: one row per station (see the module doc of `core::simulate` for what
+/// The truth file: one row per station (see the module doc of `core::simulate::point` for what
 /// each value means).
 fn write_truth(w: &mut dyn Write, plan: &PointSurveyPlan, latitude_deg: f64, truth: &[StationTruth]) -> Result<()> {
     writeln!(w, "# gyrosurvey-truth 1")?;

@@ -365,7 +365,7 @@ impl PointSimulator {
         for (i, st) in plan.stations.iter().enumerate() {
             let reading_err: [f64; 5] =
                 std::array::from_fn(|_| spec.frame_angle_reading_error_rad * normal(&mut readings));
-            // Draw everything, used or not, so the streams stay aligned (module doc).
+            // Draw everything, used or not, so the streams stay aligned (`simulate`'s module doc).
             let toolface_draw = params.gen_range(0.0..TAU);
             let frame_err: [f64; 5] = std::array::from_fn(|_| spec.frame_position_error_rad * normal(params));
             let (dw0, dw1) = draw_turn_on_bias(spec, params);
