@@ -33,7 +33,7 @@ pub fn ellipse_scale(confidence: Option<f64>) -> Result<f64> {
     }
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     let common = &args.common;
     let Some(stations_path) = &args.stations else {
         bail!("budget --model needs --stations FILE: the well the covariance is computed along");
@@ -156,7 +156,8 @@ pub fn run(args: &Args) -> Result<()> {
         Format::Table => write_table(w, &report),
         Format::Csv => write_csv(w, &report),
         Format::Json => write_json(w, &report),
-    })
+    })?;
+    super::keep_answer(answer, |w| write_json(w, &report))
 }
 
 struct CovReport<'a> {

@@ -96,14 +96,33 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.plot.clone() {
         Some(path) => {
             plot::check(&args, &path)?;
-            run_form(&args)?;
-            plot::draw(args, &path)
+            let mut answer = None;
+            run_form(&args, Some(&mut answer))?;
+            let doc = answer.ok_or_else(|| anyhow::anyhow!("--plot: this form keeps no answer to draw"))?;
+            plot::draw(&doc, &path)
         }
-        None => run_form(&args),
+        None => run_form(&args, None),
     }
 }
 
-fn run_form(args: &Args) -> anyhow::Result<()> {
+/// Where a form leaves its JSON answer (the document `--format json` prints) for `--plot`:
+/// the plot shows exactly the numbers the command computed, once.
+pub(crate) type Answer<'a> = Option<&'a mut Option<serde_json::Value>>;
+
+/// Writes a form's JSON answer into `answer`, when asked for one.
+pub(crate) fn keep_answer(
+    answer: Answer,
+    write: impl FnOnce(&mut dyn std::io::Write) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    if let Some(slot) = answer {
+        let mut buf = Vec::new();
+        write(&mut buf)?;
+        *slot = Some(serde_json::from_slice(&buf)?);
+    }
+    Ok(())
+}
+
+fn run_form(args: &Args, answer: Answer) -> anyhow::Result<()> {
     if args.monte_carlo.is_some() {
         monte_carlo::run(args)
     } else if args.sweep {
@@ -111,8 +130,8 @@ fn run_form(args: &Args) -> anyhow::Result<()> {
     } else if args.write_model.is_some() {
         station::run_write_model(args)
     } else if args.model.is_some() {
-        covariance::run(args)
+        covariance::run(args, answer)
     } else {
-        station::run(args)
+        station::run(args, answer)
     }
 }

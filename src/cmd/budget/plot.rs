@@ -5,17 +5,17 @@
 //! - the per-station forms (`--stations FILE`, `budget LOG`): sigma azimuth and sigma
 //!   inclination (and sigma heading where a station is vertical).
 //!
-//! The plot is drawn from the form's own JSON answer (the CLI.md keys), computed a second
-//! time into a temporary file: the forms need no plotting code, and the plot shows exactly
-//! the numbers the command prints. `--sweep`, `--write-model` and `--monte-carlo` have no
+//! The plot is drawn from the form's own JSON answer (the docs/CLI.md keys), kept from the
+//! one computation: the forms need no plotting code, and the plot shows exactly the numbers
+//! the command prints. `--sweep`, `--write-model` and `--monte-carlo` have no
 //! plot.
 
 use super::Args;
-use crate::io::output::{ensure_not_input, Format};
+use crate::io::output::ensure_not_input;
 use crate::io::plot::{check_extension, plot_against_depth, DepthPlot};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Refuses a plot the options cannot have, before any work.
 pub fn check(args: &Args, plot: &Path) -> Result<()> {
@@ -41,25 +41,9 @@ pub fn check(args: &Args, plot: &Path) -> Result<()> {
     ensure_not_input(plot, &inputs)
 }
 
-/// A temporary file removed when dropped.
-struct TempFile(PathBuf);
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
-}
-
-/// Runs the form of `args` again for its JSON answer and draws it to `plot`.
-pub fn draw(mut args: Args, plot: &Path) -> Result<()> {
-    let tmp = TempFile(std::env::temp_dir().join(format!(".gyrosurvey-budget-plot-{}.json", std::process::id())));
-    args.common.format = Format::Json;
-    args.common.output = Some(tmp.0.clone());
-    args.common.quiet = true;
-    super::run_form(&args)?;
-    let text = std::fs::read_to_string(&tmp.0).with_context(|| format!("cannot read {}", tmp.0.display()))?;
-    let doc: Value = serde_json::from_str(&text).context("the budget's JSON answer")?;
-    plot_against_depth(plot, &depth_plot(&doc)?)
+/// Draws the form's JSON answer `doc` to `plot`.
+pub fn draw(doc: &Value, plot: &Path) -> Result<()> {
+    plot_against_depth(plot, &depth_plot(doc)?)
 }
 
 /// The series of a budget's JSON answer: the covariance form's when it has ellipse keys,

@@ -435,7 +435,7 @@ fn toolface_note(any_unknown: bool) -> String {
 }
 
 /// `budget --stations FILE` or `budget LOG`: the per-station budget.
-pub fn run(args: &Args) -> Result<()> {
+pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     let inputs: Vec<&Path> = [
         args.log.as_deref(),
         args.stations.as_deref(),
@@ -457,12 +457,10 @@ pub fn run(args: &Args) -> Result<()> {
         (None, Some(st)) => from_stations(args, st)?,
     };
     let method = setup.opts.method.name();
+    let head = json!({"file": file, "latitude_deg": site.latitude_rad.to_degrees(), "method": method,
+                      "gyro_noise": noise_json(&setup)});
     emit(args.common.output.as_deref(), |w| match args.common.format {
-        Format::Json => {
-            let head = json!({"file": file, "latitude_deg": site.latitude_rad.to_degrees(), "method": method,
-                              "gyro_noise": noise_json(&setup)});
-            write_json(w, &head, "stations", &rows)
-        }
+        Format::Json => write_json(w, &head, "stations", &rows),
         Format::Csv => write_csv(w, &rows),
         Format::Table => {
             let unknown = rows.iter().any(|r| cell(r, "toolface_deg").is_null());
@@ -486,7 +484,8 @@ pub fn run(args: &Args) -> Result<()> {
                 ],
             )
         }
-    })
+    })?;
+    super::keep_answer(answer, |w| write_json(w, &head, "stations", &rows))
 }
 
 type Budgeted = (String, Site, Setup, Vec<Row>, &'static str);
