@@ -1,5 +1,5 @@
 //! `gyrosurvey`: parse, dispatch, print the error chain, exit (0 ok, 1 data or device
-//! failure, 2 usage error from clap).
+//! failure, 2 usage error: clap's, or a command's `cmd::values::UsageError`).
 
 mod cmd;
 
@@ -18,6 +18,13 @@ fn main() {
                 .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
         }) {
             std::process::exit(0);
+        }
+        // A usage error the command found after parsing: clap's form and status (2).
+        if let Some(u) = e.downcast_ref::<cmd::values::UsageError>() {
+            use clap::CommandFactory;
+            Cli::command()
+                .error(clap::error::ErrorKind::ValueValidation, &u.0)
+                .exit()
         }
         eprintln!("error: {e:#}");
         std::process::exit(1);

@@ -52,7 +52,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = DataArg::Rate)]
     pub data: DataArg,
     /// Sample rate, Hz, where the file has no t_s column.
-    #[arg(long, value_name = "HZ", value_parser = positive_f64)]
+    #[arg(long, value_name = "HZ", value_parser = super::values::positive)]
     pub rate: Option<f64>,
     /// What to do with gaps.
     #[arg(long, value_enum, default_value_t = GapsArg::Refuse)]
@@ -61,20 +61,20 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-4..=2))]
     pub alpha: Option<i32>,
     /// Two-sided confidence level of the intervals.
-    #[arg(long, default_value_t = 0.683, value_parser = level_f64)]
+    #[arg(long, default_value_t = 0.683, value_parser = super::values::level)]
     pub confidence: f64,
     /// Chi-square quantiles of the intervals: exact, or as Stable32 computes them (its
     /// large-EDF approximation above 100 degrees of freedom) to reproduce its tables.
     #[arg(long, value_enum, default_value_t = ChiSquareArg::Exact)]
     pub chi_square: ChiSquareArg,
     /// Time budget of one point station, s (all positions and turns).
-    #[arg(long, default_value_t = 240.0, value_parser = positive_f64)]
+    #[arg(long, default_value_t = 240.0, value_parser = super::values::positive)]
     pub station_budget_s: f64,
     /// Frame positions a station.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     pub positions: u32,
     /// Time of one frame turn, s.
-    #[arg(long, default_value_t = 5.0, value_parser = nonnegative_f64)]
+    #[arg(long, default_value_t = 5.0, value_parser = super::values::non_negative)]
     pub turn_time_s: f64,
     /// Also draw the curve: FILE.svg or FILE.png.
     #[arg(long, value_name = "FILE")]
@@ -136,27 +136,6 @@ pub enum GapsArg {
     Fill,
 }
 
-fn positive_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a positive number")),
-    }
-}
-
-fn nonnegative_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a number >= 0")),
-    }
-}
-
-fn level_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x > 0.0 && x < 1.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a level between 0 and 1")),
-    }
-}
-
 fn parse_taus(s: &str) -> Result<TauSpec, String> {
     match s.trim() {
         "octave" => return Ok(TauSpec::Octave),
@@ -170,7 +149,10 @@ fn parse_taus(s: &str) -> Result<TauSpec, String> {
             _ => Err(format!("`{s}`: expected N-per-decade with N a whole number > 0")),
         };
     }
-    let taus = s.split(',').map(positive_f64).collect::<Result<Vec<f64>, String>>()?;
+    let taus = s
+        .split(',')
+        .map(super::values::positive)
+        .collect::<Result<Vec<f64>, String>>()?;
     Ok(TauSpec::List(taus))
 }
 

@@ -213,30 +213,24 @@ pub fn run(w: Which) -> Result<()> {
     }
 }
 
-/// A usage error: clap's message and exit status 2.
-fn usage(msg: String) -> ! {
-    use clap::CommandFactory;
-    super::Cli::command()
-        .error(clap::error::ErrorKind::ValueValidation, msg)
-        .exit()
-}
+use super::values::usage;
 
-fn link_options(l: &LinkArgs) -> LinkOptions {
+fn link_options(l: &LinkArgs) -> Result<LinkOptions> {
     if !(l.timeout_s.is_finite() && l.timeout_s > 0.0) {
-        usage(format!("--timeout-s {}: must be a number > 0", l.timeout_s));
+        return Err(usage(format!("--timeout-s {}: must be a number > 0", l.timeout_s)));
     }
     if l.baud == 0 {
-        usage("--baud 0: must be > 0".into());
+        return Err(usage("--baud 0: must be > 0"));
     }
-    LinkOptions {
+    Ok(LinkOptions {
         timeout: Duration::from_secs_f64(l.timeout_s),
         retries: l.retries,
-    }
+    })
 }
 
 /// Opens the port and says hello.
 fn connect(l: &LinkArgs) -> Result<Session<TTYPort>> {
-    host::connect(&l.port, l.baud, link_options(l))
+    host::connect(&l.port, l.baud, link_options(l)?)
 }
 
 /// A flag that Ctrl-C (and SIGTERM) set.
@@ -318,33 +312,35 @@ fn info_rows(i: &ProbeInfo, l: &LinkArgs, corrupted: u64, retries: u64) -> Vec<(
 }
 
 /// Checks what `station` and `stream` are given before any work.
-fn check_acquire(a: &AcquireArgs) {
+fn check_acquire(a: &AcquireArgs) -> Result<()> {
     if a.rate_hz == 0 {
-        usage("--rate-hz 0: must be > 0".into());
+        return Err(usage("--rate-hz 0: must be > 0"));
     }
     if let Some(l) = a.latitude.filter(|l| !(-90.0..=90.0).contains(l)) {
-        usage(format!("--latitude {l}: must be within [-90, 90] deg"));
+        return Err(usage(format!("--latitude {l}: must be within [-90, 90] deg")));
     }
     if let Some(d) = a.depth_m.filter(|d| !d.is_finite()) {
-        usage(format!("--depth-m {d}: must be finite"));
+        return Err(usage(format!("--depth-m {d}: must be finite")));
     }
     if !crate::device::emulator::link_carries(a.rate_hz, a.link.baud) {
-        usage(format!(
+        return Err(usage(format!(
             "--rate-hz {}: the sample frames need more than 90 % of {} baud",
             a.rate_hz, a.link.baud
-        ));
+        )));
     }
+    Ok(())
 }
 
-fn check_tau(tau: f64, margin_s: f64) {
+fn check_tau(tau: f64, margin_s: f64) -> Result<()> {
     if !(tau.is_finite() && tau > 0.0) {
-        usage(format!("--tau {tau}: must be a number > 0"));
+        return Err(usage(format!("--tau {tau}: must be a number > 0")));
     }
     if !(margin_s.is_finite() && margin_s >= 1.0) {
-        usage(format!(
+        return Err(usage(format!(
             "--margin-s {margin_s}: must be at least 1 s (the finder drops 0.5 s at each end)"
-        ));
+        )));
     }
+    Ok(())
 }
 
 /// Opens the probe and the log of an acquisition; the frame position to go on with.
@@ -374,11 +370,11 @@ fn begin(
 }
 
 fn run_station(a: StationArgs) -> Result<()> {
-    check_acquire(&a.acquire);
+    check_acquire(&a.acquire)?;
     let Some(tau) = a.solve.tau else {
-        usage("device station needs --tau S (the averaging time per position)".into())
+        return Err(usage("device station needs --tau S (the averaging time per position)"));
     };
-    check_tau(tau, a.margin_s);
+    check_tau(tau, a.margin_s)?;
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);
@@ -419,12 +415,12 @@ fn run_station(a: StationArgs) -> Result<()> {
 }
 
 fn run_stream(a: StreamArgs) -> Result<()> {
-    check_acquire(&a.acquire);
+    check_acquire(&a.acquire)?;
     if let Some(d) = a.duration_s.filter(|d| !(d.is_finite() && *d > 0.0)) {
-        usage(format!("--duration-s {d}: must be a number > 0"));
+        return Err(usage(format!("--duration-s {d}: must be a number > 0")));
     }
     if let Some(t) = a.tau {
-        check_tau(t, a.margin_s);
+        check_tau(t, a.margin_s)?;
     }
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
@@ -479,7 +475,7 @@ fn read_profile(path: &Path) -> Result<WellProfile> {
 
 fn run_emulate(a: EmulateArgs) -> Result<()> {
     if !(a.time_scale.is_finite() && a.time_scale > 0.0) {
-        usage(format!("--time-scale {}: must be a number > 0", a.time_scale));
+        return Err(usage(format!("--time-scale {}: must be a number > 0", a.time_scale)));
     }
     let mut cfg = ProbeConfig::new(
         Site::at_latitude(a.latitude.to_radians()),
@@ -507,7 +503,7 @@ fn run_emulate(a: EmulateArgs) -> Result<()> {
     cfg.serial = a.serial.clone();
     cfg.calibration_id = a.calibration_id.clone();
     if let Err(e) = cfg.validate() {
-        usage(format!("the emulated probe: {e}"));
+        return Err(usage(format!("the emulated probe: {e}")));
     }
     let faults = Faults {
         bit_error_rate: a.ber,
@@ -520,7 +516,7 @@ fn run_emulate(a: EmulateArgs) -> Result<()> {
         reboot_after_s: a.reboot_after_s,
     };
     if let Err(e) = faults.validate() {
-        usage(format!("faults: {e}"));
+        return Err(usage(format!("faults: {e}")));
     }
     let stop = interrupt_flag()?;
     let mut emu = Emulator::new(cfg, faults, a.time_scale);

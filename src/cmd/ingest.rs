@@ -36,7 +36,7 @@ pub struct Args {
     pub skip_bad_rows: bool,
     /// Averaging time each frame position must have been held, s (default: the log's
     /// `tau_s` metadata; without either, not checked).
-    #[arg(long, value_name = "S", value_parser = positive_seconds)]
+    #[arg(long, value_name = "S", value_parser = super::values::positive)]
     pub tau: Option<f64>,
     #[command(flatten)]
     pub common: Common,
@@ -262,12 +262,4 @@ fn summary_json(ing: &Ingested) -> serde_json::Value {
         "unclassified_rests": ing.finder.unclassified_rests,
         "stations": stations,
     })
-}
-
-/// clap value parser: a finite time > 0, s.
-fn positive_seconds(s: &str) -> std::result::Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a time > 0 in seconds")),
-    }
 }

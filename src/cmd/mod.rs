@@ -12,6 +12,7 @@ pub mod ingest;
 pub mod simulate;
 pub mod survey;
 pub mod trajectory;
+pub mod values;
 
 use crate::io::output::Format;
 use clap::{Parser, Subcommand};

@@ -48,7 +48,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = MethodArg::MinimumCurvature)]
     pub method: MethodArg,
     /// Azimuth of the vertical-section plane, degrees clockwise from north.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite_f64)]
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::finite)]
     pub vs_azimuth: f64,
     /// A known point MD,N,E,TVD (the input's length unit) at or above the first station.
     #[arg(long, value_name = "MD,N,E,TVD", allow_hyphen_values = true, value_parser = parse_tie_in)]
@@ -182,15 +182,11 @@ impl TieInArg {
     }
 }
 
-fn finite_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        _ => Err(format!("`{s}` is not a finite number")),
-    }
-}
-
 fn parse_tie_in(s: &str) -> Result<TieInArg, String> {
-    let v = s.split(',').map(finite_f64).collect::<Result<Vec<f64>, String>>()?;
+    let v = s
+        .split(',')
+        .map(super::values::finite)
+        .collect::<Result<Vec<f64>, String>>()?;
     match v[..] {
         [md, north, east, tvd] => Ok(TieInArg { md, north, east, tvd }),
         _ => Err(format!("expected four numbers MD,N,E,TVD, got {}", v.len())),
