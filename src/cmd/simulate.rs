@@ -10,7 +10,6 @@
 
 use crate::core::earth::Site;
 use crate::core::sample::Sample;
-use crate::core::sensor::Acquisition;
 use crate::core::simulate::{
     ContinuousPlan, ContinuousSimulator, ContinuousTruth, PointSimulator, PointSurveyPlan, StationPlan, StationTruth,
     WellProfile,
@@ -247,7 +246,8 @@ fn run_point(a: PointArgs) -> Result<()> {
         }
         None => None,
     };
-    let mut meta = log_metadata(a.log.latitude, &plan.site, "point", &plan.acquisition, plan.seed);
+    let mut meta =
+        crate::survey::monte_carlo::log_metadata(a.log.latitude, &plan.site, "point", &plan.acquisition, plan.seed);
     if let Some(p) = &a.write_calibration {
         meta.set("calibration", relative_to_log(p, &a.log.output)?);
     }
@@ -318,7 +318,13 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
     }
     plan.validate()?;
     let sim = ContinuousSimulator::new(&plan);
-    let meta = log_metadata(a.log.latitude, &plan.site, "continuous", &plan.acquisition, plan.seed);
+    let meta = crate::survey::monte_carlo::log_metadata(
+        a.log.latitude,
+        &plan.site,
+        "continuous",
+        &plan.acquisition,
+        plan.seed,
+    );
     let count = sim.sample_count();
     // The end station's truth is complete only once the stream has passed it.
     let mut run = sim.clone();
@@ -380,23 +386,6 @@ fn write_continuous_truth(
         md = if md < hi && md + 1.0 > hi { hi } else { md + 1.0 };
     }
     Ok(())
-}
-
-/// The metadata block of a simulated log.
-pub(crate) fn log_metadata(latitude_deg: f64, site: &Site, mode: &str, acq: &Acquisition, seed: u64) -> Metadata {
-    let mut meta = Metadata {
-        kind: Some("gyrosurvey-log 1".into()),
-        ..Default::default()
-    };
-    meta.set("latitude_deg", latitude_deg.to_string());
-    meta.set("gravity_mps2", site.gravity_mps2.to_string());
-    meta.set("mode", mode);
-    meta.set("sample_rate_hz", acq.sample_rate_hz.to_string());
-    meta.set("tau_s", acq.tau_s.to_string());
-    meta.set("turn_time_s", acq.turn_time_s.to_string());
-    meta.set("probe", "gyrosurvey simulator");
-    meta.set("seed", seed.to_string());
-    meta
 }
 
 /// Streams `samples` into `output` (atomically) as CSV or JSON Lines, with a progress

@@ -20,6 +20,7 @@ pub mod compass;
 pub mod continuous;
 pub mod ingest;
 pub mod input;
+pub mod monte_carlo;
 pub mod speed;
 
 pub use compass::Compassed;

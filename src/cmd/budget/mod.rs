@@ -14,7 +14,6 @@
 
 mod covariance;
 mod monte_carlo;
-mod pipeline;
 mod plot;
 mod station;
 

@@ -10,11 +10,9 @@
 //! Surveys run in parallel (rayon, one survey a task); survey k is seeded with
 //! [`survey_seed`]`(--seed, k)` and the results are gathered in survey order, so the
 //! output is the same for a seed whatever the number of threads. How one survey is
-//! simulated and processed, and what `--through-log` changes: [`super::pipeline`].
+//! simulated and processed, and what `--through-log` changes: [`crate::survey::monte_carlo`].
 
-use super::pipeline::{truth_trajectory, CalibrationSource, Mode, Setup};
 use super::Args;
-use crate::cmd::compass::SolveArgs;
 use crate::core::budget::ipm::{covariance, CompiledModel, Ellipse};
 use crate::core::budget::monte_carlo::{
     sigma_relative_error, stats_by_station, survey_seed, Spread, StationError, StationStats,
@@ -28,6 +26,8 @@ use crate::core::trajectory::SurveyStation;
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::io::stations_file::read_stations;
+use crate::survey::monte_carlo::{truth_trajectory, CalibrationSource, Mode, Setup};
+use crate::survey::CompassSettings;
 use anyhow::{bail, Context, Result};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -236,10 +236,10 @@ fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
         acquisition,
         calibration,
         calibration_source,
-        solve: SolveArgs {
+        solve: CompassSettings {
             method,
             sensor: args.sensor.clone(),
-            ..survey_solve_defaults()
+            ..CompassSettings::default()
         },
         speed_mps: args.speed,
         run_bias_shift_rps: crate::units::dph_to_rps(args.run_bias_shift_dph),
@@ -263,16 +263,6 @@ fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
     Ok(setup)
 }
 
-/// `survey`'s compassing options at their defaults (the command line's, parsed from nothing).
-fn survey_solve_defaults() -> SolveArgs {
-    #[derive(clap::Parser)]
-    struct Defaults {
-        #[command(flatten)]
-        solve: SolveArgs,
-    }
-    <Defaults as clap::Parser>::parse_from(["gyrosurvey"]).solve
-}
-
 /// The analytic side: this probe's error model (point: [`point_model`] without the depth
 /// terms, the simulated depths being exact; continuous: [`continuous_model`] from the run's
 /// start) through the ISCWSA propagation along the true well ([`covariance`]). The
@@ -290,7 +280,7 @@ fn analytic(setup: &Setup) -> Result<(String, Vec<Analytic>)> {
         method: setup.solve.method,
         spec: setup.spec.clone(),
         acquisition: setup.acquisition.clone(),
-        vertical_rad: setup.solve.vertical_deg.to_radians(),
+        vertical_rad: setup.solve.vertical_rad,
     };
     let angles = |i: usize| -> (Option<f64>, Option<f64>) {
         if setup.mode == Mode::Continuous {

@@ -10,7 +10,7 @@
 //! reader converts, then calibrated and handed to the station finder and the solver, or to
 //! the continuous processor. `--through-log` instead writes each survey's raw log (and the
 //! calibration it names) into a temporary folder and runs the file stages of `survey`
-//! ([`compass_file`], [`continuous_file`]) on it. Both give the same answers bit for bit
+//! ([`super::process`]) on it. Both give the same answers bit for bit
 //! (`tests/budget_monte_carlo.rs`); the first is what a thousand surveys can afford.
 //!
 //! # Truth
@@ -24,9 +24,8 @@
 //! azimuth the short way round: over one metre the profile's curvature makes less than
 //! 1e-5 deg of difference).
 
-use super::super::compass::{compass_file, Compassed, SolveArgs};
-use super::super::continuous::{continuous_file, RunArgs};
-use super::super::Common;
+use super::trajectory_of;
+use super::{CompassSettings, Compassed, Input, RunSettings, Settings, Sources};
 use crate::core::budget::monte_carlo::StationError;
 use crate::core::budget::probe_continuous::RunStart;
 use crate::core::compass::{solve_station, CompassOptions, StationSolution};
@@ -40,7 +39,6 @@ use crate::core::simulate::{
 use crate::core::stations::{FinderOptions, StationFinder};
 use crate::core::trajectory::{self, SurveyStation, TrajectoryPoint};
 use crate::io::meta::Metadata;
-use crate::survey::trajectory_of;
 use crate::units::{dph_to_rps, mps2_to_g, rps_to_dph, wrap_pi, STANDARD_GRAVITY_MPS2};
 use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
@@ -52,6 +50,39 @@ pub const CONTINUOUS_STEP_M: f64 = 1.0;
 /// A processed station is the true station at its depth when within this, m (the finder
 /// averages the depth column, written to the millimetre).
 const SAME_DEPTH_M: f64 = 0.05;
+
+/// The metadata block of a simulated log.
+pub fn log_metadata(latitude_deg: f64, site: &Site, mode: &str, acq: &Acquisition, seed: u64) -> Metadata {
+    let mut meta = Metadata {
+        kind: Some("gyrosurvey-log 1".into()),
+        ..Default::default()
+    };
+    meta.set("latitude_deg", latitude_deg.to_string());
+    meta.set("gravity_mps2", site.gravity_mps2.to_string());
+    meta.set("mode", mode);
+    meta.set("sample_rate_hz", acq.sample_rate_hz.to_string());
+    meta.set("tau_s", acq.tau_s.to_string());
+    meta.set("turn_time_s", acq.turn_time_s.to_string());
+    meta.set("probe", "gyrosurvey simulator");
+    meta.set("seed", seed.to_string());
+    meta
+}
+
+/// Streams `samples` into the CSV log `output` (atomically), as `simulate` writes it.
+fn write_log(samples: impl Iterator<Item = Sample>, meta: &Metadata, output: &Path) -> Result<()> {
+    use crate::io::log_writer::{LogColumns, LogWriter};
+    let name = output.display().to_string();
+    let out = crate::io::output::AtomicFile::create(output)?;
+    let mut writer = LogWriter::new(out, meta, LogColumns::all(), crate::io::log_reader::LogFormat::Csv)
+        .with_context(|| format!("cannot write {name}"))?;
+    for s in samples {
+        writer.write(&s).with_context(|| format!("cannot write {name}"))?;
+    }
+    writer
+        .into_inner()
+        .with_context(|| format!("cannot write {name}"))?
+        .commit()
+}
 
 /// The survey mode the Monte Carlo simulates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -97,8 +128,8 @@ pub struct Setup {
     /// g-sensitivity (written beside each log).
     pub calibration: Calibration,
     pub calibration_source: CalibrationSource,
-    /// The compassing options (`--method`, `--sensor`, `--tau` and the defaults of `survey`).
-    pub solve: SolveArgs,
+    /// The compassing settings (`--method`, `--sensor`, `--tau` and the defaults of `survey`).
+    pub solve: CompassSettings,
     /// Cable speed between point stations, or the running speed of a continuous run, m/s.
     pub speed_mps: f64,
     /// Continuous runs: the gyro bias shift the start station cannot see, rad/s (1 sigma).
@@ -132,34 +163,34 @@ impl Setup {
         Ok((cal, CalibrationSource::Text(text)))
     }
 
-    /// The averaging time `compass_file` takes for a log of this simulation: `--tau`,
+    /// The averaging time compassing takes for a log of this simulation: `--tau`,
     /// else the log's `tau_s`, which is the simulation's.
     fn finder_tau_s(&self) -> f64 {
-        self.solve.tau.unwrap_or(self.acquisition.tau_s)
+        self.solve.tau_s.unwrap_or(self.acquisition.tau_s)
     }
 
-    /// The compassing options `compass_file` builds for a log of this simulation.
+    /// The compassing options compassing builds for a log of this simulation.
     fn compass_options(&self) -> CompassOptions {
         CompassOptions {
             method: self.solve.method,
             spec: self.spec.clone(),
             default_tau_s: self.finder_tau_s(),
-            vertical_rad: self.solve.vertical_deg.to_radians(),
+            vertical_rad: self.solve.vertical_rad,
             gyro_axis: self.calibration.gyro_axis(),
             qc_sigmas: self.solve.qc_sigmas,
         }
     }
 
-    /// The continuous options `continuous_file` builds for a log of this simulation.
-    fn continuous_options(&self, run: &RunArgs) -> ContinuousOptions {
+    /// The continuous options the continuous stage builds for a log of this simulation.
+    fn continuous_options(&self, run: &RunSettings) -> ContinuousOptions {
         ContinuousOptions {
             step_m: run.step_m,
             block_s: run.block_s,
-            min_inclination_rad: run.min_inclination_deg.to_radians(),
+            min_inclination_rad: run.min_inclination_rad,
             initial_azimuth_rad: None,
-            station_accel_bias: !run.no_station_accel_bias,
+            station_accel_bias: run.station_accel_bias,
             closure: run.closure,
-            residual_drift_rps: dph_to_rps(run.residual_drift_dph),
+            residual_drift_rps: run.residual_drift_rps,
             compass: self.compass_options(),
             finder: FinderOptions {
                 tau_s: Some(self.finder_tau_s()),
@@ -170,10 +201,10 @@ impl Setup {
         }
     }
 
-    fn run_args() -> RunArgs {
-        RunArgs {
+    fn run_args() -> RunSettings {
+        RunSettings {
             step_m: CONTINUOUS_STEP_M,
-            ..RunArgs::default()
+            ..RunSettings::default()
         }
     }
 
@@ -290,8 +321,7 @@ impl Setup {
     fn through_log(&self, mode: Mode, seed: u64, dir: &Path) -> Result<Vec<StationSolution>> {
         let folder = TempFolder::create(dir, seed)?;
         let log = folder.path.join("survey.csv");
-        let mut meta =
-            super::super::simulate::log_metadata(self.latitude_deg, &self.site, mode.name(), &self.acquisition, seed);
+        let mut meta = log_metadata(self.latitude_deg, &self.site, mode.name(), &self.acquisition, seed);
         let calibration = match &self.calibration_source {
             CalibrationSource::Neutral => None,
             CalibrationSource::File(p) => Some(p.clone()),
@@ -302,27 +332,20 @@ impl Setup {
                 None
             }
         };
-        let common = Common {
-            format: Default::default(),
-            output: None,
-            latitude: None,
-            calibration,
-            quiet: true,
+        let settings = Settings {
+            compass: self.solve.clone(),
+            run: Self::run_args(),
+            sources: Sources {
+                latitude_deg: None,
+                calibration,
+            },
+            ..Settings::default()
         };
-        let compassed = match mode {
-            Mode::Point => {
-                let sim = PointSimulator::new(&self.point_plan(seed));
-                let count = sim.sample_count();
-                super::super::simulate::write_log(sim, count, &meta, &log, false, true)?;
-                compass_file(&log, &self.solve, &common)?
-            }
-            Mode::Continuous => {
-                let sim = ContinuousSimulator::new(&self.continuous_plan(seed)?);
-                let count = sim.sample_count();
-                super::super::simulate::write_log(sim, count, &meta, &log, false, true)?;
-                continuous_file(&log, &Self::run_args(), &self.solve, &common)?
-            }
-        };
+        match mode {
+            Mode::Point => write_log(PointSimulator::new(&self.point_plan(seed)), &meta, &log)?,
+            Mode::Continuous => write_log(ContinuousSimulator::new(&self.continuous_plan(seed)?), &meta, &log)?,
+        }
+        let compassed: Compassed = super::process(Input::open(&log)?, &settings, &mut |_| {})?;
         Ok(compassed.solutions)
     }
 

@@ -1,0 +1,80 @@
+//! The command line's value parsers, one place for each rule: a number that must be
+//! finite, non-negative, positive, or a level strictly between 0 and 1. Each refuses with
+//! the value as typed; clap turns the refusal into a usage error (exit 2). Shared value
+//! parsers of structured arguments (`--tie-in`) are in the parent module.
+
+/// A finite number.
+pub fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>().ok() {
+        Some(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("`{s}` is not a finite number")),
+    }
+}
+
+/// A finite number >= 0.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    finite(s).and_then(|x| {
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("`{s}` must be >= 0"))
+        }
+    })
+}
+
+/// A finite number > 0.
+pub fn positive(s: &str) -> Result<f64, String> {
+    finite(s).and_then(|x| {
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("`{s}` must be > 0"))
+        }
+    })
+}
+
+/// A level (a probability) strictly between 0 and 1.
+pub fn level(s: &str) -> Result<f64, String> {
+    finite(s).and_then(|x| {
+        if x > 0.0 && x < 1.0 {
+            Ok(x)
+        } else {
+            Err(format!("`{s}` is not a level between 0 and 1"))
+        }
+    })
+}
+
+/// A usage error found after parsing (a value out of range only the command can judge):
+/// `main` prints it as clap prints its own and exits 2.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// A usage error with `msg`, as an error to return.
+pub fn usage(msg: impl Into<String>) -> anyhow::Error {
+    UsageError(msg.into()).into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_rule_refuses_what_it_must() {
+        assert_eq!(finite(" 2.5 "), Ok(2.5));
+        assert!(finite("inf").is_err() && finite("nan").is_err() && finite("x").is_err());
+        assert_eq!(non_negative("0"), Ok(0.0));
+        assert!(non_negative("-1e-9").is_err());
+        assert!(positive("0").is_err());
+        assert_eq!(positive("1e3"), Ok(1000.0));
+        assert!(level("1").is_err() && level("0").is_err());
+        assert_eq!(level("0.95"), Ok(0.95));
+    }
+}
