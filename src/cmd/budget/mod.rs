@@ -27,8 +27,9 @@ pub struct Args {
     /// A stations file (*.stations.csv): the well the budget is computed along.
     #[arg(long, value_name = "FILE")]
     pub stations: Option<PathBuf>,
-    /// An error model (*.model.json, the SPE 90408 form), or `probe` / `probe-continuous`
-    /// for this probe's model derived from `--sensor`.
+    /// An error model (*.model.json, the SPE 90408 form), or `probe` for this probe's
+    /// point-mode model derived from `--sensor` (a continuous run's model depends on the run:
+    /// give a file written for it, such as data/models/probe-continuous.model.json).
     #[arg(long, value_name = "MODEL")]
     pub model: Option<String>,
     /// A sensor specification (*.sensor.json); default: the built-in MEMS specification.
