@@ -59,7 +59,7 @@ fn listing() -> anyhow::Result<()> {
             if sol.qc.is_empty() {
                 "ok".to_string()
             } else {
-                sol.qc.join(",")
+                gyrosurvey::core::qc::flag::join(&sol.qc, ",")
             }
         )?;
     }

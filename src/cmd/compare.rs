@@ -11,7 +11,9 @@
 
 use super::compass::SolveArgs;
 use super::Common;
-use crate::core::qc::{self, CompareOptions, Comparison, Matching, StationDiff, SurveyPoint, Tolerances};
+use crate::core::qc::{
+    self, CompareOptions, Comparison, Flag, Matching, StationDiff, SurveyPoint, Tolerances, Verdict,
+};
 use crate::core::trajectory::TieIn;
 use crate::error::{DataError, Location};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
@@ -185,7 +187,6 @@ fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
     for n in &c.facts.notes {
         super::note(common.quiet, n);
     }
-    let near_vertical = crate::core::continuous::Flag::NearVertical.name();
     let points: Vec<SurveyPoint> = c
         .solutions
         .iter()
@@ -194,7 +195,7 @@ fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
                 md_m: s.md_m,
                 inclination_rad: s.inclination_rad?,
                 // A continuous run holds its azimuth where the hole is near vertical: not measured.
-                azimuth_rad: s.azimuth_rad.filter(|_| !s.qc.iter().any(|q| q == near_vertical)),
+                azimuth_rad: s.azimuth_rad.filter(|_| !s.qc.contains(&Flag::NearVertical)),
             })
         })
         .collect();
@@ -329,7 +330,7 @@ struct Row {
     d_east_m: f64,
     d_tvd_m: f64,
     d_horizontal_m: f64,
-    verdict: &'static str,
+    verdict: Verdict,
     /// The failed checks by name: `inclination`, `azimuth`.
     failed: Vec<&'static str>,
 }
@@ -378,7 +379,7 @@ impl From<&StationDiff> for Row {
             d_east_m: s.d_east_m,
             d_tvd_m: s.d_tvd_m,
             d_horizontal_m: s.d_horizontal_m(),
-            verdict: if s.passed() { "pass" } else { "fail" },
+            verdict: s.verdict(),
             failed,
         }
     }
@@ -395,7 +396,7 @@ fn largest(c: &Comparison, f: impl Fn(&StationDiff) -> Option<f64>) -> Option<(f
 /// The summary of a comparison (JSON keys).
 #[derive(Serialize)]
 struct Summary {
-    verdict: &'static str,
+    verdict: Verdict,
     compared: usize,
     azimuth_compared: usize,
     unmatched: usize,
@@ -425,7 +426,7 @@ fn summary(r: &Report) -> Summary {
     let t = &r.opts.tolerances;
     let abs = |x: Option<(f64, f64)>| x.map(|(_, v)| v.abs());
     Summary {
-        verdict: c.verdict.name(),
+        verdict: c.verdict,
         compared: c.stations.len(),
         azimuth_compared: c.azimuth_compared(),
         unmatched: c.unmatched,
@@ -618,6 +619,6 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
         at(largest(r.c, |s| Some(s.d_horizontal_m())), "m", 3),
         at(largest(r.c, |s| Some(s.d_tvd_m)), "m", 3),
     )?;
-    writeln!(w, "Verdict: {}", s.verdict.to_uppercase())?;
+    writeln!(w, "Verdict: {}", s.verdict.name().to_uppercase())?;
     Ok(())
 }

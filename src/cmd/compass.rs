@@ -162,7 +162,7 @@ pub struct SolutionRow {
     pub misfit_dof: Option<usize>,
     pub misfit_p: Option<f64>,
     pub formula: Option<&'static str>,
-    pub qc: Vec<String>,
+    pub qc: Vec<&'static str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
 }
@@ -196,7 +196,7 @@ impl From<&StationSolution> for SolutionRow {
             misfit_dof: s.misfit.map(|m| m.dof),
             misfit_p: s.misfit.map(|m| m.p_value),
             formula: s.formula.map(|f| f.name()),
-            qc: s.qc.clone(),
+            qc: s.qc.iter().map(|f| f.name()).collect(),
             note: s.note.clone(),
         }
     }

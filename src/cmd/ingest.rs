@@ -186,7 +186,7 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
         Format::Csv => {
             writeln!(w, "station,md_m,positions,samples,qc,problems")?;
             for st in &ing.stations {
-                let qc: Vec<&str> = st.problems.iter().map(|p| p.qc_name()).collect();
+                let qc: Vec<&str> = st.problems.iter().map(|p| p.qc_flag().name()).collect();
                 writeln!(
                     w,
                     "{},{:.3},{},{},{},{}",
@@ -241,7 +241,7 @@ fn summary_json(ing: &Ingested) -> serde_json::Value {
             let problems: Vec<serde_json::Value> = st
                 .problems
                 .iter()
-                .map(|p| json!({"qc": p.qc_name(), "message": p.to_string()}))
+                .map(|p| json!({"qc": p.qc_flag().name(), "message": p.to_string()}))
                 .collect();
             json!({"station": st.station, "md_m": st.md_m, "positions": positions, "problems": problems})
         })

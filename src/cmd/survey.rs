@@ -325,7 +325,7 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
         )?;
     }
     if !s.survey.repeats.is_empty() {
-        let failed: Vec<&RepeatRow> = s.survey.repeats.iter().filter(|p| p.verdict != "pass").collect();
+        let failed: Vec<&RepeatRow> = s.survey.repeats.iter().filter(|p| !p.verdict.passed()).collect();
         writeln!(
             w,
             "Repeatability: {} pairs of repeated stations, {} failed",

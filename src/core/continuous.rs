@@ -148,45 +148,10 @@ impl Default for ContinuousOptions {
     }
 }
 
-/// A degenerate condition met since the previous station (CLI.md `qc` names).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Flag {
-    NearVertical,
-    FrameOffApsidal,
-    DepthReversal,
-    Gap,
-    /// The station's azimuth was corrected by the closure.
-    Closure,
-    /// The row is a point station's own answer (five positions at rest).
-    PointStation,
-}
-
-impl Flag {
-    pub fn name(self) -> &'static str {
-        match self {
-            Flag::NearVertical => "near_vertical",
-            Flag::FrameOffApsidal => "frame_off_apsidal",
-            Flag::DepthReversal => "depth_reversal",
-            Flag::Gap => "gap",
-            Flag::Closure => "closure",
-            Flag::PointStation => "point_station",
-        }
-    }
-
-    /// True for the flags that mark a row rather than fail a check (`point_station`: the
-    /// row is a point station; `closure`: the row was corrected by the closure). The QC
-    /// summary does not count these as failures.
-    pub fn is_marker(self) -> bool {
-        matches!(self, Flag::PointStation | Flag::Closure)
-    }
-}
-
-/// True when a `qc` name is one of the row markers of [`Flag::is_marker`].
-pub fn is_marker_name(name: &str) -> bool {
-    [Flag::PointStation, Flag::Closure]
-        .iter()
-        .any(|f| f.is_marker() && f.name() == name)
-}
+/// The QC flags; a station's [`ContinuousStation::flags`] are the conditions met since the
+/// previous station (`near_vertical`, `frame_off_apsidal`, `depth_reversal`, `gap`) and the
+/// row markers (`closure`, `point_station`).
+pub use crate::core::qc::flag::Flag;
 
 /// One output station of the run.
 ///

@@ -1,5 +1,6 @@
 //! The data that flows between the readers, the station finder and the solvers.
 
+use crate::core::qc::flag::Flag;
 use nalgebra::Vector3;
 
 /// One probe sample, calibrated or raw, in SI units.
@@ -58,11 +59,11 @@ pub enum StationProblem {
 }
 
 impl StationProblem {
-    /// The QC name of the problem (CLI.md `qc` list).
-    pub fn qc_name(&self) -> &'static str {
+    /// The QC flag of the problem.
+    pub fn qc_flag(&self) -> Flag {
         match self {
-            StationProblem::MissingPosition { .. } => "missing_position",
-            StationProblem::ShortPosition { .. } => "short_position",
+            StationProblem::MissingPosition { .. } => Flag::MissingPosition,
+            StationProblem::ShortPosition { .. } => Flag::ShortPosition,
         }
     }
 }

@@ -30,7 +30,7 @@ use crate::core::budget::ipm::StationCovariance;
 use crate::core::budget::model::ModelSpec;
 use crate::core::compass::{Method, StationSolution};
 use crate::core::earth::Site;
-use crate::core::qc::RepeatOptions;
+use crate::core::qc::{Flag, RepeatOptions};
 use crate::core::sensor::Acquisition;
 use crate::core::trajectory::{TieIn, TrajectoryPoint};
 use crate::io::meta::Metadata;
@@ -196,8 +196,8 @@ pub fn checks(r: &LogReport) -> &[StationSolution] {
 }
 
 /// A station's failed checks (the row markers of continuous runs are not failures).
-pub fn failed_checks(s: &StationSolution) -> impl Iterator<Item = &String> {
-    s.qc.iter().filter(|q| !crate::core::continuous::is_marker_name(q))
+pub fn failed_checks(s: &StationSolution) -> impl Iterator<Item = Flag> + '_ {
+    s.qc.iter().copied().filter(|q| q.is_failure())
 }
 
 /// The whole report.

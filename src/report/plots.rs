@@ -11,6 +11,7 @@
 use super::{checks, LogReport};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
+use crate::core::qc::Flag;
 use crate::io::plot::{register, FAMILY};
 use crate::units::rps_to_dph;
 use anyhow::{anyhow, Result};
@@ -390,7 +391,7 @@ pub fn earth_rate(r: &LogReport) -> Result<Plot> {
                 s.sigma_earth_rate_rps?,
                 s.earth_rate_expected_rps,
             ));
-            Some((s.md_m, er, exp, tol, !s.qc.iter().any(|q| q == "earth_rate")))
+            Some((s.md_m, er, exp, tol, !s.qc.contains(&Flag::EarthRate)))
         })
         .collect();
     let what = match r.mode {

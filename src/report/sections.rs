@@ -6,6 +6,7 @@ use super::plots::{self, ELLIPSE_CONFIDENCE};
 use super::{checks, failed_checks, item_id, Ellipses, LogReport, Mode, Report, ITEMS};
 use crate::core::budget::ipm::confidence_scale_2d;
 use crate::core::compass::{earth_rate_tolerance_rps, gravity_tolerance_mps2, StationSolution};
+use crate::core::qc::flag::{join as join_flags, Flag};
 use crate::core::trajectory;
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
 use anyhow::Result;
@@ -109,7 +110,7 @@ fn qc_cell(s: &StationSolution) -> String {
     if s.qc.is_empty() {
         "ok".into()
     } else {
-        esc(&s.qc.join(", "))
+        esc(&join_flags(&s.qc, ", "))
     }
 }
 
@@ -344,10 +345,7 @@ fn averaging_time(r: &LogReport) -> String {
             ),
         ));
     }
-    let short = checks(r)
-        .iter()
-        .filter(|s| s.qc.iter().any(|q| q == "short_position"))
-        .count();
+    let short = checks(r).iter().filter(|s| s.qc.contains(&Flag::ShortPosition)).count();
     f.push((
         "Stations with a position shorter than required",
         format!("{short} (flagged <code>short_position</code>)"),
@@ -607,8 +605,8 @@ fn check_table(r: &LogReport) -> (String, Range, Range) {
         if let Some(x) = g_tol {
             widen(&mut g_range, x);
         }
-        let er_ok = !s.qc.iter().any(|q| q == "earth_rate");
-        let g_ok = !s.qc.iter().any(|q| q == "gravity");
+        let er_ok = !s.qc.contains(&Flag::EarthRate);
+        let g_ok = !s.qc.contains(&Flag::Gravity);
         let cells = vec![
             s.station.to_string(),
             format!("{:.2}", s.md_m),
@@ -723,7 +721,7 @@ fn repeatability(r: &LogReport) -> String {
         "verdict",
     ]);
     for p in &r.repeats {
-        let pass = p.verdict == "pass";
+        let pass = p.verdict.passed();
         let cells = vec![
             format!("{} / {}", p.station_1, p.station_2),
             format!("{:.2} / {:.2}", p.md_1_m, p.md_2_m),
@@ -735,7 +733,7 @@ fn repeatability(r: &LogReport) -> String {
         ];
         t.row_marked((!pass).then_some("fail"), cells);
     }
-    let failed = r.repeats.iter().filter(|p| p.verdict != "pass").count();
+    let failed = r.repeats.iter().filter(|p| !p.verdict.passed()).count();
     let _ = write!(body, "<p>{} pairs, {failed} failed.</p>\n{}", r.repeats.len(), t.html());
     body
 }

@@ -11,6 +11,7 @@ use super::{CompassSettings, LogFacts, Progress, RunSettings, Sources, SpeedMete
 use crate::core::compass::{CompassOptions, StationSolution};
 use crate::core::continuous::{ContinuousOptions, ContinuousProcessor, ContinuousResult, ContinuousStation};
 use crate::core::earth::Site;
+use crate::core::qc::Flag;
 use crate::core::stations::FinderOptions;
 use crate::io::log_reader::ReadOptions;
 use crate::units::{rps_to_dph, wrap_360};
@@ -167,8 +168,8 @@ fn solution(station: usize, s: &ContinuousStation, site: &Site, settings: &Compa
         qc: s
             .flags
             .iter()
-            .map(|f| f.name().to_string())
-            .chain((!s.sigma_azimuth_rad.is_finite()).then(|| "unbounded".to_string()))
+            .copied()
+            .chain((!s.sigma_azimuth_rad.is_finite()).then_some(Flag::Unbounded))
             .collect(),
         ..StationSolution::empty(station, s.md_m, settings.method, site)
     }

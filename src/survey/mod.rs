@@ -28,7 +28,7 @@ pub use speed::{Running, SpeedMeter};
 
 use crate::core::compass::{Method, StationSolution};
 use crate::core::continuous::ContinuousOptions;
-use crate::core::qc::{self, RepeatOptions};
+use crate::core::qc::{self, Flag, RepeatOptions, Verdict};
 use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryPoint};
 use anyhow::Result;
 use serde::Serialize;
@@ -325,7 +325,7 @@ pub struct QcSummary {
     pub stations: usize,
     pub solved: usize,
     pub vertical: usize,
-    /// Stations failing each check, by check name.
+    /// Stations failing each check, by check name ([`Flag::name`], in name order).
     pub failed: BTreeMap<String, usize>,
     /// Stations that pass every check.
     pub passed: usize,
@@ -335,11 +335,11 @@ pub struct QcSummary {
 /// The QC counts of `c`.
 pub fn qc_summary(c: &Compassed) -> QcSummary {
     // Row markers of continuous runs (`point_station`, `closure`) are not failures.
-    let fails = |q: &String| !crate::core::continuous::is_marker_name(q);
+    let fails = |q: &Flag| q.is_failure();
     let mut failed = BTreeMap::new();
     for s in &c.solutions {
         for q in s.qc.iter().filter(|q| fails(q)) {
-            *failed.entry(q.clone()).or_insert(0) += 1;
+            *failed.entry(q.name().to_string()).or_insert(0) += 1;
         }
     }
     QcSummary {
@@ -375,8 +375,8 @@ pub struct RepeatRow {
     /// Null where either station is vertical (no azimuth).
     pub d_azimuth_deg: Option<f64>,
     pub azimuth_tol_deg: Option<f64>,
-    /// `pass` or `fail`.
-    pub verdict: &'static str,
+    /// [`Verdict::Pass`] or [`Verdict::Fail`] (printed `pass`, `fail`).
+    pub verdict: Verdict,
 }
 
 /// Pairs the stations of `c` repeated at one depth, marks both stations of a failed pair
@@ -398,7 +398,7 @@ pub fn check_repeatability(c: &mut Compassed, opts: &RepeatOptions) -> Vec<Repea
                 inclination_tol_deg: deg(p.inclination_tol_rad),
                 d_azimuth_deg: deg(p.d_azimuth_rad),
                 azimuth_tol_deg: deg(p.azimuth_tol_rad),
-                verdict: if p.passed() { "pass" } else { "fail" },
+                verdict: p.verdict(),
             }
         })
         .collect()
@@ -438,19 +438,20 @@ mod tests {
         };
         let rows = check_repeatability(&mut c, &RepeatOptions::default());
         assert_eq!(rows.len(), 2);
-        assert_eq!((rows[0].station_1, rows[0].station_2, rows[0].verdict), (1, 4, "pass"));
-        assert_eq!((rows[1].station_1, rows[1].station_2, rows[1].verdict), (2, 3, "fail"));
+        assert_eq!(
+            (rows[0].station_1, rows[0].station_2, rows[0].verdict),
+            (1, 4, Verdict::Pass)
+        );
+        assert_eq!(
+            (rows[1].station_1, rows[1].station_2, rows[1].verdict),
+            (2, 3, Verdict::Fail)
+        );
         assert!((rows[1].d_azimuth_deg.unwrap() - 1.0).abs() < 1e-9);
         assert!((rows[1].azimuth_tol_deg.unwrap() - 3.0 * 0.2 * 2f64.sqrt()).abs() < 1e-9);
-        let marked: Vec<&[String]> = c.solutions.iter().map(|s| s.qc.as_slice()).collect();
+        let marked: Vec<&[Flag]> = c.solutions.iter().map(|s| s.qc.as_slice()).collect();
         assert_eq!(
             marked,
-            [
-                &[][..],
-                &["repeatability".to_string()][..],
-                &["repeatability".to_string()][..],
-                &[][..]
-            ]
+            [&[][..], &[Flag::Repeatability][..], &[Flag::Repeatability][..], &[][..]]
         );
     }
 }

@@ -27,6 +27,7 @@ pub use continuity::{decide_branches, BranchDecision};
 pub use readings::{branch_z, Misfit};
 
 use crate::core::earth::Site;
+use crate::core::qc::flag::Flag;
 use crate::core::sample::{PositionMean, StationPositions};
 use crate::core::sensor::SensorSpec;
 use nalgebra::{Matrix3, Vector3};
@@ -190,10 +191,11 @@ pub struct StationSolution {
     /// The misfit test of a least-squares answer (`readings.rs`); None where no direction
     /// is left to test or the method is a closed form.
     pub misfit: Option<Misfit>,
-    /// Failed QC checks by name (CLI.md): `earth_rate`, `gravity`, `ambiguous`,
-    /// `unbounded`, `nonlinear`, `misfit`, `missing_position`, `short_position`,
-    /// `unsolved`.
-    pub qc: Vec<String>,
+    /// Failed QC checks, in the order made (printed by [`Flag::name`]): `earth_rate`,
+    /// `gravity`, `ambiguous`, `unbounded`, `nonlinear`, `misfit`, `missing_position`,
+    /// `short_position`, `unsolved`; a survey adds `repeatability`, a continuous run its
+    /// own flags.
+    pub qc: Vec<Flag>,
     /// Why a station was not solved, when it was not.
     pub note: Option<String>,
 }
@@ -241,12 +243,12 @@ impl StationSolution {
 /// SI in, SI out; see [`StationSolution`] for ranges.
 pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) -> StationSolution {
     let mut sol = StationSolution::empty(st.station, st.md_m, opts.method, site);
-    sol.qc = st.problems.iter().map(|p| p.qc_name().to_string()).collect();
+    sol.qc = st.problems.iter().map(|p| p.qc_flag()).collect();
     sol.qc.dedup();
     let est = match estimate(&st.positions, site, opts) {
         Ok(e) => e,
         Err(why) => {
-            sol.qc.push("unsolved".into());
+            sol.qc.push(Flag::Unsolved);
             sol.note = Some(why);
             return sol;
         }
@@ -304,10 +306,10 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
     // A sigma that is not finite: one sigma of some source takes the method out of its
     // domain or across a branch, and no bound can be given for the answer.
     if !answer_sigma.is_finite() || !sig.inclination_rad.is_finite() {
-        sol.qc.push("unbounded".into());
+        sol.qc.push(Flag::Unbounded);
     }
     if nonlinear {
-        sol.qc.push("nonlinear".into());
+        sol.qc.push(Flag::Nonlinear);
     }
     // The branch test (readings.rs): does the data decide between the answer and the other
     // branch?
@@ -318,7 +320,7 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
         sol.sigma_azimuth_branch_rad = sol.sigma_azimuth_rad;
         if let Some(alt) = alt {
             // Undecided: both branches, and no sigma (it would bound one of them only).
-            sol.qc.push("ambiguous".into());
+            sol.qc.push(Flag::Ambiguous);
             sol.azimuth_alt_rad = Some(alt);
             sol.azimuth_decided_by = Some(BranchDecision::Undecided);
             sol.sigma_azimuth_rad = None;
@@ -330,11 +332,11 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
     let er_tol = earth_rate_tolerance_rps(k, sig.earth_rate_rps, sol.earth_rate_expected_rps);
     let er_off = (est.earth_rate_rps - sol.earth_rate_expected_rps).abs();
     if !within(er_off, er_tol) || !within(er_tol, sol.earth_rate_expected_rps) {
-        sol.qc.push("earth_rate".into());
+        sol.qc.push(Flag::EarthRate);
     }
     let g_tol = gravity_tolerance_mps2(k, sig.gravity_mps2, site.gravity_mps2);
     if !within((est.gravity_mps2 - site.gravity_mps2).abs(), g_tol) || !within(g_tol, site.gravity_mps2) {
-        sol.qc.push("gravity".into());
+        sol.qc.push(Flag::Gravity);
     }
     // The misfit test (least squares): the readings left unexplained, against what the
     // specification allows, at the same false-alarm rate as a k-sigma check.
@@ -343,7 +345,7 @@ pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) 
         sol.misfit = readings::misfit(&st.positions, opts, &est.g_from_f1, &r, &jacobian);
         let alarm = 1.0 - crate::core::allan::edf::gamma_p(0.5, k * k / 2.0);
         if sol.misfit.is_some_and(|m| m.p_value < alarm) {
-            sol.qc.push("misfit".into());
+            sol.qc.push(Flag::Misfit);
         }
     }
     sol

@@ -207,10 +207,10 @@ fn least_squares_with_four_positions_and_closed_forms_refuse() {
         .push(crate::core::sample::StationProblem::MissingPosition { position: 4 });
     let lsq = solve_station(&st, &t.site(), &opts(Method::Lsq));
     assert!(az_err_deg(&lsq, &t).abs() < 1e-6);
-    assert_eq!(lsq.qc, vec!["missing_position".to_string()]);
+    assert_eq!(lsq.qc, vec![Flag::MissingPosition]);
     let closed = solve_station(&st, &t.site(), &opts(Method::Closed));
     assert_eq!(closed.azimuth_rad, None);
-    assert!(closed.qc.contains(&"unsolved".to_string()) && closed.note.is_some());
+    assert!(closed.qc.contains(&Flag::Unsolved) && closed.note.is_some());
 }
 
 #[test]
@@ -374,11 +374,11 @@ fn qc_flags_wrong_latitude_and_gravity() {
     let st = station(&t, &spec, None);
     let wrong = Site::at_latitude(40f64.to_radians());
     let sol = solve_station(&st, &wrong, &opts(Method::Lsq));
-    assert!(sol.qc.contains(&"earth_rate".to_string()), "{:?}", sol.qc);
+    assert!(sol.qc.contains(&Flag::EarthRate), "{:?}", sol.qc);
     let mut heavy = t.site();
     heavy.gravity_mps2 *= 1.01;
     let sol = solve_station(&st, &heavy, &opts(Method::Lsq));
-    assert!(sol.qc.contains(&"gravity".to_string()), "{:?}", sol.qc);
+    assert!(sol.qc.contains(&Flag::Gravity), "{:?}", sol.qc);
 }
 
 #[test]
@@ -463,7 +463,7 @@ fn least_squares_flags_a_quadratic_drift_as_misfit() {
         problems: vec![],
     };
     let sol = solve_station(&st, &site, &opts(Method::Lsq));
-    assert!(sol.qc.contains(&"misfit".to_string()), "{:?} {:?}", sol.qc, sol.misfit);
+    assert!(sol.qc.contains(&Flag::Misfit), "{:?} {:?}", sol.qc, sol.misfit);
     // Without it the same station passes.
     let clean = StationPositions {
         positions: eq1_positions(100.0, 30.0, 40.0, 55.0),

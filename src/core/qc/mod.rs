@@ -1,4 +1,5 @@
-//! Survey QC across stations and across surveys (issue #7): the repeatability check of
+//! Survey QC: the flags a station carries ([`Flag`], by name for output), and the checks
+//! across stations and across surveys: the repeatability check of
 //! stations repeated at one depth, and the comparison of two surveys of one hole (an in-run
 //! against its out-run, or two tools) at common depths.
 //!
@@ -12,13 +13,14 @@
 //! difference is *second minus first* (B - A), an azimuth difference wrapped to [-pi, pi).
 //! Positions are N, E and TVD (down) as in [`crate::core::trajectory`]. SI throughout.
 
+pub mod flag;
+
+pub use flag::Flag;
+
 use crate::core::compass::StationSolution;
 use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryError};
 use crate::units::{wrap_2pi, wrap_pi};
 use nalgebra::Vector3;
-
-/// The QC name a station gets (in [`StationSolution::qc`]) when a repeat of it disagrees.
-pub const REPEATABILITY_QC: &str = "repeatability";
 
 /// Below this a predicted angle sigma is taken as this (a floor, as the compass's checks
 /// have, so that an error-free specification does not fail every pair on rounding), rad.
@@ -86,6 +88,11 @@ impl RepeatPair {
     pub fn passed(&self) -> bool {
         self.inclination_ok() != Some(false) && self.azimuth_ok() != Some(false)
     }
+
+    /// [`Verdict::Pass`] or [`Verdict::Fail`], by [`RepeatPair::passed`].
+    pub fn verdict(&self) -> Verdict {
+        Verdict::of(self.passed())
+    }
 }
 
 fn within(d: f64, tol: f64) -> bool {
@@ -142,14 +149,14 @@ fn repeat_pair(stations: &[StationSolution], first: usize, second: usize, k: f64
     }
 }
 
-/// Adds [`REPEATABILITY_QC`] to the QC list of both stations of every failed pair (once
+/// Adds [`Flag::Repeatability`] to the QC list of both stations of every failed pair (once
 /// each), so the survey's QC summary counts them like the per-station checks.
 pub fn mark_repeatability(stations: &mut [StationSolution], pairs: &[RepeatPair]) {
     for p in pairs.iter().filter(|p| !p.passed()) {
         for i in [p.first, p.second] {
             if let Some(s) = stations.get_mut(i) {
-                if !s.qc.iter().any(|q| q == REPEATABILITY_QC) {
-                    s.qc.push(REPEATABILITY_QC.to_string());
+                if !s.qc.contains(&Flag::Repeatability) {
+                    s.qc.push(Flag::Repeatability);
                 }
             }
         }
@@ -293,30 +300,61 @@ impl StationDiff {
         self.inclination_ok() && self.azimuth_ok() != Some(false)
     }
 
+    /// [`Verdict::Pass`] or [`Verdict::Fail`], by [`StationDiff::passed`].
+    pub fn verdict(&self) -> Verdict {
+        Verdict::of(self.passed())
+    }
+
     /// The horizontal distance between the two trajectories, m.
     pub fn d_horizontal_m(&self) -> f64 {
         self.d_north_m.hypot(self.d_east_m)
     }
 }
 
-/// The verdict of a comparison.
+/// The verdict of a check over stations: a repeat pair, a compared station, a comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
     /// Enough stations compared and every one within its tolerances.
     Pass,
     /// Enough stations compared and at least one beyond a tolerance.
     Fail,
-    /// Fewer stations compared than [`Tolerances::min_stations`].
+    /// Fewer stations compared than [`Tolerances::min_stations`] (a comparison only).
     Insufficient,
 }
 
 impl Verdict {
+    /// `Pass` when `passed`, else `Fail`.
+    pub fn of(passed: bool) -> Verdict {
+        if passed {
+            Verdict::Pass
+        } else {
+            Verdict::Fail
+        }
+    }
+
+    /// The name the output prints: `pass`, `fail`, `insufficient`.
     pub fn name(self) -> &'static str {
         match self {
             Verdict::Pass => "pass",
             Verdict::Fail => "fail",
             Verdict::Insufficient => "insufficient",
         }
+    }
+
+    pub fn passed(self) -> bool {
+        self == Verdict::Pass
+    }
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for Verdict {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
     }
 }
 
@@ -824,7 +862,7 @@ mod tests {
         );
         let mut st = st;
         mark_repeatability(&mut st, &pairs);
-        let marked: Vec<bool> = st.iter().map(|s| s.qc.iter().any(|q| q == REPEATABILITY_QC)).collect();
+        let marked: Vec<bool> = st.iter().map(|s| s.qc.contains(&Flag::Repeatability)).collect();
         assert_eq!(marked, [false, true, false, true, false]);
         // k and the depth tolerance are the options'.
         let loose = RepeatOptions {
