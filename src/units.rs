@@ -82,7 +82,7 @@ mod tests {
 
     #[test]
     fn earth_rate_in_dph() {
-        // 7.292115e-5 rad/s is 15.041067 deg/h (METHOD.md section 2).
+        // 7.292115e-5 rad/s is 15.041067 deg/h (docs/METHOD.md section 2).
         assert!((rps_to_dph(7.292115e-5) - 15.041067).abs() < 1e-5);
     }
 

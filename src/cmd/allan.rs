@@ -1,6 +1,6 @@
 //! `gyrosurvey allan LOG`: the Allan deviation (or one of its family) of one column, with
 //! confidence intervals, the IEEE 952 noise terms and the per-position averaging time
-//! that minimises a point station's azimuth sigma (METHOD.md section 7).
+//! that minimises a point station's azimuth sigma (docs/METHOD.md section 7).
 
 use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Term};
 use crate::core::allan::recommend::{recommend, Recommendation};

@@ -1,8 +1,8 @@
 //! `gyrosurvey compass INPUT`: point compassing from a raw log or a position summary.
 //!
 //! The work is [`crate::survey::compass`]: a raw log is ingested first (calibration,
-//! station finding); a position summary (`*.positions.csv`, FORMATS.md section 2) is used
-//! as it is, calibrated by the one rule. Output per CLI.md: one row (CSV), table line or
+//! station finding); a position summary (`*.positions.csv`, docs/FORMATS.md section 2) is used
+//! as it is, calibrated by the one rule. Output per docs/CLI.md: one row (CSV), table line or
 //! JSON object per station, units in the names.
 
 use super::Common;
@@ -129,7 +129,7 @@ impl From<&crate::core::continuous::Closure> for ClosureRow {
     }
 }
 
-/// One station in edge units, the shape of CLI.md's `compass --format json`.
+/// One station in edge units, the shape of docs/CLI.md's `compass --format json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolutionRow {
     pub station: usize,

@@ -1,7 +1,7 @@
 //! `gyrosurvey continuous LOG`: continuous-mode azimuth integration to stations every
-//! `--step-m` of depth (METHOD.md section 5; the algorithm is in
+//! `--step-m` of depth (docs/METHOD.md section 5; the algorithm is in
 //! [`crate::core::continuous`]). The log is streamed (memory does not grow with it); the
-//! output has the shape of `compass` (CLI.md), so its CSV feeds `trajectory`. Degenerate
+//! output has the shape of `compass` (docs/CLI.md), so its CSV feeds `trajectory`. Degenerate
 //! sections are named in `qc` (`near_vertical`, `frame_off_apsidal`, `depth_reversal`,
 //! `gap`, `closure`), never written as NaN; point stations' own rows carry `point_station`.
 //!

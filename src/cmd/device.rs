@@ -1,5 +1,5 @@
 //! `gyrosurvey device info|station|stream|emulate`: the probe over a serial line
-//! (CLI.md "The device commands"; the protocol in docs/PROTOCOL.md).
+//! (docs/CLI.md "The device commands"; the protocol in docs/PROTOCOL.md).
 //!
 //! ```text
 //! gyrosurvey device emulate --latitude 60 --inclination-deg 30 --azimuth-deg 120 --time-scale 20
@@ -8,7 +8,7 @@
 //! gyrosurvey device stream  --port /dev/pts/3 --rate-hz 1000 --duration-s 60 -o run.csv
 //! ```
 //!
-//! The logs are raw logs (FORMATS.md section 1) written as the samples arrive; `ingest`,
+//! The logs are raw logs (docs/FORMATS.md section 1) written as the samples arrive; `ingest`,
 //! `compass`, `continuous` and `survey` read them as they are. Exit status 1 when the
 //! probe fails (the message names the port), with the log flushed and synced first.
 

@@ -1,6 +1,6 @@
 //! `gyrosurvey ingest LOG`: validate a raw log, apply its calibration, find its point
 //! stations and their five frame positions, print a summary and, with `-o`, write the
-//! position summary (FORMATS.md sections 1, 2, 4).
+//! position summary (docs/FORMATS.md sections 1, 2, 4).
 //!
 //! ```text
 //! gyrosurvey ingest well.csv -o well.positions.csv --tau 40
@@ -25,7 +25,7 @@ use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "With -o FILE the position summary (FORMATS.md section 2, *.positions.csv) is written \
+    after_help = "With -o FILE the position summary (docs/FORMATS.md section 2, *.positions.csv) is written \
 there; the ingest summary always goes to stdout in the --format asked for."
 )]
 pub struct Args {

@@ -1,5 +1,5 @@
 //! The command line: one file per subcommand (its arguments, help and `run`), and the
-//! options they share (CLI.md).
+//! options they share (docs/CLI.md).
 
 pub mod allan;
 pub mod budget;
@@ -51,7 +51,7 @@ pub enum Command {
     Simulate(simulate::Which),
 }
 
-/// Options every computing command takes (CLI.md). `F` is what `--format` takes: [`Format`],
+/// Options every computing command takes (docs/CLI.md). `F` is what `--format` takes: [`Format`],
 /// or a command's own superset of it that has `table` too (`trajectory` adds `las` and
 /// `witsml`), so that every other command refuses those values as a usage error.
 #[derive(Debug, Clone, clap::Args)]
@@ -68,7 +68,7 @@ where
     /// Latitude in degrees (north positive); overrides the log's `latitude_deg`.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub latitude: Option<f64>,
-    /// A calibration file (*.cal.json, FORMATS.md section 4).
+    /// A calibration file (*.cal.json, docs/FORMATS.md section 4).
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
     /// No progress bars or notes on stderr.

@@ -1,4 +1,4 @@
-//! `gyrosurvey simulate point`: a synthetic point-mode survey log (FORMATS.md section 1)
+//! `gyrosurvey simulate point`: a synthetic point-mode survey log (docs/FORMATS.md section 1)
 //! with its truth file, from a stations file or one station on the command line, a
 //! latitude and a sensor model (`*.sensor.json` and flags; flags win). The physics and
 //! the timeline are in [`crate::core::simulate`].
@@ -66,7 +66,7 @@ pub struct PointArgs {
     pub log: LogArgs,
 }
 
-/// `simulate continuous`: the run of issue #3 (see [`ContinuousPlan`] for the model).
+/// `simulate continuous`: a continuous run (see [`ContinuousPlan`] for the model).
 #[derive(Debug, clap::Args)]
 pub struct ContinuousArgs {
     /// The well profile (*.stations.csv: md_m or md_ft, inclination_deg, azimuth_deg), at
@@ -547,8 +547,8 @@ fn write_truth(w: &mut dyn Write, plan: &PointSurveyPlan, latitude_deg: f64, tru
     Ok(())
 }
 
-/// The factory calibration of the simulated probe (FORMATS.md section 4): the
-/// systematic g-sensitivity, which the processor must remove (METHOD.md section 3). The
+/// The factory calibration of the simulated probe (docs/FORMATS.md section 4): the
+/// systematic g-sensitivity, which the processor must remove (docs/METHOD.md section 3). The
 /// drawn residual is not in it: that is what calibration cannot know.
 fn write_calibration(w: &mut dyn Write, plan: &PointSurveyPlan) -> Result<()> {
     let k = plan

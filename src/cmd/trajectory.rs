@@ -1,5 +1,5 @@
 //! `gyrosurvey trajectory STATIONS`: north, east, TVD, dogleg severity and vertical section
-//! from measured depth, inclination and azimuth (METHOD.md section 8), and the closure of the
+//! from measured depth, inclination and azimuth (docs/METHOD.md section 8), and the closure of the
 //! last station. [`write_trajectory`] prints the same table, CSV and JSON for `survey`.
 
 use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
@@ -11,7 +11,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 const AFTER_HELP: &str = "\
-Input: a stations file (FORMATS.md section 3) with md_m or md_ft, inclination_deg and
+Input: a stations file (docs/FORMATS.md section 3) with md_m or md_ft, inclination_deg and
 azimuth_deg; other columns are carried through to the CSV output. Outputs answer in the
 input's length unit: dogleg severity in deg/30 m for metres, deg/100 ft for feet.
 
@@ -419,7 +419,7 @@ fn trajectory_plot(r: &Report, name: &str) -> crate::io::plot::TrajectoryPlot {
 }
 
 /// Text columns written after the station's angles (table and CSV; not JSON, whose keys
-/// CLI.md fixes): `cells(i, c)` is column `c` of point `i`.
+/// docs/CLI.md fixes): `cells(i, c)` is column `c` of point `i`.
 pub struct Extra<'a> {
     pub names: &'a [String],
     pub cells: &'a (dyn Fn(usize, usize) -> &'a str + Sync),
@@ -545,7 +545,7 @@ fn column_names(unit: LengthUnit) -> ([String; 3], [String; 5]) {
     )
 }
 
-/// Writes `report` as a table, CSV or JSON (CLI.md): JSON
+/// Writes `report` as a table, CSV or JSON (docs/CLI.md): JSON
 /// `{"method", "vs_azimuth_deg", "stations": [{"md_m", "inclination_deg", "azimuth_deg",
 /// "north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"}], "closure": {"md_m", "distance_m",
 /// "direction_deg"}}`, `_ft` keys and `dls_deg_100ft` for feet; CSV the same columns with the

@@ -1,4 +1,4 @@
-//! Continuous mode (METHOD.md section 5, paper eqs. 16-20): the azimuth integrated in time
+//! Continuous mode (docs/METHOD.md section 5, paper eqs. 16-20): the azimuth integrated in time
 //! from an initial point compassing while the probe runs, and stations every `step_m` of
 //! depth. Pure and streaming: push samples in time order, constant memory apart from the
 //! stations (and a per-block trace of one number triple, for the closure).
@@ -9,7 +9,7 @@
 //!    [`ContinuousOptions::ring_s`] seconds until the finder reports the start station. Its
 //!    compassing ([`solve_station`]) gives A0 (or `initial_azimuth_rad` overrides it), the
 //!    gyro bias dw0 at position 1 and its drift dw1, which are removed from every later
-//!    sample: `w = w_raw - dw0 - dw1 (t - t1)` (METHOD.md section 3). The five positions
+//!    sample: `w = w_raw - dw0 - dw1 (t - t1)` (docs/METHOD.md section 3). The five positions
 //!    also give the accelerometers' x and y biases (the true specific force turns with the
 //!    frame, so their mean over 0, 90, 180, 270 deg is the bias), removed from the run when
 //!    [`ContinuousOptions::station_accel_bias`] is set (beyond the paper). The run starts at
@@ -33,7 +33,7 @@
 //! 6. **Stations** at every multiple of `step_m` the depth passes (interpolated between
 //!    block times), plus the run's first and last depth.
 //!
-//! # Predicted sigma (METHOD.md eqs. 18-20)
+//! # Predicted sigma (docs/METHOD.md eqs. 18-20)
 //! `dA' = -dw / (stheta spsi)`: with a residual drift of sigma `sigma_dw` (the start
 //! station's bias estimate and `residual_drift_rps`, fully correlated over the run) and a
 //! drift-rate estimate error `sigma_dw1`,
@@ -73,7 +73,7 @@
 //! rows take the closure's estimate at the anchor (which combines the integrated and the
 //! station's azimuth) and the station's own inclination.
 //!
-//! Conventions: METHOD.md section 2; azimuths out in [0, 2 pi), inclination [0, pi],
+//! Conventions: docs/METHOD.md section 2; azimuths out in [0, 2 pi), inclination [0, pi],
 //! toolface psi of the gyro frame (psi = 90 deg puts x on the high side).
 
 use crate::core::compass::{solve_station, CompassOptions, StationSolution};
@@ -864,7 +864,7 @@ pub struct Signals {
     pub wx_rps: f64,
 }
 
-/// The azimuth rate of METHOD.md section 5 (eq. 16, gyro on x):
+/// The azimuth rate of docs/METHOD.md section 5 (eq. 16, gyro on x):
 /// `A' = [theta' cpsi + Omega sphi stheta spsi - Omega cphi (sA cpsi - cA ctheta spsi) - wx] / (stheta spsi)`.
 /// The caller keeps `stheta spsi` away from 0 (the module doc's degenerate sections).
 ///
@@ -914,7 +914,7 @@ impl Integrator {
         } else if st_mid < min_st || p.theta.sin() < min_st || q.theta.sin() < min_st {
             self.flag(Flag::NearVertical);
             // The hole's azimuth may change while it is held, by nothing the gyro sees: no
-            // sigma bounds it from here until a station re-anchors it (issue #13).
+            // sigma bounds it from here until a station re-anchors it.
             self.sigma0 = f64::INFINITY;
         } else if sp_mid < min_sp || p.psi.sin().abs() < min_sp || q.psi.sin().abs() < min_sp {
             // At rest (a station's turns, the frame slewing before the run) the bridge is
@@ -1004,7 +1004,7 @@ impl Integrator {
 
     /// |dA'/dpsi| sigma_psi + |dA'/dtheta| sigma_theta at one point, rad/s: the rate error
     /// the accelerometer biases cause through the toolface and inclination errors
-    /// (METHOD.md section 6: `dpsi = dn_xpsi / (g stheta)`, `dtheta = (dn_ypsi ctheta - dn_z stheta) / g`).
+    /// (docs/METHOD.md section 6: `dpsi = dn_xpsi / (g stheta)`, `dtheta = (dn_ypsi ctheta - dn_z stheta) / g`).
     fn accel_sensitivity(&self, a_rad: f64, p: &Point) -> f64 {
         let g = self.site.gravity_mps2;
         let (st, ct) = p.theta.sin_cos();
@@ -1025,7 +1025,7 @@ impl Integrator {
         d_psi.abs() * sigma_psi + d_theta.abs() * sigma_theta
     }
 
-    /// The predicted 1-sigma azimuth error reached (METHOD.md eqs. 18-20), rad.
+    /// The predicted 1-sigma azimuth error reached (docs/METHOD.md eqs. 18-20), rad.
     fn sigma_azimuth(&self) -> f64 {
         self.sigma0
             .hypot(self.sigma_dw * self.i1)
@@ -1308,7 +1308,7 @@ mod tests {
 
     #[test]
     fn azimuth_rate_inverts_eq16() {
-        // wx of METHOD.md eq. 16 for a known A', back through the formula.
+        // wx of docs/METHOD.md eq. 16 for a known A', back through the formula.
         let site = Site::at_latitude(61f64.to_radians());
         let om = crate::core::earth::EARTH_RATE_RPS;
         let (sphi, cphi) = site.latitude_rad.sin_cos();

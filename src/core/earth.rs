@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 /// Earth's sidereal rotation rate, rad/s. Source: WGS-84 (NIMA TR8350.2), 7.292115e-5 rad/s
-/// = 15.041067 deg/h (METHOD.md section 2).
+/// = 15.041067 deg/h (docs/METHOD.md section 2).
 pub const EARTH_RATE_RPS: f64 = 7.292115e-5;
 
 /// WGS-84 normal gravity on the ellipsoid by the Somigliana formula, m/s^2.
@@ -29,7 +29,7 @@ pub fn normal_gravity_mps2(latitude_rad: f64) -> f64 {
 }
 
 /// The earth-rate vector in the geographic frame G = ENU, rad/s:
-/// `Omega * (0, cos phi, sin phi)` (METHOD.md section 2).
+/// `Omega * (0, cos phi, sin phi)` (docs/METHOD.md section 2).
 pub fn earth_rate_enu_rps(latitude_rad: f64) -> Vector3<f64> {
     Vector3::new(
         0.0,

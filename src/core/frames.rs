@@ -1,4 +1,4 @@
-//! Frames and attitude matrices (METHOD.md sections 2 and 4).
+//! Frames and attitude matrices (docs/METHOD.md sections 2 and 4).
 //!
 //! Geographic frame G = ENU (east, north, up). Sensor frame F: the rotating frame's
 //! axes, z along the probe axis pointing up-hole, the gyro's sensitive axis along x.
@@ -18,7 +18,7 @@ pub fn r1(a_rad: f64) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
 }
 
-/// The sensor-frame matrix `M(A, theta, psi) = R3(psi) R1(theta) R3(-A)` of METHOD.md
+/// The sensor-frame matrix `M(A, theta, psi) = R3(psi) R1(theta) R3(-A)` of docs/METHOD.md
 /// section 2: takes G (ENU) components to F components.
 ///
 /// # Units
@@ -53,7 +53,7 @@ pub fn inclination_toolface(n: &Vector3<f64>) -> (f64, f64) {
 }
 
 /// The near-vertical attitude matrix `C = R1(mu) R2(nu) R3(Phi)` in active form
-/// (METHOD.md section 4, eqs. 10-13): takes body (F) components to G (ENU) components.
+/// (docs/METHOD.md section 4, eqs. 10-13): takes body (F) components to G (ENU) components.
 /// Rows E, N, U; columns x, y, z.
 ///
 /// # Units
@@ -108,7 +108,7 @@ mod tests {
 
     #[test]
     fn m_matches_written_out_form() {
-        // METHOD.md section 2, rows x, y, z; columns E, N, U.
+        // docs/METHOD.md section 2, rows x, y, z; columns E, N, U.
         let (a, t, p) = (0.3_f64, 0.7_f64, -1.1_f64);
         let (sa, ca) = a.sin_cos();
         let (st, ct) = t.sin_cos();
@@ -129,7 +129,7 @@ mod tests {
 
     #[test]
     fn earth_rate_components_match_eq1() {
-        // METHOD.md section 2, sign-corrected eq. 1.
+        // docs/METHOD.md section 2, sign-corrected eq. 1.
         let (a, t, p, phi) = (2.1_f64, 0.4_f64, 0.9_f64, 0.8_f64);
         let w = f_from_g(a, t, p) * earth_rate_enu_rps(phi);
         let om = crate::core::earth::EARTH_RATE_RPS;
@@ -180,7 +180,7 @@ mod tests {
 
         #[test]
         fn quarter_turn_moves_y_to_x(a in -7.0..7.0f64, t in 0.0..PI, p in -7.0..7.0f64, phi in -1.5..1.5f64) {
-            // wx(psi + 90) = wy(psi), wx(psi + 180) = -wx(psi) (METHOD.md section 2).
+            // wx(psi + 90) = wy(psi), wx(psi + 180) = -wx(psi) (docs/METHOD.md section 2).
             let w = earth_rate_enu_rps(phi);
             let w0 = f_from_g(a, t, p) * w;
             let w90 = f_from_g(a, t, p + FRAC_PI_2) * w;

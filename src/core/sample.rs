@@ -26,7 +26,7 @@ pub struct Sample {
 }
 
 /// The average of one frame position of a point station (a row of the position
-/// summary, FORMATS.md section 2).
+/// summary, docs/FORMATS.md section 2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionMean {
     /// 1..=5 in the order visited (nominally 0, 90, 180, 270, 0 deg of frame angle).

@@ -1,6 +1,6 @@
 //! Sensor error models (SI inside): the specification the simulator draws errors from
 //! and the error budget predicts sigmas from, and the factory calibration applied to
-//! every sample before processing (METHOD.md section 3: g-dependent drift is systematic
+//! every sample before processing (docs/METHOD.md section 3: g-dependent drift is systematic
 //! and calibrated out).
 
 use crate::core::sample::Sample;
@@ -79,7 +79,7 @@ impl Default for SensorSpec {
 impl SensorSpec {
     /// 1-sigma error of one position's averaged gyro reading over `tau_s`, rad/s:
     /// white noise `ARW/sqrt(tau)` combined with the bias-instability floor, which
-    /// does not average down (METHOD.md section 7: the error of each averaged reading
+    /// does not average down (docs/METHOD.md section 7: the error of each averaged reading
     /// is the Allan deviation at tau).
     pub fn gyro_position_sigma_rps(&self, tau_s: f64) -> f64 {
         let white = self.gyro_arw_rprs / tau_s.max(1e-9).sqrt();
@@ -94,7 +94,7 @@ impl SensorSpec {
     }
 }
 
-/// Factory calibration (FORMATS.md section 4), in SI. Every field neutral by default.
+/// Factory calibration (docs/FORMATS.md section 4), in SI. Every field neutral by default.
 ///
 /// Applied as
 /// `n = misalignment * diag(accel_scale) * (n_raw - accel_bias)`,

@@ -1,5 +1,5 @@
 //! The streaming point-station finder: from a stream of samples to point stations and
-//! the averages of their five frame positions (FORMATS.md section 1, METHOD.md section
+//! the averages of their five frame positions (docs/FORMATS.md section 1, docs/METHOD.md section
 //! 4), in constant memory.
 //!
 //! # What a station is
@@ -12,7 +12,7 @@
 //! # How it is found
 //!
 //! - **Frame angle.** From the frame-angle sensor (`frame_rad`) when the sample has one;
-//!   otherwise from the accelerometer toolface `psi = atan2(nx, ny)` (METHOD.md section
+//!   otherwise from the accelerometer toolface `psi = atan2(nx, ny)` (docs/METHOD.md section
 //!   2), which turns with the frame as long as the probe is inclined by at least
 //!   [`FinderOptions::min_toolface_inclination_rad`] (3 deg). Closer to the vertical the
 //!   toolface is undefined: such a sample has no angle, the frame's turns cannot be seen,

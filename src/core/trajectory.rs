@@ -1,5 +1,5 @@
 //! Trajectory: coordinates (north, east, true vertical depth) from survey stations
-//! (measured depth, inclination, azimuth), METHOD.md section 8.
+//! (measured depth, inclination, azimuth), docs/METHOD.md section 8.
 //!
 //! A *course* is the stretch of hole between two consecutive stations. The methods differ in
 //! the shape they give it:
@@ -805,7 +805,7 @@ mod tests {
     }
 }
 
-/// Azimuths for the stations that have none (vertical stations, METHOD.md section 4:
+/// Azimuths for the stations that have none (vertical stations, docs/METHOD.md section 4:
 /// the hole has no azimuth there). Each takes the nearest azimuth above it; those above
 /// the first defined one take that one; with none defined, 0. At an inclination of a
 /// fraction of a degree this changes the coordinates by millimetres, but it keeps the

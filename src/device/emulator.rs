@@ -10,7 +10,7 @@
 //!   `time_scale`: a 5-position station of 40 s per position can run in seconds, its bytes
 //!   still flowing through the line), fault injection, disconnects and reconnects.
 //!
-//! # The sensors (METHOD.md sections 2-3)
+//! # The sensors (docs/METHOD.md sections 2-3)
 //!
 //! The probe model's ([`crate::core::probe`]), the one the simulators use. The probe sits
 //! at a [`Pose`] (or runs along a [`ProfileRun`]). With the frame at angle f the frame

@@ -183,7 +183,7 @@ impl<L: super::line::Line> Session<L> {
         Ok(self.log.take())
     }
 
-    /// The metadata a new log of this probe starts with (FORMATS.md section 1 keys plus the
+    /// The metadata a new log of this probe starts with (docs/FORMATS.md section 1 keys plus the
     /// probe's identity and the line).
     pub fn log_metadata(&self, mode: &str, rate_hz: u16) -> Metadata {
         let mut m = Metadata {
@@ -490,7 +490,7 @@ impl<L: super::line::Line> Session<L> {
         Ok(())
     }
 
-    /// The five-position point station (FORMATS.md section 1: the frame at rest at 0, 90,
+    /// The five-position point station (docs/FORMATS.md section 1: the frame at rest at 0, 90,
     /// 180, 270, then back to 0 deg by turning -270), each position held `hold_s` of probe
     /// time after the frame stopped, from position `first` (1-based; > 1 to continue a
     /// station). The log is synced at every position change. `note` gets one line per
@@ -608,7 +608,7 @@ impl<L: super::line::Line> Session<L> {
     }
 
     /// The frame angle that puts the gyro axis in the apsidal plane on the high side
-    /// (toolface 90 deg, METHOD.md section 5) from the accelerometers of the last samples.
+    /// (toolface 90 deg, docs/METHOD.md section 5) from the accelerometers of the last samples.
     ///
     /// # Units
     /// Returns the frame angle relative to the housing, rad: `frame + wrap(90 deg - psi)`,

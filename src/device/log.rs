@@ -1,4 +1,4 @@
-//! The raw log a live acquisition writes (FORMATS.md section 1, CSV): written as samples
+//! The raw log a live acquisition writes (docs/FORMATS.md section 1, CSV): written as samples
 //! arrive, so that whatever happens to the link or the host the file holds every sample
 //! received and still parses.
 //!

@@ -6,7 +6,7 @@
 //! of the wrong length for its kind is an error, never guessed at.
 //!
 //! Units on the wire are SI: rad, rad/s, m/s^2, m, degC; times in microseconds of probe
-//! time (since the probe's boot). Angles follow METHOD.md section 2: the frame angle is
+//! time (since the probe's boot). Angles follow docs/METHOD.md section 2: the frame angle is
 //! the frame relative to the housing, positive in the sense of the toolface (+90 deg makes
 //! the old y axis the new x axis), not wrapped (a frame that turned 0 -> 270 -> 0 reads 0
 //! again, not 360).

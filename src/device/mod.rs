@@ -1,4 +1,4 @@
-//! The probe link (issue #6; docs/PROTOCOL.md): the framed serial protocol, the host side
+//! The probe link (docs/PROTOCOL.md): the framed serial protocol, the host side
 //! that drives a probe over it, and a probe emulator that speaks it on a pseudo-terminal.
 //!
 //! - [`cobs`], [`frame`]: byte stuffing, CRC-16/CCITT-FALSE, sequence numbers; the

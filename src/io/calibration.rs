@@ -1,4 +1,4 @@
-//! Calibration files (`*.cal.json`, FORMATS.md section 4): the factory constants applied
+//! Calibration files (`*.cal.json`, docs/FORMATS.md section 4): the factory constants applied
 //! to every sample before any processing, in data-sheet units, converted here to the SI
 //! [`Calibration`] of the core. Every key is optional with a neutral default; an
 //! unknown key is an error that names it (a typo must not pass silently).

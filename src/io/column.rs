@@ -1,6 +1,6 @@
 //! One numeric column (and `t_s`, when there is one) of a raw log or a plain CSV, for the
 //! commands that treat a log as a time series (`allan`). Leading `#` metadata lines are
-//! read as in a raw log (FORMATS.md section 1). An empty cell or `NaN` is a missing
+//! read as in a raw log (docs/FORMATS.md section 1). An empty cell or `NaN` is a missing
 //! sample (kept as NaN for the caller to report); anything else that is not a finite
 //! number is an error naming file, line, column and value. JSON Lines logs (by name, or
 //! sniffed as [`LogFormat::sniff`] does) carry the same keys per object; a `null` or

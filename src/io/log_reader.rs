@@ -1,4 +1,4 @@
-//! Raw probe logs (FORMATS.md section 1), read as a stream: one [`Sample`] at a time, in
+//! Raw probe logs (docs/FORMATS.md section 1), read as a stream: one [`Sample`] at a time, in
 //! SI, with memory that does not grow with the log's length.
 //!
 //! Two forms:

@@ -1,4 +1,4 @@
-//! The raw probe log writer (FORMATS.md section 1), CSV or JSON Lines, one sample at a
+//! The raw probe log writer (docs/FORMATS.md section 1), CSV or JSON Lines, one sample at a
 //! time: the simulator streams into it, and serial acquisition writes every sample as it
 //! arrives. Per sample it formats into one reused buffer (no allocation) and hands that
 //! to the writer in one `write_all`; give it a buffered writer (e.g.

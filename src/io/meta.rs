@@ -1,5 +1,5 @@
 //! The metadata block that opens every CSV file of the project: lines starting with `#`
-//! before the header, `key = value` (FORMATS.md section 1). A first line such as
+//! before the header, `key = value` (docs/FORMATS.md section 1). A first line such as
 //! `# gyrosurvey-log 1` (no `=`) names the file kind and version.
 
 use crate::error::{DataError, Location};

@@ -1,4 +1,4 @@
-//! The edges: readers and writers of the file formats (FORMATS.md), in the units the
+//! The edges: readers and writers of the file formats (docs/FORMATS.md), in the units the
 //! files carry, converted to and from SI at the boundary.
 
 pub mod calibration;

@@ -6,7 +6,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// The output form every computing command offers (CLI.md).
+/// The output form every computing command offers (docs/CLI.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Format {
     /// Aligned columns for people.
@@ -20,7 +20,7 @@ pub enum Format {
 
 /// A file written under a temporary name beside its destination and renamed into place
 /// by [`AtomicFile::commit`]; dropped without commit, it removes the temporary and the
-/// destination is untouched (FORMATS.md section 5). A destination that exists and is not
+/// destination is untouched (docs/FORMATS.md section 5). A destination that exists and is not
 /// a regular file (`/dev/null`, a FIFO, a terminal) is written in place instead: renaming
 /// over it would replace the device with a file.
 pub struct AtomicFile {

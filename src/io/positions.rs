@@ -1,4 +1,4 @@
-//! Position summaries (`*.positions.csv`, FORMATS.md section 2): the averaged form of
+//! Position summaries (`*.positions.csv`, docs/FORMATS.md section 2): the averaged form of
 //! point stations, one row a frame position. `ingest` writes them; `compass` reads them,
 //! and so does a lab table such as the paper's.
 //!

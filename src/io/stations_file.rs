@@ -1,4 +1,4 @@
-//! Stations files (`*.stations.csv`, FORMATS.md section 3): measured depth, inclination,
+//! Stations files (`*.stations.csv`, docs/FORMATS.md section 3): measured depth, inclination,
 //! azimuth, and an optional toolface, one row a station. Depth in metres (`md_m`) or
 //! feet (`md_ft`); the table remembers which so outputs answer in the same unit.
 

@@ -1,4 +1,4 @@
-//! The survey report (`gyrosurvey survey LOG... --report FILE.html`, issue #7): one
+//! The survey report (`gyrosurvey survey LOG... --report FILE.html`): one
 //! self-contained HTML page that states what an operator's survey program asks a report to
 //! state, with its plots inline as SVG. No script, no style sheet, font or image from
 //! elsewhere: the page carries a Content-Security-Policy that forbids every fetch.
@@ -62,9 +62,9 @@ pub const ITEMS: [(&str, &str); 16] = [
 /// How the survey was run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
-    /// Five-position stations at rest (METHOD.md sections 3-4).
+    /// Five-position stations at rest (docs/METHOD.md sections 3-4).
     Point,
-    /// The probe running with the gyro in the apsidal plane (METHOD.md section 5).
+    /// The probe running with the gyro in the apsidal plane (docs/METHOD.md section 5).
     Continuous,
 }
 

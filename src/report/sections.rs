@@ -214,11 +214,11 @@ fn mode(r: &LogReport) -> String {
     let what = match r.mode {
         Mode::Point => {
             "<b>point</b>: the probe at rest at each station, the frame turned through 0, 90, 180, 270 and back to \
-             0 deg; each station compassed from its five positions (METHOD.md sections 3-4)"
+             0 deg; each station compassed from its five positions (docs/METHOD.md sections 3-4)"
         }
         Mode::Continuous => {
             "<b>continuous</b>: a five-position start station, then the probe running with the gyro held in the \
-             apsidal plane and the azimuth rate integrated (METHOD.md section 5)"
+             apsidal plane and the azimuth rate integrated (docs/METHOD.md section 5)"
         }
     };
     let mut f = vec![("Survey mode", what.to_string())];
@@ -380,7 +380,7 @@ fn stations(r: &LogReport) -> String {
     format!(
         "<p>{} stations. Azimuth of the down-hole direction clockwise from north in [0, 360); <code>H</code> marks a \
          vertical station (inclination below the vertical threshold), which has no azimuth and shows the frame heading \
-         of METHOD.md eq. 13 instead. Toolface: the frame's angle, 0 = +y on the high side. Sigmas are 1-sigma \
+         of docs/METHOD.md eq. 13 instead. Toolface: the frame's angle, 0 = +y on the high side. Sigmas are 1-sigma \
          predictions from the sensor specification. QC lists the failed checks by name (see the QC summary).</p>\n\
          <div class=\"scroll\">{}</div>\n",
         r.solutions.len(),
@@ -652,7 +652,7 @@ fn qc(r: &LogReport) -> String {
     };
     let mut body = format!(
         "<p>Tested at {whose}, each against <b>{k} sigma of the error model</b> (the sensor specification propagated \
-         through the method, METHOD.md section 6), not a fixed number:</p>\n<ul>\n\
+         through the method, docs/METHOD.md section 6), not a fixed number:</p>\n<ul>\n\
          <li><b>earth rate</b>: |measured horizontal earth rate &minus; Omega cos(latitude)| &le; {k} &sigma;<sub>ER</sub> \
          (&sigma;<sub>ER</sub> floored at 1e-3 of Omega cos(latitude)); tolerances used {};</li>\n\
          <li><b>gravity</b>: | |g| &minus; g<sub>expected</sub> | &le; {k} &sigma;<sub>g</sub> (floored at 1e-6 g); \

@@ -2,7 +2,7 @@
 //! ISCWSA / SPE 90408 error model (docs/COVARIANCE.md), with sigma TVD, lateral and high
 //! side and the horizontal error ellipse at every station, and which terms dominate at TD.
 //!
-//! JSON (CLI.md): `{"model", "latitude_deg", "gravity_mps2", "confidence", "ellipse_scale",
+//! JSON (docs/CLI.md): `{"model", "latitude_deg", "gravity_mps2", "confidence", "ellipse_scale",
 //! "stations": [{"md_m", "inclination_deg", "azimuth_deg", "cov_nn_m2", "cov_ne_m2",
 //! "cov_nv_m2", "cov_ee_m2", "cov_ev_m2", "cov_vv_m2", "sigma_tvd_m", "sigma_lateral_m",
 //! "sigma_highside_m", "ellipse_major_m", "ellipse_minor_m", "ellipse_azimuth_deg"}],
@@ -80,7 +80,7 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
         );
     }
     // The probe's own model is first-order: where point compassing is not (near the
-    // horizontal), say so per station and from which depth (issue #13 item 5).
+    // horizontal), say so per station and from which depth.
     let mut left_out = Vec::new();
     let validity: Vec<Option<LinearValidity>> = if model_arg == "probe" {
         let (spec, acquisition) = probe_spec(args.sensor.as_deref(), args.tau)?;

@@ -1,4 +1,4 @@
-//! `gyrosurvey budget`: error budgets (issue #4, CLI.md).
+//! `gyrosurvey budget`: error budgets (docs/CLI.md).
 //!
 //! One command, four questions, chosen by the options:
 //!
@@ -21,7 +21,7 @@ use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A raw log (FORMATS.md section 1): the per-station budget of its point stations.
+    /// A raw log (docs/FORMATS.md section 1): the per-station budget of its point stations.
     #[arg(value_name = "LOG")]
     pub log: Option<PathBuf>,
     /// A stations file (*.stations.csv): the well the budget is computed along.

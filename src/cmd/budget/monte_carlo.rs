@@ -1,6 +1,6 @@
 //! `budget --monte-carlo N --stations WELL.stations.csv`: N simulated surveys of the true
 //! well through the real pipeline, their errors against the truth per station, beside the
-//! analytic 1-sigma of the probe's error model (issue #4 item 3, docs/MONTE_CARLO.md).
+//! analytic 1-sigma of the probe's error model (docs/MONTE_CARLO.md).
 //!
 //! ```text
 //! gyrosurvey budget --monte-carlo 1000 --stations well.stations.csv --sensor probe.sensor.json --seed 7
@@ -118,7 +118,7 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// Says where the Monte Carlo's azimuth sigma and the analytic one differ by more than
-/// 20 %, and why where it can (issue #13 item 5): near the horizontal the linear model of
+/// 20 %, and why where it can: near the horizontal the linear model of
 /// point compassing does not hold (`core::budget::station::linear_validity`).
 fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Analytic], quiet: bool) {
     let opts = BudgetOptions {
@@ -478,7 +478,7 @@ impl Report<'_> {
         let rows: Vec<Fields> = (0..self.setup.stations.len()).map(|i| self.station_fields(i)).collect();
         match format {
             Format::Json => {
-                /// The document, keys in this order (CLI.md).
+                /// The document, keys in this order (docs/CLI.md).
                 #[derive(serde::Serialize)]
                 struct Doc<'a> {
                     stations_file: &'a str,

@@ -1,12 +1,12 @@
 //! `gyrosurvey budget` per station (`--stations FILE` or a raw `LOG`), `--sweep` and
-//! `--write-model` (issue #4; docs/BUDGET.md).
+//! `--write-model` (docs/BUDGET.md).
 //!
 //! The sensor specification is `--sensor` (default: the built-in MEMS probe); `--allan
 //! RESULT.json` (an `allan --format json` result of the gyro) replaces its gyro noise by the
 //! deviation at tau, interpolated log-log. Tau: `--tau`, else the sensor file's, else the
 //! log's `tau_s`, else 40 s.
 //!
-//! Output keys (CLI.md): `sigma_azimuth_deg`, `sigma_inclination_deg`, `sigma_heading_deg`
+//! Output keys (docs/CLI.md): `sigma_azimuth_deg`, `sigma_inclination_deg`, `sigma_heading_deg`
 //! (a vertical station's gyro answer), and per source `<source>_azimuth_deg`,
 //! `<source>_inclination_deg` (at a vertical station the `_azimuth_deg` shares split the
 //! heading's sigma). 1 sigma, degrees.
@@ -101,7 +101,7 @@ fn setup(args: &Args, log_tau_s: Option<f64>) -> Result<Setup> {
     let noise = match &args.allan {
         Some(p) => {
             let a = read_allan_at(p, tau_s)?;
-            // The error of each averaged reading is the Allan deviation at tau (METHOD.md
+            // The error of each averaged reading is the Allan deviation at tau (docs/METHOD.md
             // section 7): all white at tau, so a position of another length scales as 1/sqrt(tau).
             spec.gyro_arw_rprs = a.dev_rps * tau_s.sqrt();
             spec.gyro_bias_instability_rps = 0.0;

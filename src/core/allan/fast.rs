@@ -1,5 +1,5 @@
 //! Overlapping second-difference sums at many averaging factors at once, in O(N log^2 N)
-//! (`--taus all`; issue #8). The direct sum costs N - 2m per factor, so every factor of a
+//! (`--taus all`). The direct sum costs N - 2m per factor, so every factor of a
 //! record of N points costs ~N^2/4; here every factor together costs a few FFTs per level
 //! of a divide and conquer, and the factors where the expansion below loses accuracy are
 //! summed directly after all.

@@ -1,4 +1,4 @@
-//! Allan deviation and its family (METHOD.md section 7; NIST SP 1065): the estimators on
+//! Allan deviation and its family (docs/METHOD.md section 7; NIST SP 1065): the estimators on
 //! phase data, rate-to-phase conversion as Stable32 does it, averaging-time lists,
 //! confidence intervals from the equivalent degrees of freedom, the gyro noise terms
 //! (IEEE Std 952) and the per-position averaging-time recommendation.

@@ -1,4 +1,4 @@
-//! The per-position averaging time (METHOD.md sections 6 and 7): each of the P frame
+//! The per-position averaging time (docs/METHOD.md sections 6 and 7): each of the P frame
 //! positions averages the gyro over tau, the error of that average is the Allan
 //! deviation at tau, and the station (P positions and P - 1 turns) must fit a time
 //! budget. Eq. (4)'s differences turn the reading error into the sigmas of wx1 and wx2

@@ -1,4 +1,4 @@
-//! Error budgets (issue #4): what a survey's numbers are worth.
+//! Error budgets: what a survey's numbers are worth.
 //!
 //! - [`model`]: the error-model file form of the ISCWSA / SPE 90408 framework (terms with
 //!   magnitudes, propagation modes and weighting formulas), as data.
@@ -7,7 +7,7 @@
 //! - [`ipm`]: the propagation of every term along the well into north/east/vertical
 //!   covariances, ellipses and sigmas (SPE 67616 / SPE 90408).
 //! - [`station`]: the per-station azimuth and inclination sigmas of this probe split by
-//!   error source (METHOD.md section 6), and the sweeps over inclination, azimuth, latitude.
+//!   error source (docs/METHOD.md section 6), and the sweeps over inclination, azimuth, latitude.
 //! - [`probe_model`]: the error model of this probe (single-axis carousel gyro, five
 //!   positions; point and continuous) derived from a sensor specification.
 //! - [`monte_carlo`]: the statistics of simulated surveys against truth (bands, spreads).

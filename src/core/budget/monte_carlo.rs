@@ -1,4 +1,4 @@
-//! The statistics of a Monte Carlo of surveys (issue #4 item 3): per station, the errors
+//! The statistics of a Monte Carlo of surveys: per station, the errors
 //! of N simulated surveys against the truth become a median, 68 % and 95 % bands, a
 //! sample standard deviation and the north/east/vertical sample covariance, to set beside
 //! the analytic covariance of [`super::ipm`] (whose [`super::ipm::Ellipse::from_cov`] gives

@@ -1,4 +1,4 @@
-//! This probe's error model in continuous mode (METHOD.md section 5, paper eqs. 18-20), in
+//! This probe's error model in continuous mode (docs/METHOD.md section 5, paper eqs. 18-20), in
 //! the SPE 90408 model-file form ([`super::model::ModelSpec`]), with magnitudes from a
 //! sensor specification: what is left of each error after the
 //! [`crate::core::continuous::ContinuousProcessor`] has taken the start station's bias,

@@ -1,4 +1,4 @@
-//! The per-station error budget of this probe (METHOD.md section 6): the azimuth and
+//! The per-station error budget of this probe (docs/METHOD.md section 6): the azimuth and
 //! inclination sigmas of one point station split by error source, and sweeps of them over
 //! inclination, azimuth and latitude.
 //!
@@ -11,7 +11,7 @@
 //! stations file has none; the housing turns freely between stations) gives the RMS over
 //! toolface: the variances averaged over [`TOOLFACES`] equally spaced toolfaces.
 //!
-//! Conventions (METHOD.md section 2): azimuth of the down-hole direction clockwise from
+//! Conventions (docs/METHOD.md section 2): azimuth of the down-hole direction clockwise from
 //! north, [0, 2 pi); inclination from the vertical, [0, pi]; toolface psi of the frame at
 //! position 1, psi = 0 puts +y on the high side.
 
@@ -190,7 +190,7 @@ fn at_toolface(
 }
 
 /// The per-station budget: each source's share of the azimuth (or heading), inclination,
-/// earth-rate and gravity sigmas, and their total (METHOD.md section 6). None where the
+/// earth-rate and gravity sigmas, and their total (docs/METHOD.md section 6). None where the
 /// method cannot solve the station. A station closer to the vertical than
 /// [`MIN_INCLINATION_RAD`] is evaluated there (exactly vertical, the first-order error of
 /// the inclination vanishes). A sigma is infinite where one sigma of a source makes the
@@ -222,7 +222,7 @@ pub fn station_budget(att: &StationAttitude, site: &Site, opts: &BudgetOptions) 
     })
 }
 
-/// Whether the linearised budget holds at a station (issue #13 item 5): the ISCWSA-form
+/// Whether the linearised budget holds at a station: the ISCWSA-form
 /// covariance along a well and the per-station sigmas are first-order, and near the
 /// horizontal the single gyro's answer is not.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

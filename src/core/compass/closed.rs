@@ -1,4 +1,4 @@
-//! The closed forms of METHOD.md section 4: eq. (4) for the earth-rate components,
+//! The closed forms of docs/METHOD.md section 4: eq. (4) for the earth-rate components,
 //! eqs. (5)-(7) for the azimuth, eq. (13) for the heading of a vertical station.
 //!
 //! Both the paper's printed eq. (4) (twice the linear-drift correction in wx2, the form
@@ -107,7 +107,7 @@ pub(crate) fn solve(
                     Formula::Eq7
                 }
             }
-            // The smaller predicted sigma (METHOD.md section 9 item 4), where eq. (7) is
+            // The smaller predicted sigma (docs/METHOD.md section 9 item 4), where eq. (7) is
             // defined: atan2 needs a vector above the noise. Toward the horizontal both its
             // arguments, `num |ctheta|` and `den` (Omega cphi ctheta cA), sink into the gyro
             // noise, and atan2 then pins the azimuth at 0 or 180 deg with a perturbation
@@ -137,7 +137,7 @@ pub(crate) fn solve(
     };
     let g_from_f1 = match formula {
         Formula::Eq13 => {
-            // Tilts from the accelerometers at the heading found (METHOD.md section 4).
+            // Tilts from the accelerometers at the heading found (docs/METHOD.md section 4).
             let (sh, ch) = heading.sin_cos();
             let mu = ((n.x * sh + n.y * ch) / g).clamp(-1.0, 1.0).asin();
             let nu = ((-n.x * ch + n.y * sh) / (g * mu.cos())).clamp(-1.0, 1.0).asin();

@@ -1,4 +1,4 @@
-//! Least-squares compassing over all frame positions (METHOD.md section 4, last part).
+//! Least-squares compassing over all frame positions (docs/METHOD.md section 4, last part).
 //!
 //! The frame of position 1 (F1) is the reference. Each position k is F1 turned about z by
 //! its measured frame angle d_k (from the frame-angle sensor; the nominal 90-degree steps

@@ -1,9 +1,9 @@
 //! Point compassing: azimuth, inclination and the gyro's drift terms from the five frame
-//! positions of one station (METHOD.md section 4).
+//! positions of one station (docs/METHOD.md section 4).
 //!
 //! Three methods share one interface:
 //! - [`Method::Paper`]: the paper's closed form exactly as its table was computed (eq. 4
-//!   with the doubled drift correction, METHOD.md section 9 item 2), eqs. (5)-(7) chosen
+//!   with the doubled drift correction, docs/METHOD.md section 9 item 2), eqs. (5)-(7) chosen
 //!   by the paper's rule |tan A| < 1/cos(theta), eq. (13) for vertical stations;
 //! - [`Method::Closed`]: the corrected closed form (section 4), choosing (5) or (7) by the
 //!   smaller predicted sigma;
@@ -12,7 +12,7 @@
 //!
 //! Every method's answer carries predicted sigmas ([`sigma`]) and the QC checks.
 //!
-//! Conventions (METHOD.md section 2): azimuth A of the down-hole direction clockwise from
+//! Conventions (docs/METHOD.md section 2): azimuth A of the down-hole direction clockwise from
 //! north in [0, 2 pi); inclination theta from the vertical; toolface psi01 of the frame at
 //! position 1, psi = 0 puts +y on the high side, in [0, 2 pi); heading Phi0 of the frame at
 //! position 1 as defined by [`crate::core::frames::g_from_body_small_tilt`].

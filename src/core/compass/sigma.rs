@@ -1,4 +1,4 @@
-//! Predicted sigmas of a station's answer (METHOD.md section 6).
+//! Predicted sigmas of a station's answer (docs/METHOD.md section 6).
 //!
 //! `propagate` linearises the method itself: every error source of the sensor
 //! specification perturbs the station's inputs the way the physical error would (a gyro
@@ -506,7 +506,7 @@ pub(crate) fn breakdown_with_residuals(
     (Breakdown::of_sensitivities(&sens), columns)
 }
 
-/// Eq. (5)'s azimuth sigma from gyro errors alone (METHOD.md section 6):
+/// Eq. (5)'s azimuth sigma from gyro errors alone (docs/METHOD.md section 6):
 /// `sigma_A^2 = (cpsi^2 s1^2 + spsi^2 s2^2) / (Omega cphi cA)^2`, with `s1`, `s2` the
 /// sigmas of wx1 and wx2 (equal in the paper: then `sigma_dw^2 / (Omega^2 cphi^2 cA^2)`).
 ///

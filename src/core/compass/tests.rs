@@ -390,7 +390,7 @@ fn methods_by_name() {
     assert_eq!(Method::default(), Method::Lsq);
 }
 
-/// The readings of an inclined station written out from the paper's eq. (1) as METHOD.md
+/// The readings of an inclined station written out from the paper's eq. (1) as docs/METHOD.md
 /// section 2 gives it (sign-corrected), with no use of `f_from_g`:
 /// `wx = Omega sphi stheta spsi - Omega cphi (sA cpsi - cA ctheta spsi)` and
 /// `n = g (stheta spsi, stheta cpsi, ctheta)`, psi the toolface of each position.
@@ -446,7 +446,7 @@ fn every_method_inverts_eq1_written_out_independently() {
 #[test]
 fn least_squares_flags_a_quadratic_drift_as_misfit() {
     // A bias drifting quadratically (not the linear drift the methods cancel) leaves
-    // residuals the model cannot explain: the misfit check names it (issue #13 item 4).
+    // residuals the model cannot explain: the misfit check names it.
     let site = Site {
         latitude_rad: 55f64.to_radians(),
         gravity_mps2: 9.81,

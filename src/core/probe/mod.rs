@@ -7,11 +7,11 @@
 //!   accelerometers read from the true signals ([`SensorModel`]); the gyro's turn-on bias
 //!   and drift, the Gauss-Markov bias instability, the white-noise sigmas.
 //! - [`motion`]: the attitude of the frame and its rates, the true angular rate
-//!   (METHOD.md eq. 16) and specific force, the winch's travel profile
+//!   (docs/METHOD.md eq. 16) and specific force, the winch's travel profile
 //!   ([`TravelProfile`]) and the frame's raised-cosine turn ([`RaisedCosineTurn`]).
 //! - [`temperature`]: the probe's temperature along the hole.
 //!
-//! Conventions as in METHOD.md section 2: ENU geographic frame, sensor frame F with z up
+//! Conventions as in docs/METHOD.md section 2: ENU geographic frame, sensor frame F with z up
 //! the hole, the gyro's sensitive axis on the frame's x axis. SI inside (rad, rad/s, m,
 //! m/s, m/s^2, s). Pure: no I/O, no random source of its own; what is drawn is drawn from
 //! the generator the caller gives, so each caller keeps its own stream layout.

@@ -1,6 +1,6 @@
 //! How the probe moves and what its motion does to the true signals: the frame's attitude
 //! and its rates, the angular rate of the frame (earth rate plus the kinematic rate of
-//! METHOD.md eq. 16), the specific force, the winch's travel profile between stops and the
+//! docs/METHOD.md eq. 16), the specific force, the winch's travel profile between stops and the
 //! frame's raised-cosine turn.
 
 use crate::core::earth::Site;
@@ -42,7 +42,7 @@ pub struct AttitudeRates {
 }
 
 /// The angular rate of the frame relative to inertial space, in F, rad/s: the earth rate
-/// `M Omega_enu` plus the kinematic rates of METHOD.md eq. 16 (`theta' cos psi - A' sin
+/// `M Omega_enu` plus the kinematic rates of docs/METHOD.md eq. 16 (`theta' cos psi - A' sin
 /// theta sin psi`, `-theta' sin psi - A' sin theta cos psi`, `-A' cos theta + psi'`).
 ///
 /// `m` is `attitude.m()` (passed in, the caller needs it too), `earth_enu_rps` the site's

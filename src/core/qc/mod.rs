@@ -400,7 +400,7 @@ pub struct CompareError {
 ///
 /// Both are sorted by depth first (an out-run lists its stations upwards). At each A depth
 /// B's direction comes from [`Matching`]: interpolated along B's minimum-curvature arc (the
-/// direction turns evenly with depth in the arc's plane, METHOD.md section 8), or B's
+/// direction turns evenly with depth in the arc's plane, docs/METHOD.md section 8), or B's
 /// nearest station within `depth_tol_m`. A depth within `depth_tol_m` beyond B's first or
 /// last station takes that station (never an extrapolated arc); A's other stations are not
 /// common and are counted in [`Comparison::unmatched`]. Positions are each survey's own

@@ -1,4 +1,4 @@
-//! The continuous-mode simulator (METHOD.md section 5): a start station, then the probe
+//! The continuous-mode simulator (docs/METHOD.md section 5): a start station, then the probe
 //! running along a [`WellProfile`] with the housing twisting and the frame motor holding
 //! the gyro axis in the apsidal plane; optional mid-run and end stations.
 

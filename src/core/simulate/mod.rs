@@ -1,5 +1,5 @@
 //! The probe simulators: seeded, streaming sources of raw samples with known truth
-//! (METHOD.md sections 1-5). Pure: no I/O; the log writer and the command line sit around
+//! (docs/METHOD.md sections 1-5). Pure: no I/O; the log writer and the command line sit around
 //! them.
 //!
 //! - [`PointSimulator`] (`point.rs`): a point survey, station after station, the frame

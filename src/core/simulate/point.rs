@@ -1,4 +1,4 @@
-//! The point-mode simulator: a survey of point stations (METHOD.md sections 1-4).
+//! The point-mode simulator: a survey of point stations (docs/METHOD.md sections 1-4).
 //!
 //! # The survey timeline
 //!
@@ -9,7 +9,7 @@
 //!    [`TRAVEL_ACCEL_MPS2`] to `travel_speed_mps`, runs, and brakes as hard (a triangular
 //!    profile for short moves). Inclination, azimuth, housing toolface and frame angle
 //!    move linearly with depth (azimuth and toolface the short way round); the gyro sees
-//!    the kinematic rate `theta' cos psi - A' sin theta sin psi` of METHOD.md eq. 16 and
+//!    the kinematic rate `theta' cos psi - A' sin theta sin psi` of docs/METHOD.md eq. 16 and
 //!    the accelerometers the axial acceleration. That is exact for this interpolated
 //!    path; the real path between stations is not known, so travel samples are
 //!    approximate by nature (a station finder excludes them anyway). The centripetal
@@ -32,14 +32,14 @@
 //! the frame toolface `psi = housing_toolface + frame_angle` (a frame angle of +90 deg
 //! turns the old y axis into the new x axis, `wx(psi + 90) = wy(psi)`); the gyro on the
 //! frame's x axis reads `(1 + s_g) a . omega + bias(t) + k . n + GM(t) + white`, `omega`
-//! the earth rate plus the kinematic rate of METHOD.md eq. 16 (the rates of A, theta and
+//! the earth rate plus the kinematic rate of docs/METHOD.md eq. 16 (the rates of A, theta and
 //! the toolface psi), the accelerometers `(1 + s) (I + E) n + b + white`
 //! ([`crate::core::probe::sensors`] says what each term is). In point mode:
 //!
 //! - the constant errors (the gyro's misalignment `a` and scale factor `s_g`, the residual
 //!   of the g-sensitivity `k`, the accelerometers' `E`, `s` and `b`) are drawn once per
 //!   survey ([`SurveyErrors`]);
-//! - `bias(t) = dw0 + dw1 (t - t_mid1)` within a station (METHOD.md section 3), `t_mid1`
+//! - `bias(t) = dw0 + dw1 (t - t_mid1)` within a station (docs/METHOD.md section 3), `t_mid1`
 //!   the mid-time of position 1's rest, dw0 and dw1 drawn at every station's turn-on: `dw0`
 //!   is the survey-constant bias `spec.gyro_bias_rps` (its sign as given) plus a variation
 //!   of sigma `0.1 |gyro_bias|`, `dw1 ~ N(0, gyro_drift)`. During travel the bias moves
@@ -597,7 +597,7 @@ mod tests {
         }
     }
 
-    /// METHOD.md section 2, sign-corrected eq. 1, x row, written out (not via `f_from_g`).
+    /// docs/METHOD.md section 2, sign-corrected eq. 1, x row, written out (not via `f_from_g`).
     fn wx_eq1(a: f64, theta: f64, psi: f64) -> f64 {
         let (sa, ca) = a.sin_cos();
         let (st, ct) = theta.sin_cos();
@@ -676,7 +676,7 @@ mod tests {
                     assert!(wrap_pi(n.x.atan2(n.y) - psi).abs() < 1e-9, "station {}", tr.station);
                 }
             }
-            // The quarter turn: position 2 reads wy at psi01 (METHOD.md section 2).
+            // The quarter turn: position 2 reads wy at psi01 (docs/METHOD.md section 2).
             assert!((means[1].0 + means[3].0).abs() < 1e-18 && (means[0].0 + means[2].0).abs() < 1e-18);
         }
     }
@@ -694,7 +694,7 @@ mod tests {
                 assert!(wrap_pi(n.x.atan2(n.y) - tr.toolface_rad).abs() < 1e-9);
             }
             if tr.inclination_rad < 0.01 {
-                // METHOD.md eq. 13 (small mu, nu): the heading from the two earth-rate components.
+                // docs/METHOD.md eq. 13 (small mu, nu): the heading from the two earth-rate components.
                 let h = (wx1 * g - n.x * EARTH_RATE_RPS * phi.sin()).atan2(wx2 * g - n.y * EARTH_RATE_RPS * phi.sin());
                 assert!(wrap_pi(h - tr.heading_rad).abs() < 2e-4, "station {}", tr.station);
             }
