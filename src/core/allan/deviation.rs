@@ -1,4 +1,4 @@
-//! The deviation sums on phase data (NIST SP 1065 section 5.2; `../shared/data/allan/README.md`).
+//! The deviation sums on phase data (NIST SP 1065 section 5.2; `tests/data/allan/README.md`).
 //!
 //! Every estimator works on phase points `x[0..n]` spaced `tau0` apart, at an averaging
 //! factor `m` (tau = m tau0). The sums are exact (the FFT route for many OADEV factors at

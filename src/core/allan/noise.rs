@@ -1,5 +1,5 @@
 //! Gyro noise terms from an Allan-variance curve (IEEE Std 952-1997 annex C;
-//! `../shared/data/allan/README.md`):
+//! `tests/data/allan/README.md`):
 //!
 //! `sigma^2(tau) = 3 Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2`
 //!

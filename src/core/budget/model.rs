@@ -1,7 +1,7 @@
 //! The error-model file form (`*.model.json`): the ISCWSA / SPE 90408 description of a
 //! survey tool as a list of error terms, each with a magnitude, a propagation mode and
 //! three weighting formulas (how a unit error moves measured depth, inclination and
-//! azimuth at a station). `../shared/data/spe90408/example_*.json` are of this form.
+//! azimuth at a station). `data/models/spe90408-example-*.model.json` are of this form.
 //!
 //! This module holds the data only; [`super::expr`] compiles the formulas and
 //! [`super::ipm`] propagates them.
