@@ -9,6 +9,7 @@ pub mod las;
 pub mod log_reader;
 pub mod log_writer;
 pub mod meta;
+pub mod number;
 pub mod output;
 pub mod plot;
 pub mod positions;
