@@ -6,6 +6,7 @@ use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Te
 use crate::core::allan::recommend::{recommend, Recommendation};
 use crate::core::allan::{self, analyse, averaging_factors, ChiSquare, CiOptions, Gaps, Kind, Point, TauSpec};
 use crate::io::column::{read_column_from, Column};
+use crate::io::number;
 use crate::io::output::{emit, ensure_not_input, render_table, Format};
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
@@ -137,22 +138,22 @@ pub enum GapsArg {
 }
 
 fn positive_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+    match number::parse_finite_f64(s.trim()) {
+        Ok(x) if x > 0.0 => Ok(x),
         _ => Err(format!("`{s}` is not a positive number")),
     }
 }
 
 fn nonnegative_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+    match number::parse_finite_f64(s.trim()) {
+        Ok(x) if x >= 0.0 => Ok(x),
         _ => Err(format!("`{s}` is not a number >= 0")),
     }
 }
 
 fn level_f64(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x > 0.0 && x < 1.0 => Ok(x),
+    match number::parse_f64(s.trim()) {
+        Some(x) if x > 0.0 && x < 1.0 => Ok(x),
         _ => Err(format!("`{s}` is not a level between 0 and 1")),
     }
 }

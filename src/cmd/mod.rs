@@ -108,7 +108,7 @@ pub fn progress(quiet: bool) -> impl FnMut(crate::survey::Progress) {
 pub fn parse_tie_in(s: &str) -> Result<crate::core::trajectory::TieIn, String> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|x| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number")))
+        .map(|x| crate::io::number::parse_f64(x.trim()).ok_or_else(|| format!("`{x}` is not a number")))
         .collect::<Result<_, _>>()?;
     match v[..] {
         [md_m, north_m, east_m, tvd_m] if v.iter().all(|x| x.is_finite()) => Ok(crate::core::trajectory::TieIn {

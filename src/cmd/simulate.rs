@@ -17,6 +17,7 @@ use crate::core::simulate::{
 };
 use crate::io::log_writer::{LogColumns, LogFormat, LogWriter};
 use crate::io::meta::Metadata;
+use crate::io::number;
 use crate::io::output::{ensure_not_input, AtomicFile};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::io::stations_file::read_stations;
@@ -191,8 +192,8 @@ pub struct SensorFlags {
 }
 
 fn finite(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
+    match number::parse_finite_f64(s.trim()) {
+        Ok(x) => Ok(x),
         _ => Err(format!("`{s}` is not a finite number")),
     }
 }

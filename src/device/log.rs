@@ -191,7 +191,7 @@ impl DeviceLog {
                 last_t_s = text
                     .split(',')
                     .next()
-                    .and_then(|t| t.trim().parse::<f64>().ok())
+                    .and_then(|t| crate::io::number::parse_f64(t.trim()))
                     .or(last_t_s);
             }
         }
@@ -377,11 +377,15 @@ impl ResumeState {
             "session" => {
                 self.sessions += 1;
                 self.boot_count = field("boot").and_then(|v| v.parse().ok());
-                self.time_offset_s = field("time_offset_s").and_then(|v| v.parse().ok()).unwrap_or(0.0);
+                self.time_offset_s = field("time_offset_s")
+                    .and_then(|v| crate::io::number::parse_f64(&v))
+                    .unwrap_or(0.0);
             }
             "reboot" => {
                 self.boot_count = field("boot").and_then(|v| v.parse().ok());
-                self.time_offset_s = field("time_offset_s").and_then(|v| v.parse().ok()).unwrap_or(0.0);
+                self.time_offset_s = field("time_offset_s")
+                    .and_then(|v| crate::io::number::parse_f64(&v))
+                    .unwrap_or(0.0);
             }
             "station_start" => {
                 self.station_open = true;

@@ -33,6 +33,7 @@
 use crate::core::sample::Sample;
 use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
+use crate::io::number;
 use crate::units::{FOOT_M, RPS_PER_DPH, STANDARD_GRAVITY_MPS2};
 use nalgebra::Vector3;
 use std::fs::File;
@@ -748,10 +749,12 @@ impl Parser {
             let fast = match f {
                 Some(Field::Mark | Field::Extra(_)) | None => None,
                 // Below 2^53 in magnitude (scan_decimal), so finite in SI too.
-                Some(f) => scan_decimal(text, start).map(|(x, end)| {
-                    v.set(f, x);
-                    end
-                }),
+                Some(f) => number::scan_decimal(text, start)
+                    .filter(|&(_, end)| matches!(text.get(end), None | Some(b',')))
+                    .map(|(x, end)| {
+                        v.set(f, x);
+                        end
+                    }),
             };
             let end = match fast {
                 Some(end) => end,
@@ -986,81 +989,17 @@ fn split_csv_line(line: &[u8]) -> Result<Vec<std::borrow::Cow<'_, [u8]>>, &'stat
     }
 }
 
-/// Powers of ten exactly representable in an f64.
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20,
-    1e21, 1e22,
-];
-
-/// Parses a trimmed decimal number; NaN and infinity are errors.
-///
-/// The common form of a log cell (`-12.345`, at most 15 significant digits and 22
-/// decimals) takes a fast path that is exact: the digits as an integer m < 2^53 and
-/// `m / 10^k` with both operands exact, so IEEE division rounds correctly (Clinger's fast
-/// path, as in the standard library). Everything else (exponents, long digit strings)
-/// goes to `str::parse`.
+/// Parses a cell trimmed of spaces and tabs; NaN and infinity are errors (the message
+/// names why). Other blanks around the number (a form feed, a carriage return) are not
+/// part of a log cell: not a number.
 #[inline]
 pub(crate) fn parse_f64(s: &[u8]) -> Result<f64, &'static str> {
-    if let Some(x) = parse_simple_decimal(s) {
-        return Ok(x);
-    }
-    let text = std::str::from_utf8(s).map_err(|_| "not a number")?;
-    match text.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err("not a finite number (NaN and infinity are not data)"),
-        Err(_) => Err("not a number"),
-    }
-}
-
-#[inline]
-fn parse_simple_decimal(s: &[u8]) -> Option<f64> {
-    scan_decimal(s, 0).filter(|&(_, end)| end == s.len()).map(|(x, _)| x)
-}
-
-/// Appends the decimal digits at `text[*i..]` to `mant` (wrapping: the caller bounds the
-/// count), advancing `i`; returns how many there were.
-#[inline]
-fn take_digits(text: &[u8], i: &mut usize, mant: &mut u64) -> usize {
-    let first = *i;
-    while let Some(d) = text.get(*i).map(|b| b.wrapping_sub(b'0')).filter(|d| *d < 10) {
-        *mant = mant.wrapping_mul(10).wrapping_add(d as u64);
-        *i += 1;
-    }
-    *i - first
-}
-
-/// Scans a simple decimal (`[+-]digits[.digits]`) from `start` up to the next `,` or the
-/// end of `text`, returning the value and the index where it stopped; None if the field
-/// is anything else (then the caller takes the general path). Exact: see [`parse_f64`].
-#[inline]
-fn scan_decimal(text: &[u8], start: usize) -> Option<(f64, usize)> {
-    let n = text.len();
-    let mut i = start;
-    let neg = match text.get(i) {
-        Some(b'-') => {
-            i += 1;
-            true
+    match (s.first(), s.last()) {
+        (Some(a), Some(b)) if a.is_ascii_whitespace() || b.is_ascii_whitespace() => {
+            Err(number::NumberError::NotANumber.message())
         }
-        Some(b'+') => {
-            i += 1;
-            false
-        }
-        _ => false,
-    };
-    let mut mant: u64 = 0;
-    let mut digits = take_digits(text, &mut i, &mut mant);
-    let mut frac = 0;
-    if i < n && text[i] == b'.' {
-        i += 1;
-        frac = take_digits(text, &mut i, &mut mant);
-        digits += frac;
+        _ => number::parse_finite_bytes(s).map_err(number::NumberError::message),
     }
-    // At most 19 digits cannot overflow a u64; the quotient is exact below 2^53.
-    if digits == 0 || digits > 19 || mant > (1u64 << 53) || frac >= POW10.len() || (i < n && text[i] != b',') {
-        return None;
-    }
-    let x = mant as f64 / POW10[frac];
-    Some((if neg { -x } else { x }, i))
 }
 
 #[cfg(test)]

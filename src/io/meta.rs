@@ -36,8 +36,8 @@ impl Metadata {
     pub fn get_f64(&self, key: &str, file: &str) -> Result<Option<f64>, DataError> {
         match self.get(key) {
             None => Ok(None),
-            Some(v) => match v.trim().parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(Some(x)),
+            Some(v) => match crate::io::number::parse_finite_f64(v.trim()) {
+                Ok(x) => Ok(Some(x)),
                 _ => Err(DataError::value(
                     Location::file(file),
                     v,

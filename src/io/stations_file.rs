@@ -4,6 +4,7 @@
 
 use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
+use crate::io::number;
 use crate::units::FOOT_M;
 use std::io::BufRead;
 
@@ -198,67 +199,18 @@ pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str
 
 /// [`parse_cell`] on the cell's bytes: `raw` is column `c` (0-based) of `line`.
 pub(crate) fn parse_number(raw: &[u8], c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
-    if let Some(x) = parse_plain_decimal(raw) {
-        return Ok(x);
-    }
-    let text = std::str::from_utf8(raw).map(str::trim).unwrap_or("");
-    match text.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err(DataError::value(
-            Location::cell(file, line, c + 1, name),
-            String::from_utf8_lossy(raw),
-            "not a finite number (NaN and infinity are not data)",
-        )),
-        Err(_) => Err(DataError::value(
-            Location::cell(file, line, c + 1, name),
-            String::from_utf8_lossy(raw),
-            "not a number",
-        )),
-    }
-}
-
-/// The common case of [`parse_cell`] without `str::parse`: `[+-]digits[.digits]` (ASCII
-/// blanks around it) with at most 19 significant digits. When the digits as an integer are exact in an
-/// f64 (at most 2^53) and there are at most 22 decimals, one correctly rounded division by
-/// an exact power of ten gives the correctly rounded value (Clinger's fast path), so the
-/// result is the one `str::parse` gives, several times faster. Anything else is `None`
-/// and goes the long way.
-fn parse_plain_decimal(raw: &[u8]) -> Option<f64> {
-    const POW10: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19,
-        1e20, 1e21, 1e22,
-    ];
-    let s = raw.trim_ascii();
-    let (negative, s) = match s.first() {
-        Some(b'-') => (true, &s[1..]),
-        Some(b'+') => (false, &s[1..]),
-        _ => (false, s),
+    // Blanks other than ASCII ones are trimmed as `str::trim` does (the fast path sees none).
+    let text = match raw.first().zip(raw.last()) {
+        Some((a, b)) if !a.is_ascii() || !b.is_ascii() => std::str::from_utf8(raw).map_or(raw, |t| t.trim().as_bytes()),
+        _ => raw,
     };
-    let (mut any_digit, mut significant, mut decimals, mut point) = (false, 0u32, 0usize, false);
-    let mut w: u64 = 0;
-    for &b in s {
-        match b {
-            b'0'..=b'9' => {
-                any_digit = true;
-                // Leading zeros add nothing to w; at most 19 digits after them fit in a u64.
-                if w > 0 || b != b'0' {
-                    significant += 1;
-                    if significant > 19 {
-                        return None;
-                    }
-                }
-                w = w * 10 + u64::from(b - b'0');
-                decimals += usize::from(point);
-            }
-            b'.' if !point => point = true,
-            _ => return None,
-        }
-    }
-    if !any_digit || w > 1 << 53 || decimals >= POW10.len() {
-        return None;
-    }
-    let x = w as f64 / POW10[decimals];
-    Some(if negative { -x } else { x })
+    number::parse_finite_bytes(text).map_err(|e| {
+        DataError::value(
+            Location::cell(file, line, c + 1, name),
+            String::from_utf8_lossy(raw),
+            e.message(),
+        )
+    })
 }
 
 /// Turns a csv-crate error into a located [`DataError`].
@@ -297,62 +249,24 @@ mod tests {
     }
 
     #[test]
-    fn plain_decimals_parse_as_str_parse_does() {
-        // The fast path takes these and agrees with `str::parse` to the bit...
-        for case in [
-            "0",
-            "-0",
-            "+0",
-            "0.0",
-            "30",
-            "86.46",
-            "-12.345",
-            " 7.5 ",
-            "5.",
-            ".5",
-            "-.5",
-            "0.1",
-            "0.3",
-            "9007199254740992",
-            "0.0000000000000000000001",
+    fn cells_parse_as_str_parse_does_after_trimming() {
+        for (case, want) in [
+            (" 7.5 ", 7.5),
+            ("\u{a0}5", 5.0),
+            ("5\u{2003}", 5.0),
+            ("1e5", 1e5),
+            (".5", 0.5),
         ] {
-            let want = case.trim().parse::<f64>().unwrap();
             assert_eq!(
-                parse_plain_decimal(case.as_bytes()).map(f64::to_bits),
-                Some(want.to_bits()),
+                parse_number(case.as_bytes(), 0, "x", "w.csv", 2).unwrap(),
+                want,
                 "{case:?}"
             );
         }
-        // ...and leaves the rest to it: exponents, too many digits, not numbers at all.
-        for case in [
-            "1e5",
-            "9007199254740993",
-            "1234567890.123456789",
-            "99999999999999999999",
-            "1.2.3",
-            ".",
-            "-",
-            "+",
-            "",
-            "--1",
-            "1-",
-            "nan",
-            "inf",
-            "12a",
-            "\u{a0}5",
-        ] {
-            assert_eq!(parse_plain_decimal(case.as_bytes()), None, "{case:?}");
-        }
-    }
-
-    proptest::proptest! {
-        #[test]
-        fn plain_decimals_are_correctly_rounded(int in 0u64..100_000_000, frac in 0u64..10_000_000_000, width in 1usize..11, neg: bool) {
-            let text = format!("{}{int}.{frac:0width$}", if neg { "-" } else { "" });
-            let got = parse_plain_decimal(text.as_bytes());
-            let want = text.parse::<f64>().unwrap();
-            proptest::prop_assert!(got.is_none() || got.map(f64::to_bits) == Some(want.to_bits()), "{}", text);
-        }
+        let e = parse_number(b"1e400", 0, "x", "w.csv", 2).unwrap_err().to_string();
+        assert!(e.contains("w.csv:2:1") && e.contains("finite"), "{e}");
+        let e = parse_number(b"", 0, "x", "w.csv", 2).unwrap_err().to_string();
+        assert!(e.contains("not a number"), "{e}");
     }
 
     #[test]
