@@ -146,8 +146,7 @@ fn take_digits(text: &[u8], i: &mut usize, mant: &mut u64, significant: &mut usi
 fn scaled_digits(x: f64, decimals: usize) -> Option<(bool, u64)> {
     let scale = *POW10.get(decimals)?;
     let scaled = x.abs() * scale;
-    // Also false for NaN.
-    if !(scaled < 9.0e15) {
+    if scaled.is_nan() || scaled >= 9.0e15 {
         return None;
     }
     let whole = scaled as u64;
@@ -365,10 +364,8 @@ mod tests {
         assert_eq!(parse_finite_bytes(b"\xff"), Err(NumberError::NotANumber));
         assert_eq!(parse_f64("9007199254740993"), Some(9007199254740992.0));
         assert_eq!(parse_f64("00000000000000000000000.1"), Some(0.1));
-        assert_eq!(
-            parse_f64("0.1234567890123456789012345"),
-            Some(0.1234567890123456789012345)
-        );
+        let long = "0.1234567890123456789012345";
+        assert_eq!(parse_f64(long), long.parse::<f64>().ok());
     }
 
     #[test]
