@@ -512,7 +512,7 @@ fn write_report(w: &mut dyn Write, format: Format, r: &Report) -> Result<()> {
             }
             let mut out = csv::Writer::from_writer(w);
             out.write_record(COLUMNS)?;
-            let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+            let o = |x: Option<f64>| x.map(crate::io::number::plain).unwrap_or_default();
             for row in &rows {
                 let mut cells: Vec<String> = [
                     row.md_m,
@@ -523,7 +523,8 @@ fn write_report(w: &mut dyn Write, format: Format, r: &Report) -> Result<()> {
                     row.inclination_tol_deg,
                 ]
                 .iter()
-                .map(f64::to_string)
+                .copied()
+                .map(crate::io::number::plain)
                 .collect();
                 cells.extend(
                     [
@@ -534,7 +535,9 @@ fn write_report(w: &mut dyn Write, format: Format, r: &Report) -> Result<()> {
                     ]
                     .map(o),
                 );
-                cells.extend([row.d_north_m, row.d_east_m, row.d_tvd_m, row.d_horizontal_m].map(|x| x.to_string()));
+                cells.extend(
+                    [row.d_north_m, row.d_east_m, row.d_tvd_m, row.d_horizontal_m].map(crate::io::number::plain),
+                );
                 cells.push(row.verdict.to_string());
                 cells.push(row.failed.join(";"));
                 out.write_record(&cells)?;
@@ -570,17 +573,17 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
         .iter()
         .map(|row| {
             vec![
-                format!("{:.2}", row.md_m),
-                format!("{:.3}", row.inclination_a_deg),
-                format!("{:.3}", row.inclination_b_deg),
-                format!("{:.3}", row.d_inclination_deg),
+                crate::io::number::fixed(row.md_m, 2),
+                crate::io::number::fixed(row.inclination_a_deg, 3),
+                crate::io::number::fixed(row.inclination_b_deg, 3),
+                crate::io::number::fixed(row.d_inclination_deg, 3),
                 fmt_opt(row.azimuth_a_deg, 2),
                 fmt_opt(row.azimuth_b_deg, 2),
                 fmt_opt(row.d_azimuth_deg, 2),
                 fmt_opt(row.azimuth_tol_deg, 1),
-                format!("{:.3}", row.d_north_m),
-                format!("{:.3}", row.d_east_m),
-                format!("{:.3}", row.d_tvd_m),
+                crate::io::number::fixed(row.d_north_m, 3),
+                crate::io::number::fixed(row.d_east_m, 3),
+                crate::io::number::fixed(row.d_tvd_m, 3),
                 if row.failed.is_empty() {
                     "pass".into()
                 } else {

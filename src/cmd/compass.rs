@@ -7,6 +7,7 @@
 
 use super::Common;
 use crate::core::compass::{Method, StationSolution};
+use crate::io::number::{self, Fixed};
 use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
 pub use crate::survey::compass::{site_of, Compassed, Loaded};
 use crate::survey::{CompassSettings, Input};
@@ -235,10 +236,10 @@ impl SolutionRow {
     /// The CSV cells in [`SOLUTION_COLUMNS`] order: full precision, empty where absent,
     /// QC names joined by `;`.
     pub fn csv_cells(&self) -> Vec<String> {
-        let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+        let o = |x: Option<f64>| x.map(number::plain).unwrap_or_default();
         vec![
             self.station.to_string(),
-            self.md_m.to_string(),
+            number::plain(self.md_m),
             o(self.inclination_deg),
             o(self.azimuth_deg),
             o(self.toolface_deg),
@@ -248,9 +249,9 @@ impl SolutionRow {
             o(self.bias_dph),
             o(self.drift_dph_per_h),
             o(self.earth_rate_dph),
-            self.earth_rate_expected_dph.to_string(),
+            number::plain(self.earth_rate_expected_dph),
             o(self.gravity_g),
-            self.gravity_expected_g.to_string(),
+            number::plain(self.gravity_expected_g),
             o(self.sigma_azimuth_deg),
             o(self.sigma_inclination_deg),
             o(self.sigma_heading_deg),
@@ -270,16 +271,16 @@ impl SolutionRow {
         let azi = match (self.azimuth_deg, self.heading_deg) {
             // An ambiguous station shows both branches: the answer, then the other.
             (Some(a), _) => match self.azimuth_alt_deg {
-                Some(alt) => format!("{a:.2}/{alt:.2}"),
-                None => format!("{a:.2}"),
+                Some(alt) => format!("{}/{}", Fixed(a, 2), Fixed(alt, 2)),
+                None => number::fixed(a, 2),
             },
-            (None, Some(h)) => format!("H{h:.2}"),
+            (None, Some(h)) => format!("H{}", Fixed(h, 2)),
             _ => "-".into(),
         };
         let sig = self.sigma_azimuth_deg.or(self.sigma_heading_deg);
         vec![
             self.station.to_string(),
-            format!("{:.2}", self.md_m),
+            number::fixed(self.md_m, 2),
             fmt_opt(self.inclination_deg, 3),
             azi,
             fmt_opt(self.toolface_deg, 1),

@@ -189,9 +189,9 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
                 let qc: Vec<&str> = st.problems.iter().map(|p| p.qc_name()).collect();
                 writeln!(
                     w,
-                    "{},{:.3},{},{},{},{}",
+                    "{},{},{},{},{},{}",
                     st.station,
-                    st.md_m,
+                    crate::io::number::Fixed(st.md_m, 3),
                     st.positions.len(),
                     samples_of(st),
                     qc.join(";"),
@@ -266,8 +266,9 @@ fn summary_json(ing: &Ingested) -> serde_json::Value {
 
 /// clap value parser: a finite time > 0, s.
 fn positive_seconds(s: &str) -> std::result::Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+    // Blanks around the number are refused here.
+    match crate::io::number::parse_finite_f64(s) {
+        Ok(x) if x > 0.0 && s.trim_ascii() == s => Ok(x),
         _ => Err(format!("`{s}` is not a time > 0 in seconds")),
     }
 }

@@ -244,7 +244,7 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
             out.write_record(&header)?;
             for s in surveys {
                 for r in rows(s) {
-                    let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+                    let o = |x: Option<f64>| x.map(crate::io::number::plain).unwrap_or_default();
                     let mut cells = vec![s.survey.compassed.file.clone()];
                     cells.extend(r.solution.csv_cells());
                     cells.extend([o(r.north_m), o(r.east_m), o(r.tvd_m), o(r.dls_deg_30m), o(r.vsec_m)]);

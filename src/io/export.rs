@@ -175,14 +175,7 @@ pub fn dls_course(unit: LengthUnit) -> &'static str {
 
 /// `x` with `decimals` places, `-0.000` written as `0.000`; None when not finite.
 pub fn fixed(x: f64, decimals: usize) -> Option<String> {
-    if !x.is_finite() {
-        return None;
-    }
-    let s = format!("{x:.decimals$}");
-    Some(match s.strip_prefix('-') {
-        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
-        _ => s,
-    })
+    x.is_finite().then(|| crate::io::number::fixed(x, decimals))
 }
 
 /// Decimals of the exported numbers: those of the CSV output (0.1 mm or 0.0001 ft for

@@ -176,7 +176,7 @@ pub fn render_table(headers: &[&str], rows: &[Vec<String>]) -> String {
 /// (CSV) is the caller's choice.
 pub fn fmt_opt(x: Option<f64>, digits: usize) -> String {
     match x {
-        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        Some(v) if v.is_finite() => crate::io::number::fixed(v, digits),
         _ => "-".to_string(),
     }
 }

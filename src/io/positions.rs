@@ -20,6 +20,7 @@
 use crate::core::sample::{PositionMean, StationPositions, StationProblem};
 use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
+use crate::io::number::Fixed;
 use crate::io::stations_file::{csv_error, parse_cell};
 use crate::units::{dph_to_rps, g_to_mps2_checked, mps2_to_g, rps_to_dph, FOOT_M};
 use nalgebra::Vector3;
@@ -45,21 +46,21 @@ pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPo
             let a = p.accel_mps2.map(mps2_to_g);
             let frame = p
                 .frame_rad
-                .map(|f| format!("{:.4}", f.to_degrees()))
+                .map(|f| Fixed(f.to_degrees(), 4).to_string())
                 .unwrap_or_default();
             let samples = p.samples.map(|n| n.to_string()).unwrap_or_default();
-            let duration = p.duration_s.map(|d| format!("{d:.3}")).unwrap_or_default();
+            let duration = p.duration_s.map(|d| Fixed(d, 3).to_string()).unwrap_or_default();
             writeln!(
                 w,
-                "{},{:.3},{},{:.3},{frame},{:.6},{:.8},{:.8},{:.8},{samples},{duration}",
+                "{},{},{},{},{frame},{},{},{},{},{samples},{duration}",
                 st.station,
-                st.md_m,
+                Fixed(st.md_m, 3),
                 p.position,
-                p.t_s,
-                rps_to_dph(p.gyro_rps),
-                a.x,
-                a.y,
-                a.z
+                Fixed(p.t_s, 3),
+                Fixed(rps_to_dph(p.gyro_rps), 6),
+                Fixed(a.x, 8),
+                Fixed(a.y, 8),
+                Fixed(a.z, 8)
             )?;
         }
     }

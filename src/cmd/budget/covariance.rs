@@ -225,17 +225,7 @@ fn csv_number(x: f64, decimals: usize) -> String {
     if !x.is_finite() {
         return String::new();
     }
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
+    crate::io::number::trimmed(x, decimals, 0)
 }
 
 /// Decimals of the CSV and JSON numbers: covariances to 1e-6 of the unit squared, lengths
@@ -283,9 +273,7 @@ fn write_csv(w: &mut dyn Write, r: &CovReport) -> Result<()> {
 
 /// A JSON number rounded to `decimals` places; `null` when not finite.
 fn json_number(x: f64, decimals: usize) -> serde_json::Value {
-    csv_number(x, decimals)
-        .parse::<f64>()
-        .ok()
+    crate::io::number::parse_f64(&csv_number(x, decimals))
         .and_then(serde_json::Number::from_f64)
         .map_or(serde_json::Value::Null, serde_json::Value::Number)
 }
