@@ -4,7 +4,6 @@
 
 use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
 use crate::io::export::{ExportStation, TieInPoint, TrajectoryExport, WellInfo};
-use crate::io::number;
 use crate::io::output::{emit, ensure_not_input, render_table, Format};
 use crate::io::stations_file::{read_stations, LengthUnit};
 use anyhow::{bail, Context, Result};
@@ -184,7 +183,7 @@ impl TieInArg {
 }
 
 fn finite_f64(s: &str) -> Result<f64, String> {
-    match number::parse_finite_f64(s.trim()) {
+    match crate::io::number::parse_finite_f64(s.trim()) {
         Ok(x) => Ok(x),
         _ => Err(format!("`{s}` is not a finite number")),
     }
@@ -776,9 +775,10 @@ fn places(decimals: usize) -> usize {
 }
 
 /// Appends `x` rounded to `decimals` places (1 to 6), trailing zeros dropped but one kept
-/// (`30.0`, `1.25`): a plain decimal that CSV and JSON readers take alike
-/// ([`number::write_trimmed`]: no allocation; the trajectory of 10^6 stations writes
-/// 8 * 10^6 numbers); numbers beyond 9e15 units of the last place go through `ryu`.
+/// (`30.0`, `1.25`): a plain decimal that CSV and JSON readers take alike. Integer
+/// arithmetic into a stack buffer: no allocation, several times faster than `format!`
+/// (the trajectory of 10^6 stations writes 8 * 10^6 numbers); numbers beyond 9e15 units of
+/// the last place go through `ryu`.
 fn push_number(out: &mut Vec<u8>, x: f64, decimals: usize, null: Null) {
     push_digits(out, x, decimals, true, null);
 }
@@ -798,14 +798,60 @@ fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Nul
         });
         return;
     }
-    if x.abs() * POW10[decimals] >= 9.0e15 {
+    let scaled = x.abs() * POW10[decimals];
+    if scaled >= 9.0e15 {
         out.extend_from_slice(ryu::Buffer::new().format_finite(x).as_bytes());
-    } else if trim {
-        number::write_trimmed(out, x, decimals, 1);
-    } else {
-        number::write_fixed(out, x, decimals);
+        return;
     }
+    // Round half away from zero (as `f64::round`, without its libm call); exact in range.
+    let mut k = (scaled + 0.5) as u64;
+    let negative = x < 0.0 && k != 0;
+    let mut frac_digits = decimals;
+    while trim && frac_digits > 1 && k % 10 == 0 {
+        k /= 10;
+        frac_digits -= 1;
+    }
+    // Written right to left, two digits a division: fraction, point, integer part, sign.
+    let mut buf = [0u8; 24];
+    let mut at = buf.len();
+    fn put_pair(buf: &mut [u8; 24], at: &mut usize, k: &mut u64) {
+        let pair = (*k % 100) as usize * 2;
+        *k /= 100;
+        *at -= 2;
+        buf[*at..*at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+    }
+    for _ in 0..frac_digits / 2 {
+        put_pair(&mut buf, &mut at, &mut k);
+    }
+    if frac_digits % 2 == 1 {
+        at -= 1;
+        buf[at] = b'0' + (k % 10) as u8;
+        k /= 10;
+    }
+    at -= 1;
+    buf[at] = b'.';
+    while k >= 10 {
+        put_pair(&mut buf, &mut at, &mut k);
+    }
+    // The last digit, if odd in number; an integer part of 0 still has its 0.
+    if k > 0 || buf[at] == b'.' {
+        at -= 1;
+        buf[at] = b'0' + k as u8;
+    }
+    if negative {
+        at -= 1;
+        buf[at] = b'-';
+    }
+    out.extend_from_slice(&buf[at..]);
 }
+
+/// "00" to "99", for writing two digits per division.
+const DIGIT_PAIRS: &[u8; 200] = b"\
+0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
 
 #[cfg(test)]
 mod tests {

@@ -4,7 +4,7 @@
 //! to the writer in one `write_all`; give it a buffered writer (e.g.
 //! [`crate::io::output::AtomicFile`]) unless every sample must reach the file at once.
 //!
-//! Numbers are written with fixed decimals ([`crate::io::number::write_fixed`]), enough to keep a simulated MEMS probe's
+//! Numbers are written with fixed decimals, enough to keep a simulated MEMS probe's
 //! noise: `t_s` 4, `depth_m` 3, `frame_deg` 4, `gyro_dph` 4, `a*_g` 7, `temp_c` 2.
 //!
 //! It never writes what the reader rejects: a NaN or infinite value, time that does not
@@ -13,7 +13,6 @@
 
 use crate::core::sample::Sample;
 use crate::io::meta::Metadata;
-use crate::io::number;
 use crate::units::{mps2_to_g, rps_to_dph};
 use std::io::{self, Write};
 
@@ -156,7 +155,7 @@ impl<W: Write> LogWriter<W> {
                 self.buf.extend_from_slice(name.as_bytes());
                 self.buf.extend_from_slice(b"\":");
             }
-            number::write_fixed(&mut self.buf, *x, *d as usize);
+            push_fixed(&mut self.buf, *x, *d);
         }
         if json {
             self.buf.push(b'}');
@@ -180,6 +179,43 @@ impl<W: Write> LogWriter<W> {
 
 fn invalid(msg: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, msg)
+}
+
+/// Appends `x` with exactly `decimals` digits after the point, rounded half away from
+/// zero; `-0.000` is written `0.000`. Finite `x` only (the caller checks).
+fn push_fixed(buf: &mut Vec<u8>, x: f64, decimals: u32) {
+    let scale = 10u64.pow(decimals);
+    let scaled = (x * scale as f64).round();
+    // Beyond 2^53 the integer path would lose digits: let std format it (rare: only
+    // absurd magnitudes such as 1e12 deg/h reach it).
+    if scaled.abs() >= 9.0e15 {
+        let _ = write!(buf, "{x:.prec$}", prec = decimals as usize);
+        return;
+    }
+    let mut u = scaled.abs() as u64;
+    if scaled < 0.0 && u != 0 {
+        buf.push(b'-');
+    }
+    let frac = u % scale;
+    u /= scale;
+    push_digits(buf, u, 1);
+    if decimals > 0 {
+        buf.push(b'.');
+        push_digits(buf, frac, decimals as usize);
+    }
+}
+
+/// Appends the decimal digits of `v`, zero-padded to at least `width`.
+fn push_digits(buf: &mut Vec<u8>, mut v: u64, width: usize) {
+    let mut tmp = [b'0'; 20];
+    let mut i = tmp.len();
+    while v > 0 {
+        i -= 1;
+        tmp[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+    }
+    let start = i.min(tmp.len() - width.min(tmp.len()));
+    buf.extend_from_slice(&tmp[start..]);
 }
 
 #[cfg(test)]
@@ -311,7 +347,7 @@ mod tests {
     fn negative_zero_and_carries() {
         let f = |x: f64, d: u32| {
             let mut b = Vec::new();
-            number::write_fixed(&mut b, x, d as usize);
+            push_fixed(&mut b, x, d);
             String::from_utf8(b).unwrap()
         };
         assert_eq!(f(-0.00001, 4), "0.0000");
@@ -325,7 +361,7 @@ mod tests {
         #[test]
         fn fixed_decimals_round_to_the_nearest(x in -1e6..1e6f64, d in 0u32..8) {
             let mut b = Vec::new();
-            number::write_fixed(&mut b, x, d as usize);
+            push_fixed(&mut b, x, d);
             let text = String::from_utf8(b).unwrap();
             let back: f64 = text.parse().unwrap();
             let half = 0.5 * 10f64.powi(-(d as i32));

@@ -446,11 +446,33 @@ fn memo(last: &mut Option<(f64, f64)>, x: f64, f: impl Fn(f64) -> f64) -> f64 {
     }
 }
 
-/// `x` with `decimals` digits after the point as the writer writes it, read back as the
-/// reader reads it (a negative zero reads as zero).
+/// `x` with `decimals` digits after the point, rounded half away from zero as the writer
+/// does, then read back as the reader's exact decimal parse gives it (the digits as an
+/// integer over a power of ten; a negative zero reads as zero).
+fn fixed(x: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    let n = round_half_away(x * scale);
+    if n == 0.0 {
+        0.0
+    } else {
+        n / scale
+    }
+}
+
+/// `f64::round` (half away from zero) without the library call it compiles to on a
+/// baseline x86-64 (no SSE4.1): below 2^52, adding and subtracting 2^52 rounds to an
+/// integer, ties to even, exactly; a tie that went down is moved up.
 #[inline]
-fn fixed(x: f64, decimals: usize) -> f64 {
-    crate::io::number::round_fixed(x, decimals)
+fn round_half_away(y: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let a = y.abs();
+    // Integral already (or not finite).
+    if a >= TWO_52 || a.is_nan() {
+        return y;
+    }
+    let t = (a + TWO_52) - TWO_52;
+    let r = if t - a == -0.5 { t + 1.0 } else { t };
+    r.copysign(y)
 }
 
 /// A folder for one survey's files, removed when dropped (also on an error).
@@ -511,6 +533,30 @@ mod tests {
             assert_eq!(r.next_sample().unwrap(), Some(mine));
         }
         assert_eq!(r.next_sample().unwrap(), None);
+    }
+
+    #[test]
+    fn rounding_is_std_round() {
+        let mut x = 0.37f64;
+        for _ in 0..200_000 {
+            x = (x * 7.31 + 0.123).fract() * 2e4 - 1e4;
+            for y in [x, x.trunc() + 0.5, -(x.trunc() + 0.5), x * 1e-6, x * 1e12] {
+                assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
+            }
+        }
+        for y in [
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            4503599627370495.5,
+            1e300,
+            -0.0,
+        ] {
+            assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
+        }
     }
 
     #[test]
