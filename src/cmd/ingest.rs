@@ -189,9 +189,9 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
                 let qc: Vec<&str> = st.problems.iter().map(|p| p.qc_flag().name()).collect();
                 writeln!(
                     w,
-                    "{},{:.3},{},{},{},{}",
+                    "{},{},{},{},{},{}",
                     st.station,
-                    st.md_m,
+                    crate::io::number::Fixed(st.md_m, 3),
                     st.positions.len(),
                     samples_of(st),
                     qc.join(";"),

@@ -5,7 +5,7 @@
 
 /// A finite number.
 pub fn finite(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>().ok() {
+    match crate::io::number::parse_f64(s) {
         Some(x) if x.is_finite() => Ok(x),
         _ => Err(format!("`{s}` is not a finite number")),
     }
