@@ -841,13 +841,7 @@ fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Nul
     out.extend_from_slice(&buf[at..]);
 }
 
-/// "00" to "99", for writing two digits per division.
-const DIGIT_PAIRS: &[u8; 200] = b"\
-0001020304050607080910111213141516171819\
-2021222324252627282930313233343536373839\
-4041424344454647484950515253545556575859\
-6061626364656667686970717273747576777879\
-8081828384858687888990919293949596979899";
+use crate::io::number::DIGIT_PAIRS;
 
 #[cfg(test)]
 mod tests {

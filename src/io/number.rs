@@ -299,7 +299,7 @@ fn write_by_format(out: &mut Vec<u8>, x: f64, decimals: usize, keep: usize) {
 }
 
 /// "00" to "99", for writing two digits per division.
-const DIGIT_PAIRS: &[u8; 200] = b"\
+pub const DIGIT_PAIRS: &[u8; 200] = b"\
 0001020304050607080910111213141516171819\
 2021222324252627282930313233343536373839\
 4041424344454647484950515253545556575859\
