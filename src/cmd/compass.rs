@@ -89,23 +89,23 @@ impl SolveArgs {
 /// progress bar.
 pub fn compass_file(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Compassed> {
     let input = Input::open(path)?;
-    crate::survey::compass::compass(
+    Ok(crate::survey::compass::compass(
         input,
         &solve.settings(),
         &common.sources(),
         &mut super::progress(common.quiet),
-    )
+    )?)
 }
 
 /// [`crate::survey::compass::load_stations`] of the file at `path`.
 pub fn load_stations(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Loaded> {
     let input = Input::open(path)?;
-    crate::survey::compass::load_stations(
+    Ok(crate::survey::compass::load_stations(
         input,
         &solve.settings(),
         &common.sources(),
         &mut super::progress(common.quiet),
-    )
+    )?)
 }
 
 /// A continuous run's drift closure at a point station, in edge units: the integrated

@@ -5,11 +5,11 @@
 //! `calibrated = yes` was calibrated when it was made: it gets none, and a calibration
 //! given for it is refused (a calibration is never applied twice).
 
+use super::error::{Error, Result};
 use super::input::sibling;
 use crate::core::sensor::Calibration;
 use crate::io::calibration::read_calibration;
 use crate::io::meta::Metadata;
-use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// Where the applied calibration came from.
@@ -65,9 +65,9 @@ pub fn already_calibrated(meta: &Metadata) -> bool {
 pub fn choose(name: &str, path: Option<&Path>, meta: &Metadata, given: Option<&Path>) -> Result<Applied> {
     let already = already_calibrated(meta);
     match (given, meta.get("calibration")) {
-        (Some(_), _) if already => {
-            bail!("{name}: the input is already calibrated (`calibrated = yes`): a calibration is not applied twice")
-        }
+        (Some(_), _) if already => Err(Error::Refused(format!(
+            "{name}: the input is already calibrated (`calibrated = yes`): a calibration is not applied twice"
+        ))),
         (Some(p), _) => Ok(Applied {
             calibration: Some(read_calibration(p)?),
             file: Some(p.to_path_buf()),
@@ -79,8 +79,10 @@ pub fn choose(name: &str, path: Option<&Path>, meta: &Metadata, given: Option<&P
         }),
         (None, Some(rel)) => {
             let p = sibling(path, rel);
-            let calibration =
-                read_calibration(&p).with_context(|| format!("{name}: the calibration its metadata names"))?;
+            let calibration = read_calibration(&p).map_err(|source| Error::Named {
+                context: format!("{name}: the calibration its metadata names"),
+                source: Box::new(source),
+            })?;
             Ok(Applied {
                 calibration: Some(calibration),
                 file: Some(p),

@@ -3,6 +3,7 @@
 //! ([`super::calibration`]); each station solved by [`crate::core::compass::solve_station`].
 
 use super::calibration::{self, Applied};
+use super::error::{Error, Result};
 use super::ingest::{ingest, IngestOptions};
 use super::input::{Input, Kind};
 use super::{CompassSettings, LogFacts, Progress, Sources, Tau};
@@ -12,7 +13,6 @@ use crate::core::sample::{Sample, StationPositions};
 use crate::core::sensor::{Calibration, SensorSpec};
 use crate::core::stations::FinderOptions;
 use crate::io::meta::Metadata;
-use anyhow::{bail, Result};
 
 /// One input's compassing (or continuous run, in the same shape): where, how, the
 /// stations' answers, and the facts of the reading.
@@ -196,8 +196,12 @@ pub fn compass(
 pub fn site_of(meta: &Metadata, latitude_deg: Option<f64>, file: &str) -> Result<Site> {
     let lat = match latitude_deg.or(meta.latitude_deg(file)?) {
         Some(l) if (-90.0..=90.0).contains(&l) => l,
-        Some(l) => bail!("{file}: latitude {l} deg is outside [-90, 90]"),
-        None => bail!("{file}: no latitude: the file has no `latitude_deg` and --latitude was not given"),
+        Some(l) => return Err(Error::Refused(format!("{file}: latitude {l} deg is outside [-90, 90]"))),
+        None => {
+            return Err(Error::Refused(format!(
+                "{file}: no latitude: the file has no `latitude_deg` and --latitude was not given"
+            )))
+        }
     };
     let lat_rad = lat.to_radians();
     let g = meta

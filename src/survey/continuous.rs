@@ -6,6 +6,7 @@
 
 use super::calibration;
 use super::compass::{sensor_spec, site_of, tau_of, Compassed};
+use super::error::{Error, Result};
 use super::input::{Input, OpenLog};
 use super::{CompassSettings, LogFacts, Progress, RunSettings, Sources, SpeedMeter};
 use crate::core::compass::{CompassOptions, StationSolution};
@@ -15,7 +16,6 @@ use crate::core::qc::Flag;
 use crate::core::stations::FinderOptions;
 use crate::io::log_reader::ReadOptions;
 use crate::units::{rps_to_dph, wrap_360};
-use anyhow::{bail, Context, Result};
 
 /// Processes the continuous log `input`.
 pub fn continuous(
@@ -27,7 +27,7 @@ pub fn continuous(
 ) -> Result<Compassed> {
     for (what, v) in [("--step-m", run.step_m), ("--block-s", run.block_s)] {
         if !(v.is_finite() && v > 0.0) {
-            bail!("{what} {v}: must be a finite number > 0");
+            return Err(Error::Refused(format!("{what} {v}: must be a finite number > 0")));
         }
     }
     let OpenLog {
@@ -87,9 +87,10 @@ pub fn continuous(
         }
     }
     progress(Progress::done("continuous"));
-    let res = proc
-        .finish()
-        .with_context(|| format!("{file}: continuous processing"))?;
+    let res = proc.finish().map_err(|source| Error::Continuous {
+        file: file.clone(),
+        source,
+    })?;
     let records = reader.rows_read();
     let span = t_last_s - t_first_s;
     let facts = LogFacts {

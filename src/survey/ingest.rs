@@ -3,13 +3,13 @@
 //! (docs/FORMATS.md sections 1, 2, 4). Memory does not grow with the log's length.
 
 use super::calibration::{self, Applied};
+use super::error::Result;
 use super::input::{Input, OpenLog};
 use super::Progress;
 use crate::core::sample::StationPositions;
 use crate::core::stations::{FinderOptions, FinderStats, StationFinder};
 use crate::io::log_reader::ReadOptions;
 use crate::io::meta::Metadata;
-use anyhow::Result;
 use std::path::Path;
 
 /// How to ingest.

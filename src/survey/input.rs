@@ -2,9 +2,9 @@
 //! bytes of the one open handle, which the reader then goes on with (nothing is read
 //! twice, so a pipe works as well as a file).
 
+use super::error::{Error, Result};
 use crate::io::log_reader::LogFormat;
 use crate::io::meta::Metadata;
-use anyhow::{Context, Result};
 use std::io::{BufRead, BufReader, Cursor, Read};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -62,7 +62,7 @@ impl Input {
             return Input::from_reader("-", None, None, std::io::stdin());
         }
         let name = path.display().to_string();
-        let f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
+        let f = std::fs::File::open(path).map_err(|e| Error::open(&name, e))?;
         let meta = f.metadata().ok();
         let size = meta.as_ref().map(|m| m.len());
         let mut input = Input::from_reader(&name, Some(path), size, f)?;
@@ -90,7 +90,7 @@ impl Input {
         (&mut raw)
             .take(SNIFF_BYTES as u64)
             .read_to_end(&mut prefix)
-            .with_context(|| format!("cannot read {name}"))?;
+            .map_err(|e| Error::read(name, e))?;
         let (kind, metadata) = sniff(&prefix, name);
         let format = path
             .and_then(LogFormat::from_path)
@@ -208,12 +208,12 @@ impl FileId {
     /// Reads `path` once (streaming) for its size and CRC-32.
     pub fn of(path: &Path) -> Result<FileId> {
         let name = path.display().to_string();
-        let mut f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
+        let mut f = std::fs::File::open(path).map_err(|e| Error::open(&name, e))?;
         let mut digest = crc32fast::Hasher::new();
         let mut buf = vec![0u8; 1 << 16];
         let mut bytes = 0u64;
         loop {
-            let n = f.read(&mut buf).with_context(|| format!("cannot read {name}"))?;
+            let n = f.read(&mut buf).map_err(|e| Error::read(&name, e))?;
             if n == 0 {
                 break;
             }

@@ -12,12 +12,13 @@
 //! for (sol, p) in s.compassed.solutions.iter().zip(&s.points) {
 //!     println!("{} {:?} {:?}", sol.md_m, sol.azimuth_rad, p.map(|p| p.tvd_m));
 //! }
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), gyrosurvey::survey::Error>(())
 //! ```
 
 pub mod calibration;
 pub mod compass;
 pub mod continuous;
+pub mod error;
 pub mod ingest;
 pub mod input;
 pub mod monte_carlo;
@@ -31,7 +32,7 @@ use crate::core::compass::{Method, StationSolution};
 use crate::core::continuous::ContinuousOptions;
 use crate::core::qc::{self, Flag, RepeatOptions, Verdict};
 use crate::core::trajectory::{self, SurveyStation, TieIn, TrajectoryPoint};
-use anyhow::Result;
+pub use error::{Error, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -313,7 +314,7 @@ pub fn trajectory_of(
         })
         .collect();
     let pts = trajectory::compute(&stations, trajectory::Method::MinimumCurvature, tie_in, vs_azimuth_rad)
-        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", c.file))?;
+        .map_err(|e| Error::Refused(format!("{}: trajectory: {e}", c.file)))?;
     for (&(i, _, _), p) in solved.iter().zip(pts) {
         out[i] = Some(p);
     }
