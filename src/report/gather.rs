@@ -5,6 +5,7 @@
 //! sensor and calibration files as written, and the error model's covariances.
 
 use super::{model, Averaging, Ellipses, FileId, LogReport, Mode, Sensor, SettingsFile};
+use super::{Error, Result};
 use crate::core::budget::model::ModelSpec;
 use crate::core::budget::probe_continuous::RunStart;
 use crate::core::budget::probe_model::point_model;
@@ -13,7 +14,6 @@ use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::survey::calibration::Applied;
 use crate::survey::{qc_summary, Running, Settings, Survey};
-use anyhow::{Context, Result};
 use std::path::Path;
 
 /// Everything the report states about one surveyed log, from what the survey computed
@@ -68,7 +68,7 @@ pub fn log_report(survey: &Survey, settings: &Settings) -> Result<LogReport> {
         .identity
         .as_ref()
         .map(|id| id.file_id())
-        .with_context(|| format!("{file}: the input's identity was not kept"))?;
+        .ok_or_else(|| Error::Incomplete(format!("{file}: the input's identity was not kept")))?;
     Ok(LogReport {
         log,
         metadata: c.metadata.clone(),
@@ -156,7 +156,12 @@ fn calibration(applied: &Applied) -> Result<(Option<SettingsFile>, String)> {
     let Some(path) = &applied.file else {
         return Ok((None, applied.sentence().into()));
     };
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| crate::survey::Error::Io {
+        what: "cannot read",
+        file: name,
+        source: e,
+    })?;
     let values = match serde_json::from_str::<serde_json::Value>(&text) {
         Ok(serde_json::Value::Object(m)) => m.into_iter().map(|(k, v)| (k, short(&v))).collect(),
         _ => vec![("(file)".into(), text)],
@@ -181,7 +186,7 @@ fn continuous_model(
     point_checks: &[StationSolution],
     first_position_s: Option<f64>,
     settings: &Settings,
-) -> Result<ModelSpec, String> {
+) -> std::result::Result<ModelSpec, String> {
     let run = running.ok_or("the log shows no run (the depth never moves), so no running speed")?;
     let start = point_checks
         .iter()

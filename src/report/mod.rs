@@ -16,6 +16,7 @@
 //! Every section has an id, `log<N>-<item>` for the N-th log (from 1), that the table of
 //! contents links to and the tests look for: see [`ITEMS`].
 
+pub mod error;
 pub mod facts;
 pub mod gather;
 mod html;
@@ -35,7 +36,7 @@ use crate::core::sensor::Acquisition;
 use crate::core::trajectory::{TieIn, TrajectoryPoint};
 use crate::io::meta::Metadata;
 use crate::survey::{QcSummary, RepeatRow};
-use anyhow::Result;
+pub use error::{Error, Result};
 
 /// The items of a log's part of the report, by section id suffix, with their headings, in
 /// page order: how the survey was made, the plots and the QC, then the listings. Each

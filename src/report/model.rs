@@ -9,6 +9,7 @@
 //! model is written for simulations with exact depths and has none; the point model's are
 //! added to it.)
 
+use super::{Error, Result};
 use crate::core::budget::ipm::{covariance_tied, CompiledModel, StationCovariance};
 use crate::core::budget::model::ModelSpec;
 use crate::core::budget::probe_continuous::{continuous_model, RunStart};
@@ -16,7 +17,6 @@ use crate::core::budget::probe_model::{point_model, DEPTH_TERMS};
 use crate::core::earth::Site;
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::core::trajectory::{SurveyStation, TieIn, TrajectoryPoint};
-use anyhow::{anyhow, Result};
 
 /// This probe's continuous-mode model for a run from `start` at `speed_mps`, with the
 /// point model's depth terms added.
@@ -47,7 +47,8 @@ pub fn covariances(
     model: &ModelSpec,
     site: &Site,
 ) -> Result<Vec<Option<StationCovariance>>> {
-    let compiled = CompiledModel::compile(model, "this probe's error model").map_err(|e| anyhow!("{e}"))?;
+    let compiled =
+        CompiledModel::compile(model, "this probe's error model").map_err(|e| Error::Model(e.to_string()))?;
     let on_path: Vec<(usize, SurveyStation)> = points
         .iter()
         .enumerate()

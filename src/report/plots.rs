@@ -9,12 +9,12 @@
 //! what is drawn, at which scale and confidence.
 
 use super::{checks, LogReport};
+use super::{Error, Result};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
 use crate::io::plot::{register, FAMILY};
 use crate::units::rps_to_dph;
-use anyhow::{anyhow, Result};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -41,7 +41,7 @@ const BAND: RGBColor = RGBColor(60, 160, 60);
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
+type DrawResult = std::result::Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 /// Draws with `draw` on a white `size` canvas and returns the inline `<svg>` element,
 /// labelled `label` for assistive technology.
@@ -50,9 +50,9 @@ fn svg(size: (u32, u32), label: &str, draw: impl FnOnce(&Area) -> DrawResult) ->
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-        draw(&root).map_err(|e| anyhow!("cannot draw {label}: {e}"))?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE).map_err(|e| Error::Draw(e.to_string()))?;
+        draw(&root).map_err(|e| Error::Draw(format!("cannot draw {label}: {e}")))?;
+        root.present().map_err(|e| Error::Draw(e.to_string()))?;
     }
     let attrs = format!("class=\"plot\" role=\"img\" aria-label=\"{}\"", super::html::esc(label));
     let text = text.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1);
@@ -69,7 +69,7 @@ fn chart<'a, 'b>(
     area: &'a Area<'b>,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
-) -> Result<Chart<'a, 'b>, DrawingAreaErrorKind<std::io::Error>> {
+) -> std::result::Result<Chart<'a, 'b>, DrawingAreaErrorKind<std::io::Error>> {
     ChartBuilder::on(area)
         .margin(MARGIN_PX)
         .x_label_area_size(X_LABELS_PX)

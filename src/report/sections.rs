@@ -3,13 +3,13 @@
 
 use super::html::{esc, facts, figure, num, section, Table};
 use super::plots::{self, ELLIPSE_CONFIDENCE};
+use super::Result;
 use super::{checks, failed_checks, item_id, Ellipses, LogReport, Mode, Report, ITEMS};
 use crate::core::budget::ipm::confidence_scale_2d;
 use crate::core::compass::{earth_rate_tolerance_rps, gravity_tolerance_mps2, StationSolution};
 use crate::core::qc::flag::{join as join_flags, Flag};
 use crate::core::trajectory;
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
-use anyhow::Result;
 use std::fmt::Write;
 
 /// Metadata keys that identify the well and the run, with their labels, in the order shown.
