@@ -807,41 +807,8 @@ fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Nul
         k /= 10;
         frac_digits -= 1;
     }
-    // Written right to left, two digits a division: fraction, point, integer part, sign.
-    let mut buf = [0u8; 24];
-    let mut at = buf.len();
-    fn put_pair(buf: &mut [u8; 24], at: &mut usize, k: &mut u64) {
-        let pair = (*k % 100) as usize * 2;
-        *k /= 100;
-        *at -= 2;
-        buf[*at..*at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
-    }
-    for _ in 0..frac_digits / 2 {
-        put_pair(&mut buf, &mut at, &mut k);
-    }
-    if frac_digits % 2 == 1 {
-        at -= 1;
-        buf[at] = b'0' + (k % 10) as u8;
-        k /= 10;
-    }
-    at -= 1;
-    buf[at] = b'.';
-    while k >= 10 {
-        put_pair(&mut buf, &mut at, &mut k);
-    }
-    // The last digit, if odd in number; an integer part of 0 still has its 0.
-    if k > 0 || buf[at] == b'.' {
-        at -= 1;
-        buf[at] = b'0' + k as u8;
-    }
-    if negative {
-        at -= 1;
-        buf[at] = b'-';
-    }
-    out.extend_from_slice(&buf[at..]);
+    crate::io::number::write_scaled(out, negative, k, frac_digits);
 }
-
-use crate::io::number::DIGIT_PAIRS;
 
 #[cfg(test)]
 mod tests {

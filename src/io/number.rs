@@ -230,6 +230,13 @@ fn write_number(out: &mut Vec<u8>, x: f64, decimals: usize, keep: usize) {
         k /= 10;
         frac_digits -= 1;
     }
+    write_scaled(out, negative, k, frac_digits);
+}
+
+/// Appends `k / 10^frac_digits` with exactly `frac_digits` decimals (a point only when there
+/// are any) and a minus sign when `negative`: the digits of a number already scaled and
+/// rounded by its caller (who chose the rounding rule).
+pub fn write_scaled(out: &mut Vec<u8>, negative: bool, mut k: u64, frac_digits: usize) {
     // Right to left, two digits a division: fraction, point, integer part, sign.
     let mut buf = [0u8; 48];
     let mut at = buf.len();
@@ -299,7 +306,7 @@ fn write_by_format(out: &mut Vec<u8>, x: f64, decimals: usize, keep: usize) {
 }
 
 /// "00" to "99", for writing two digits per division.
-pub const DIGIT_PAIRS: &[u8; 200] = b"\
+const DIGIT_PAIRS: &[u8; 200] = b"\
 0001020304050607080910111213141516171819\
 2021222324252627282930313233343536373839\
 4041424344454647484950515253545556575859\

@@ -599,6 +599,16 @@ mod tests {
         }
     }
 
+    /// The lateral sigma at the last of `n` stations `step` m apart on a straight hole at
+    /// `inc` when the azimuth error grows from zero at the first at `az_rate` rad/s, the
+    /// probe running at `v` m/s: by hand with ipm's courses (the last one half), m.
+    fn ramp_lateral_m(az_rate: f64, step: f64, n: usize, v: f64, inc: f64) -> f64 {
+        let weight = |k: usize| az_rate * step * k as f64 / v;
+        let mut sum: f64 = (1..n - 1).map(|k| weight(k) * step).sum();
+        sum += weight(n - 1) * 0.5 * step;
+        inc.sin() * sum
+    }
+
     #[test]
     fn a_residual_bias_integrates_over_the_run_time() {
         // GXY-B alone, heading north (no feedback): the azimuth error at MD is
@@ -612,13 +622,7 @@ mod tests {
         let rate = b.terms[0].value.to_radians() / 3600.0;
         let c = cov(&b, &well);
         assert!(c[0].sigma_lateral_m() < 1e-12, "nothing at the start station");
-        let weight = |k: usize| rate * step * k as f64 / (v * inc.sin());
-        let mut sum = 0.0;
-        for k in 1..n - 1 {
-            sum += weight(k) * step;
-        }
-        sum += weight(n - 1) * 0.5 * step;
-        let want = inc.sin() * sum;
+        let want = ramp_lateral_m(rate / inc.sin(), step, n, v, inc);
         let got = c[n - 1].sigma_lateral_m();
         assert!((got / want - 1.0).abs() < 1e-6, "{got} {want}");
     }
@@ -643,13 +647,7 @@ mod tests {
         assert!(c[0].sigma_lateral_m() < 1e-12, "nothing at the start station");
         let (sphi, cphi) = SITE.latitude_rad.sin_cos();
         let rate = 0.01 * EARTH_RATE_RPS * (sphi + cphi * inc.cos() / inc.sin());
-        let weight = |k: usize| rate * step * k as f64 / v;
-        let mut sum = 0.0;
-        for k in 1..n - 1 {
-            sum += weight(k) * step;
-        }
-        sum += weight(n - 1) * 0.5 * step;
-        let want = inc.sin() * sum;
+        let want = ramp_lateral_m(rate, step, n, v, inc);
         let got = c[n - 1].sigma_lateral_m();
         assert!((got / want - 1.0).abs() < 1e-6, "{got} {want}");
     }
