@@ -2,11 +2,12 @@
 //! confidence intervals, the IEEE 952 noise terms and the per-position averaging time
 //! that minimises a point station's azimuth sigma (docs/METHOD.md section 7).
 
+use crate::cmd::Format;
 use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Term};
 use crate::core::allan::recommend::{recommend, Recommendation};
 use crate::core::allan::{self, analyse, averaging_factors, ChiSquare, CiOptions, Gaps, Kind, Point, TauSpec};
 use crate::io::column::{read_column_from, Column};
-use crate::io::output::{emit, ensure_not_input, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, render_table};
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
 use std::io::Write;

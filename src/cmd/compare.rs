@@ -11,12 +11,13 @@
 
 use super::compass::SolveArgs;
 use super::Common;
+use crate::cmd::Format;
 use crate::core::qc::{
     self, CompareOptions, Comparison, Flag, Matching, StationDiff, SurveyPoint, Tolerances, Verdict,
 };
 use crate::core::trajectory::TieIn;
 use crate::error::{DataError, Location};
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
 use crate::units::FOOT_M;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -94,7 +95,7 @@ pub fn run(args: Args) -> Result<()> {
         write_report(w, args.common.format, &report)
     })?;
     if let Some(p) = &args.plot {
-        super::compare_plot::plot_comparison(p, &a.file, &b.file, &c)?;
+        crate::io::compare_plot::plot_comparison(p, &a.file, &b.file, &c)?;
     }
     Ok(())
 }

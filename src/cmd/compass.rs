@@ -6,9 +6,10 @@
 //! JSON object per station, units in the names.
 
 use super::Common;
+use crate::cmd::Format;
 use crate::core::compass::{Method, StationSolution};
 use crate::io::number::{self, Fixed};
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
 pub use crate::survey::compass::{site_of, Compassed, Loaded};
 use crate::survey::{CompassSettings, Input};
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};

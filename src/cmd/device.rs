@@ -14,13 +14,14 @@
 
 use super::compass::{compass_file, write_solutions, SolveArgs};
 use super::{note, Common};
+use crate::cmd::Format;
 use crate::core::earth::Site;
 use crate::core::simulate::WellProfile;
 use crate::device::emulator::{Emulator, Faults, Pose, ProbeConfig, ProfileRun};
 use crate::device::host::{self, LogRequest, ProbeInfo, Session};
 use crate::device::line::{open_port, open_pty};
 use crate::device::link::LinkOptions;
-use crate::io::output::{render_table, Format};
+use crate::io::output::render_table;
 use crate::io::stations_file::read_stations;
 use anyhow::{Context, Result};
 use serialport::TTYPort;

@@ -12,9 +12,10 @@
 //! have been held; shorter positions are reported.
 
 use super::Common;
+use crate::cmd::Format;
 use crate::core::sample::StationPositions;
 use crate::core::stations::FinderOptions;
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
 use crate::io::positions::write_positions;
 use crate::survey::ingest::{ingest, IngestOptions, Ingested};
 use crate::survey::Input;
@@ -70,8 +71,10 @@ pub fn run(args: Args) -> Result<()> {
     }
     notes(&ing, common.quiet);
     if let Some(out) = &common.output {
-        emit(Some(out), |w| Ok(write_positions(w, &ing.metadata, &ing.stations)?))
-            .with_context(|| format!("cannot write {}", out.display()))?;
+        emit(Some(out), |w| {
+            Ok::<_, anyhow::Error>(write_positions(w, &ing.metadata, &ing.stations)?)
+        })
+        .with_context(|| format!("cannot write {}", out.display()))?;
     }
     emit(None, |w| write_summary(w, common.format, &ing))
 }

@@ -4,7 +4,6 @@
 pub mod allan;
 pub mod budget;
 pub mod compare;
-mod compare_plot;
 pub mod compass;
 pub mod continuous;
 pub mod device;
@@ -14,7 +13,6 @@ pub mod survey;
 pub mod trajectory;
 pub mod values;
 
-use crate::io::output::Format;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -49,6 +47,18 @@ pub enum Command {
     /// Synthetic probe logs with known truth.
     #[command(subcommand)]
     Simulate(simulate::Which),
+}
+
+/// The output form every computing command offers (docs/CLI.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Format {
+    /// Aligned columns for people.
+    #[default]
+    Table,
+    /// Comma-separated, one header line, unit-suffixed column names.
+    Csv,
+    /// One JSON document, unit-suffixed keys.
+    Json,
 }
 
 /// Options every computing command takes (docs/CLI.md). `F` is what `--format` takes: [`Format`],

@@ -7,10 +7,11 @@
 
 use super::compass::{SolutionRow, SolveArgs, SOLUTION_COLUMNS, TABLE_COLUMNS};
 use super::Common;
+use crate::cmd::Format;
 use crate::core::compass::BranchDecision;
 use crate::core::qc::RepeatOptions;
 use crate::core::trajectory::{self, TieIn};
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, AtomicFile, Format};
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, AtomicFile};
 use crate::report::LogReport;
 use crate::survey::{qc_summary, Input, QcSummary, RepeatRow, Settings};
 use anyhow::{bail, Context, Result};
@@ -119,7 +120,7 @@ pub fn run(args: Args) -> Result<()> {
         write_surveys(w, args.common.format, &surveys)
     })?;
     match report {
-        Some(f) => f.commit(),
+        Some(f) => Ok(f.commit()?),
         None => Ok(()),
     }
 }

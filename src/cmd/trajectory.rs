@@ -2,9 +2,10 @@
 //! from measured depth, inclination and azimuth (docs/METHOD.md section 8), and the closure of the
 //! last station. [`write_trajectory`] prints the same table, CSV and JSON for `survey`.
 
+use crate::cmd::Format;
 use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
 use crate::io::export::{ExportStation, TieInPoint, TrajectoryExport, WellInfo};
-use crate::io::output::{emit, ensure_not_input, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
 use anyhow::{bail, Context, Result};
 use std::io::Write;
@@ -353,8 +354,8 @@ pub fn run(args: Args) -> Result<()> {
                 stations: &stations,
             };
             emit(common.output.as_deref(), |w| match common.format {
-                TrajectoryFormat::Las => crate::io::las::write_las(w, &export),
-                _ => crate::io::witsml::write_witsml(w, &export),
+                TrajectoryFormat::Las => Ok::<_, anyhow::Error>(crate::io::las::write_las(w, &export)?),
+                _ => Ok(crate::io::witsml::write_witsml(w, &export)?),
             })?;
         }
     }
@@ -794,14 +795,10 @@ fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Nul
         });
         return;
     }
-    let scaled = x.abs() * POW10[decimals];
-    if scaled >= 9.0e15 {
+    let Some((negative, mut k)) = crate::io::number::half_away_digits(x, decimals) else {
         out.extend_from_slice(ryu::Buffer::new().format_finite(x).as_bytes());
         return;
-    }
-    // Round half away from zero (as `f64::round`, without its libm call); exact in range.
-    let mut k = (scaled + 0.5) as u64;
-    let negative = x < 0.0 && k != 0;
+    };
     let mut frac_digits = decimals;
     while trim && frac_digits > 1 && k % 10 == 0 {
         k /= 10;

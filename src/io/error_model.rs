@@ -11,8 +11,35 @@ use crate::core::budget::probe_model;
 use crate::core::earth::{normal_gravity_mps2, Site};
 use crate::error::{DataError, Location};
 use crate::io::stations_file::{LengthUnit, StationsTable};
-use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
+
+/// Why a model could not be loaded or a well's site found.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A model, sensor or stations file that does not follow its format.
+    #[error(transparent)]
+    Data(Box<DataError>),
+    /// The model file could not be read.
+    #[error("cannot read the error-model file {file}")]
+    Read {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// What the arguments cannot give: the continuous model without a run, no latitude, a
+    /// value out of range, a built-in model that does not compile.
+    #[error("{0}")]
+    Refused(String),
+}
+
+impl From<DataError> for Error {
+    fn from(e: DataError) -> Self {
+        Error::Data(Box::new(e))
+    }
+}
+
+/// A model's result.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Parses a model file's text; `file` names it in errors.
 pub fn parse_model(text: &str, file: &str) -> Result<ModelSpec, DataError> {
@@ -28,7 +55,10 @@ pub fn parse_model(text: &str, file: &str) -> Result<ModelSpec, DataError> {
 /// Reads, parses and compiles the model file at `path`.
 pub fn read_model(path: &Path) -> Result<CompiledModel> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the error-model file {file}"))?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        file: file.clone(),
+        source,
+    })?;
     Ok(compile_text(&text, &file)?)
 }
 
@@ -95,7 +125,9 @@ pub fn probe_spec(
     };
     if let Some(t) = tau_s {
         if !(t.is_finite() && t > 0.0) {
-            bail!("--tau {t}: expected a positive number of seconds");
+            return Err(Error::Refused(format!(
+                "averaging time {t} s: expected a positive number of seconds"
+            )));
         }
         acq.tau_s = t;
     }
@@ -112,14 +144,15 @@ pub fn load_model(arg: &str, sensor: Option<&Path>, tau_s: Option<f64>) -> Resul
         "probe" => {
             let (spec, acq) = probe_spec(sensor, tau_s)?;
             let model = CompiledModel::compile(&probe_model::point_model(&spec, &acq), "probe")
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+                .map_err(|e| Error::Refused(e.to_string()))?;
             Ok((model, sensor.map(Path::to_path_buf).into_iter().collect()))
         }
-        "probe-continuous" => bail!(
+        "probe-continuous" => Err(Error::Refused(
             "probe-continuous: this probe's continuous-mode model depends on the run (its start \
              station and speed), so it is not derived here; use a model file written for the run \
              (e.g. data/models/probe-continuous.model.json) or `probe` (point mode)"
-        ),
+                .into(),
+        )),
         path => {
             let p = Path::new(path);
             Ok((read_model(p)?, vec![p.to_path_buf()]))
@@ -134,14 +167,18 @@ pub fn well_latitude(table: &StationsTable, file: &str, latitude_deg: Option<f64
         Some(l) => l,
         None => match table.metadata.latitude_deg(file)? {
             Some(l) => l,
-            None => bail!(
-                "{file}: no latitude: the gyro terms need one; give --latitude DEG or a \
-                 `# latitude_deg = ...` line in the file"
-            ),
+            None => {
+                return Err(Error::Refused(format!(
+                    "{file}: no latitude: the gyro terms need one; give --latitude DEG or a \
+                     `# latitude_deg = ...` line in the file"
+                )))
+            }
         },
     };
     if !(-90.0..=90.0).contains(&latitude_deg) {
-        bail!("latitude {latitude_deg} deg: expected a value within [-90, 90]");
+        return Err(Error::Refused(format!(
+            "latitude {latitude_deg} deg: expected a value within [-90, 90]"
+        )));
     }
     Ok(latitude_deg)
 }

@@ -12,7 +12,7 @@ use crate::io::export::{
     dls_course, fixed, method_label, TrajectoryExport, ANGLE_DECIMALS, DLS_DECIMALS, LENGTH_DECIMALS,
 };
 use crate::io::stations_file::LengthUnit;
-use anyhow::Result;
+use std::io::Result;
 use std::io::Write;
 
 /// The LAS null value (the standard's customary -999.25), written where a number is not finite.

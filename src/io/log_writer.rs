@@ -155,7 +155,7 @@ impl<W: Write> LogWriter<W> {
                 self.buf.extend_from_slice(name.as_bytes());
                 self.buf.extend_from_slice(b"\":");
             }
-            push_fixed(&mut self.buf, *x, *d);
+            crate::io::number::write_fixed_half_away(&mut self.buf, *x, *d as usize);
         }
         if json {
             self.buf.push(b'}');
@@ -181,48 +181,10 @@ fn invalid(msg: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, msg)
 }
 
-/// Appends `x` with exactly `decimals` digits after the point, rounded half away from
-/// zero; `-0.000` is written `0.000`. Finite `x` only (the caller checks).
-fn push_fixed(buf: &mut Vec<u8>, x: f64, decimals: u32) {
-    let scale = 10u64.pow(decimals);
-    let scaled = (x * scale as f64).round();
-    // Beyond 2^53 the integer path would lose digits: let std format it (rare: only
-    // absurd magnitudes such as 1e12 deg/h reach it).
-    if scaled.abs() >= 9.0e15 {
-        let _ = write!(buf, "{x:.prec$}", prec = decimals as usize);
-        return;
-    }
-    let mut u = scaled.abs() as u64;
-    if scaled < 0.0 && u != 0 {
-        buf.push(b'-');
-    }
-    let frac = u % scale;
-    u /= scale;
-    push_digits(buf, u, 1);
-    if decimals > 0 {
-        buf.push(b'.');
-        push_digits(buf, frac, decimals as usize);
-    }
-}
-
-/// Appends the decimal digits of `v`, zero-padded to at least `width`.
-fn push_digits(buf: &mut Vec<u8>, mut v: u64, width: usize) {
-    let mut tmp = [b'0'; 20];
-    let mut i = tmp.len();
-    while v > 0 {
-        i -= 1;
-        tmp[i] = b'0' + (v % 10) as u8;
-        v /= 10;
-    }
-    let start = i.min(tmp.len() - width.min(tmp.len()));
-    buf.extend_from_slice(&tmp[start..]);
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::Vector3;
-    use proptest::prelude::*;
 
     fn sample(t_s: f64) -> Sample {
         Sample {
@@ -340,34 +302,6 @@ mod tests {
                 n += 1;
             }
             assert_eq!(n, written.len(), "{format:?}");
-        }
-    }
-
-    #[test]
-    fn negative_zero_and_carries() {
-        let f = |x: f64, d: u32| {
-            let mut b = Vec::new();
-            push_fixed(&mut b, x, d);
-            String::from_utf8(b).unwrap()
-        };
-        assert_eq!(f(-0.00001, 4), "0.0000");
-        assert_eq!(f(-0.00006, 4), "-0.0001");
-        assert_eq!(f(9.99996, 4), "10.0000");
-        assert_eq!(f(-123.4, 0), "-123");
-        assert_eq!(f(1e20, 2), "100000000000000000000.00");
-    }
-
-    proptest! {
-        #[test]
-        fn fixed_decimals_round_to_the_nearest(x in -1e6..1e6f64, d in 0u32..8) {
-            let mut b = Vec::new();
-            push_fixed(&mut b, x, d);
-            let text = String::from_utf8(b).unwrap();
-            let back: f64 = text.parse().unwrap();
-            let half = 0.5 * 10f64.powi(-(d as i32));
-            prop_assert!((back - x).abs() <= half * (1.0 + 1e-9) + 1e-9 * x.abs(), "{x} -> {text}");
-            let digits = text.split('.').nth(1).map_or(0, str::len);
-            prop_assert_eq!(digits, d as usize);
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod calibration;
 pub mod column;
+pub mod compare_plot;
 pub mod error_model;
 pub mod export;
 pub mod las;

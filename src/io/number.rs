@@ -17,6 +17,12 @@
 //! negative zero: a value that rounds to zero is written `0.00`, never `-0.00`. Integer
 //! arithmetic into a stack buffer; only a value within an ulp or so of a halfway point,
 //! or beyond 9e15 units of the last place, goes through `format!`.
+//!
+//! The raw log and the trajectory listing round half away from zero instead, on the
+//! product `x * 10^d` as computed ([`write_fixed_half_away`], [`half_away_digits`],
+//! [`round_half_away_fixed`]): the survey's logs have always been written so, and a
+//! Monte Carlo survey in memory reproduces its written log bit for bit only if both use
+//! one rule.
 
 use std::fmt;
 
@@ -206,6 +212,60 @@ pub fn round_fixed(x: f64, decimals: usize) -> f64 {
     }
     let text = fixed(x, decimals);
     parse_f64(&text).unwrap_or(x)
+}
+
+/// `y` rounded to an integer, half away from zero, as `f64::round` rounds, without the
+/// library call `round` compiles to on a baseline x86-64 (no SSE4.1): below 2^52, adding
+/// and subtracting 2^52 rounds to an integer (ties to even) exactly; a tie that went down
+/// is moved up.
+#[inline]
+pub fn round_half_away(y: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let a = y.abs();
+    // Integral already (or not finite).
+    if a >= TWO_52 || a.is_nan() {
+        return y;
+    }
+    let t = (a + TWO_52) - TWO_52;
+    let r = if t - a == -0.5 { t + 1.0 } else { t };
+    r.copysign(y)
+}
+
+/// `x * 10^decimals` rounded half away from zero, as (negative, digits): the sign is only
+/// set when the digits are not all zero. None when not finite, beyond 9e15 units of the
+/// last place, or more than 22 decimals.
+#[inline]
+pub fn half_away_digits(x: f64, decimals: usize) -> Option<(bool, u64)> {
+    let scaled = round_half_away(x.abs() * *POW10.get(decimals)?);
+    if scaled.is_nan() || scaled >= 9.0e15 {
+        return None;
+    }
+    let k = scaled as u64;
+    Some((x < 0.0 && k != 0, k))
+}
+
+/// Appends `x` with exactly `decimals` digits after the point, rounded half away from
+/// zero ([`half_away_digits`]); `-0.000` is written `0.000`. Beyond the integer range it
+/// writes as `format!` does (only absurd magnitudes reach that).
+pub fn write_fixed_half_away(out: &mut Vec<u8>, x: f64, decimals: usize) {
+    match half_away_digits(x, decimals) {
+        Some((negative, k)) => write_scaled(out, negative, k, decimals),
+        None => write_by_format(out, x, decimals, decimals),
+    }
+}
+
+/// `x` as [`write_fixed_half_away`] writes it, read back (the digits over a power of ten,
+/// the one correctly rounded division; a negative zero reads as zero).
+pub fn round_half_away_fixed(x: f64, decimals: usize) -> f64 {
+    let Some(scale) = POW10.get(decimals).copied() else {
+        return x;
+    };
+    let n = round_half_away(x * scale);
+    if n == 0.0 {
+        0.0
+    } else {
+        n / scale
+    }
 }
 
 /// A [`Display`](fmt::Display) of `x` as [`write_fixed`] writes it, for `write!`
@@ -481,6 +541,58 @@ mod tests {
             let x = k as f64 / 10f64.powi(d as i32 + e);
             prop_assert_eq!(fixed(x, d), reference(x, d));
             prop_assert_eq!(trimmed(x, d, 1), reference_trimmed(x, d, 1));
+        }
+    }
+
+    #[test]
+    fn negative_zero_and_carries() {
+        let f = |x: f64, d: u32| {
+            let mut b = Vec::new();
+            write_fixed_half_away(&mut b, x, d as usize);
+            String::from_utf8(b).unwrap()
+        };
+        assert_eq!(f(-0.00001, 4), "0.0000");
+        assert_eq!(f(-0.00006, 4), "-0.0001");
+        assert_eq!(f(9.99996, 4), "10.0000");
+        assert_eq!(f(-123.4, 0), "-123");
+        assert_eq!(f(1e20, 2), "100000000000000000000.00");
+    }
+
+    proptest! {
+        #[test]
+        fn fixed_decimals_round_to_the_nearest(x in -1e6..1e6f64, d in 0u32..8) {
+            let mut b = Vec::new();
+            write_fixed_half_away(&mut b, x, d as usize);
+            let text = String::from_utf8(b).unwrap();
+            let back: f64 = text.parse().unwrap();
+            let half = 0.5 * 10f64.powi(-(d as i32));
+            prop_assert!((back - x).abs() <= half * (1.0 + 1e-9) + 1e-9 * x.abs(), "{x} -> {text}");
+            let digits = text.split('.').nth(1).map_or(0, str::len);
+            prop_assert_eq!(digits, d as usize);
+        }
+    }
+
+    #[test]
+    fn rounding_is_std_round() {
+        let mut x = 0.37f64;
+        for _ in 0..200_000 {
+            x = (x * 7.31 + 0.123).fract() * 2e4 - 1e4;
+            for y in [x, x.trunc() + 0.5, -(x.trunc() + 0.5), x * 1e-6, x * 1e12] {
+                assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
+            }
+        }
+        for y in [
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            4503599627370495.5,
+            1e300,
+            -0.0,
+        ] {
+            assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
         }
     }
 }

@@ -1,22 +1,39 @@
 //! Writing results: the output forms (table, CSV, JSON), atomic files, and the rule
 //! that an output never replaces an input.
 
-use anyhow::{bail, Context, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// The output form every computing command offers (docs/CLI.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum Format {
-    /// Aligned columns for people.
-    #[default]
-    Table,
-    /// Comma-separated, one header line, unit-suffixed column names.
-    Csv,
-    /// One JSON document, unit-suffixed keys.
-    Json,
+/// Why an output could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The file system refused (`what`: "cannot create", "cannot write", ...; `path` the
+    /// file as given or the rename's two names).
+    #[error("{what} {path}")]
+    Io {
+        what: &'static str,
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The output would replace something it must not (`path` as given, `why` which input).
+    #[error("refusing to write {path}: {why}")]
+    Refused { path: String, why: String },
 }
+
+impl Error {
+    fn io(what: &'static str, path: impl std::fmt::Display, source: std::io::Error) -> Self {
+        Error::Io {
+            what,
+            path: path.to_string(),
+            source,
+        }
+    }
+}
+
+/// An output's result.
+pub type Result<T> = std::result::Result<T, Error>;
 
 /// A file written under a temporary name beside its destination and renamed into place
 /// by [`AtomicFile::commit`]; dropped without commit, it removes the temporary and the
@@ -36,7 +53,7 @@ impl AtomicFile {
             let f = std::fs::OpenOptions::new()
                 .write(true)
                 .open(dest)
-                .with_context(|| format!("cannot open {}", dest.display()))?;
+                .map_err(|e| Error::io("cannot open", dest.display(), e))?;
             return Ok(AtomicFile {
                 tmp: None,
                 dest: dest.to_path_buf(),
@@ -47,11 +64,12 @@ impl AtomicFile {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let name = dest
-            .file_name()
-            .with_context(|| format!("{}: not a file name", dest.display()))?;
+        let name = dest.file_name().ok_or_else(|| Error::Refused {
+            path: dest.display().to_string(),
+            why: "not a file name".to_string(),
+        })?;
         let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-        let f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        let f = File::create(&tmp).map_err(|e| Error::io("cannot create", tmp.display(), e))?;
         Ok(AtomicFile {
             tmp: Some(tmp),
             dest: dest.to_path_buf(),
@@ -65,14 +83,18 @@ impl AtomicFile {
         let shown = self.tmp.as_deref().unwrap_or(&self.dest).display().to_string();
         let f = out
             .into_inner()
-            .map_err(|e| e.into_error())
-            .with_context(|| format!("cannot write {shown}"))?;
+            .map_err(|e| Error::io("cannot write", &shown, e.into_error()))?;
         let Some(tmp) = self.tmp.take() else {
             return Ok(());
         };
-        f.sync_all().with_context(|| format!("cannot sync {shown}"))?;
-        std::fs::rename(&tmp, &self.dest)
-            .with_context(|| format!("cannot rename {} to {}", tmp.display(), self.dest.display()))?;
+        f.sync_all().map_err(|e| Error::io("cannot sync", &shown, e))?;
+        std::fs::rename(&tmp, &self.dest).map_err(|e| {
+            Error::io(
+                "cannot rename",
+                format!("{} to {}", tmp.display(), self.dest.display()),
+                e,
+            )
+        })?;
         Ok(())
     }
 }
@@ -105,20 +127,29 @@ pub fn ensure_not_input(output: &Path, inputs: &[&Path]) -> Result<()> {
             _ => output == *input,
         };
         if same {
-            bail!("refusing to write {}: it is an input of this command", output.display());
+            return Err(Error::Refused {
+                path: output.display().to_string(),
+                why: "it is an input of this command".to_string(),
+            });
         }
     }
     Ok(())
 }
 
 /// Writes `body` to `path` atomically, or to stdout when `path` is None. `body` gets the
-/// writer and streams into it.
-pub fn emit(path: Option<&Path>, body: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+/// writer and streams into it; its error type `E` is the caller's.
+pub fn emit<E>(
+    path: Option<&Path>,
+    body: impl FnOnce(&mut dyn Write) -> std::result::Result<(), E>,
+) -> std::result::Result<(), E>
+where
+    E: From<Error> + From<std::io::Error>,
+{
     match path {
         Some(p) => {
             let mut f = AtomicFile::create(p)?;
             body(&mut f)?;
-            f.commit()
+            Ok(f.commit()?)
         }
         None => {
             let stdout = std::io::stdout();

@@ -4,11 +4,37 @@
 //! extension; written under a temporary name and renamed into place.
 
 use crate::core::allan::noise::{model_dev, Term};
-use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
+
+/// Why a plot could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The file is named neither `*.svg` nor `*.png`.
+    #[error("{0}: the plot must be a .svg or .png file")]
+    Extension(String),
+    /// Nothing the plot could show (`0` says what is missing, with the file when known).
+    #[error("{0}")]
+    Empty(String),
+    /// The drawing backend failed (its message).
+    #[error("{0}")]
+    Backend(String),
+    /// Drawing `path` failed for the reason in `source`.
+    #[error("cannot draw {path}")]
+    Draw {
+        path: String,
+        #[source]
+        source: Box<Error>,
+    },
+    /// The drawn file could not be written or renamed into place.
+    #[error(transparent)]
+    Output(#[from] super::output::Error),
+}
+
+/// A plot's result.
+pub type Result<T> = std::result::Result<T, Error>;
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name plots use for the bundled font.
@@ -32,7 +58,7 @@ pub struct AllanPlot {
 pub fn check_extension(path: &Path) -> Result<()> {
     match extension(path).as_deref() {
         Some("svg") | Some("png") => Ok(()),
-        _ => bail!("{}: the plot must be a .svg or .png file", path.display()),
+        _ => Err(Error::Extension(path.display().to_string())),
     }
 }
 
@@ -68,14 +94,14 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &AllanPlot) -> 
 where
     DB::ErrorType: 'static,
 {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    let err = area_error::<DB::ErrorType>;
     let pts: Vec<&PlotPoint> = plot
         .points
         .iter()
         .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.1.is_finite())
         .collect();
     if pts.is_empty() {
-        bail!("nothing to plot: no positive deviation");
+        return Err(Error::Empty("nothing to plot: no positive deviation".into()));
     }
     let lo = pts
         .iter()
@@ -165,9 +191,9 @@ pub trait Figure {
         DB::ErrorType: 'static;
 }
 
-/// A plotters drawing error as an [`anyhow::Error`].
-pub fn area_error<E: std::error::Error + Send + Sync + 'static>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
-    anyhow!("{e}")
+/// A plotters drawing error as an [`Error::Backend`].
+pub fn area_error<E: std::error::Error + Send + Sync + 'static>(e: DrawingAreaErrorKind<E>) -> Error {
+    Error::Backend(e.to_string())
 }
 
 /// Draws `figure` to `path` (`size` pixels): SVG or PNG by the extension, with the bundled
@@ -196,16 +222,32 @@ pub fn write_plot(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result
     }
     let drawn = if ext == "svg" {
         let mut svg = String::new();
-        on(SVGBackend::with_string(&mut svg, size).into_drawing_area(), figure)
-            .and_then(|_| std::fs::write(&tmp, svg.as_bytes()).map_err(|e| anyhow!(e)))
+        on(SVGBackend::with_string(&mut svg, size).into_drawing_area(), figure).and_then(|_| {
+            std::fs::write(&tmp, svg.as_bytes())
+                .map_err(|e| super::output::Error::Io {
+                    what: "cannot write",
+                    path: tmp.display().to_string(),
+                    source: e,
+                })
+                .map_err(Error::from)
+        })
     } else {
         on(BitMapBackend::new(&tmp, size).into_drawing_area(), figure)
     };
     if let Err(e) = drawn {
         let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot draw {}", path.display()));
+        return Err(Error::Draw {
+            path: path.display().to_string(),
+            source: Box::new(e),
+        });
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+    std::fs::rename(&tmp, path).map_err(|e| {
+        Error::from(super::output::Error::Io {
+            what: "cannot rename",
+            path: format!("{} to {}", tmp.display(), path.display()),
+            source: e,
+        })
+    })
 }
 
 /// A chart of two linear axes.
@@ -303,7 +345,10 @@ pub struct TrajectoryPlot {
 /// Draws `plot` to `path` (.svg or .png, 1400 x 720).
 pub fn plot_trajectory(path: &Path, plot: &TrajectoryPlot) -> Result<()> {
     if plot.stations.is_empty() {
-        bail!("{}: nothing to plot: no stations", path.display());
+        return Err(Error::Empty(format!(
+            "{}: nothing to plot: no stations",
+            path.display()
+        )));
     }
     write_plot(path, (1400, 720), plot)
 }
@@ -469,7 +514,10 @@ pub struct DepthPlot {
 pub fn plot_against_depth(path: &Path, plot: &DepthPlot) -> Result<()> {
     let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
     if plot.series.iter().all(|(_, pts)| !pts.iter().any(|p| finite(&p))) {
-        bail!("{}: nothing to plot: no finite value", path.display());
+        return Err(Error::Empty(format!(
+            "{}: nothing to plot: no finite value",
+            path.display()
+        )));
     }
     write_plot(path, (1000, 600), plot)
 }

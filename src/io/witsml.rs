@@ -17,8 +17,8 @@ use crate::io::export::{
     dls_course, fixed, method_label, ExportStation, TrajectoryExport, ANGLE_DECIMALS, DLS_DECIMALS, LENGTH_DECIMALS,
 };
 use crate::io::stations_file::LengthUnit;
-use anyhow::Result;
 use std::borrow::Cow;
+use std::io::Result;
 use std::io::Write;
 
 /// The WITSML 1.x data namespace.

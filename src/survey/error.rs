@@ -29,6 +29,9 @@ pub enum Error {
         #[source]
         source: Box<DataError>,
     },
+    /// An output (a simulated log) could not be written.
+    #[error(transparent)]
+    Output(#[from] crate::io::output::Error),
     /// The continuous processing of `file` failed.
     #[error("{file}: continuous processing")]
     Continuous {
@@ -48,6 +51,14 @@ impl Error {
     pub(crate) fn open(file: &str, source: std::io::Error) -> Self {
         Error::Io {
             what: "cannot open",
+            file: file.to_string(),
+            source,
+        }
+    }
+
+    pub(crate) fn io(what: &'static str, file: impl std::fmt::Display, source: std::io::Error) -> Self {
+        Error::Io {
+            what,
             file: file.to_string(),
             source,
         }

@@ -24,6 +24,7 @@
 //! azimuth the short way round: over one metre the profile's curvature makes less than
 //! 1e-5 deg of difference).
 
+use super::error::{Error, Result};
 use super::trajectory_of;
 use super::{CompassSettings, Compassed, Input, RunSettings, Settings, Sources};
 use crate::core::budget::monte_carlo::StationError;
@@ -40,7 +41,6 @@ use crate::core::stations::{FinderOptions, StationFinder};
 use crate::core::trajectory::{self, SurveyStation, TrajectoryPoint};
 use crate::io::meta::Metadata;
 use crate::units::{dph_to_rps, mps2_to_g, rps_to_dph, wrap_pi, STANDARD_GRAVITY_MPS2};
-use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// Station spacing of a continuous run's output before interpolation to the true
@@ -73,15 +73,13 @@ fn write_log(samples: impl Iterator<Item = Sample>, meta: &Metadata, output: &Pa
     use crate::io::log_writer::{LogColumns, LogWriter};
     let name = output.display().to_string();
     let out = crate::io::output::AtomicFile::create(output)?;
-    let mut writer = LogWriter::new(out, meta, LogColumns::all(), crate::io::log_reader::LogFormat::Csv)
-        .with_context(|| format!("cannot write {name}"))?;
+    let write = |e| Error::io("cannot write", &name, e);
+    let mut writer =
+        LogWriter::new(out, meta, LogColumns::all(), crate::io::log_reader::LogFormat::Csv).map_err(write)?;
     for s in samples {
-        writer.write(&s).with_context(|| format!("cannot write {name}"))?;
+        writer.write(&s).map_err(write)?;
     }
-    writer
-        .into_inner()
-        .with_context(|| format!("cannot write {name}"))?
-        .commit()
+    Ok(writer.into_inner().map_err(write)?.commit()?)
 }
 
 /// The survey mode the Monte Carlo simulates.
@@ -237,7 +235,8 @@ impl Setup {
             .iter()
             .map(|s| (s.md_m, s.inclination_rad, s.azimuth_rad))
             .collect();
-        let profile = WellProfile::new(&points).context("the stations as a continuous run's profile")?;
+        let profile = WellProfile::new(&points)
+            .map_err(|e| Error::Refused(format!("the stations as a continuous run's profile: {e}")))?;
         Ok(ContinuousPlan {
             spec: self.spec.clone(),
             acquisition: self.acquisition.clone(),
@@ -255,7 +254,10 @@ impl Setup {
         let sim = ContinuousSimulator::new(&self.continuous_plan(0)?);
         let t = sim.truth();
         let ramp_s = 0.5 * self.speed_mps / TRAVEL_ACCEL_MPS2;
-        let first = self.stations.first().context("no stations")?;
+        let first = self
+            .stations
+            .first()
+            .ok_or_else(|| Error::Refused("no stations".into()))?;
         Ok(RunStart {
             md_m: first.md_m,
             inclination_rad: first.inclination_rad,
@@ -304,7 +306,10 @@ impl Setup {
             logged.apply(&mut s);
             proc.push(&s);
         }
-        let res = proc.finish().context("continuous processing")?;
+        let res = proc.finish().map_err(|source| Error::Continuous {
+            file: "the simulated run".into(),
+            source,
+        })?;
         Ok(res
             .stations
             .iter()
@@ -327,7 +332,7 @@ impl Setup {
             CalibrationSource::File(p) => Some(p.clone()),
             CalibrationSource::Text(text) => {
                 let p = folder.path.join("probe.cal.json");
-                std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))?;
+                std::fs::write(&p, text).map_err(|e| Error::io("cannot write", p.display(), e))?;
                 meta.set("calibration", "probe.cal.json");
                 None
             }
@@ -397,7 +402,7 @@ impl Setup {
 /// The minimum curvature of the true stations (the truth trajectory).
 pub fn truth_trajectory(stations: &[SurveyStation]) -> Result<Vec<TrajectoryPoint>> {
     trajectory::compute(stations, trajectory::Method::MinimumCurvature, None, 0.0)
-        .map_err(|e| anyhow!("the true stations: trajectory: {e}"))
+        .map_err(|e| Error::Refused(format!("the true stations: trajectory: {e}")))
 }
 
 /// The processed station at `md_m`, if one is within [`SAME_DEPTH_M`].
@@ -469,33 +474,9 @@ fn memo(last: &mut Option<(f64, f64)>, x: f64, f: impl Fn(f64) -> f64) -> f64 {
     }
 }
 
-/// `x` with `decimals` digits after the point, rounded half away from zero as the writer
-/// does, then read back as the reader's exact decimal parse gives it (the digits as an
-/// integer over a power of ten; a negative zero reads as zero).
-fn fixed(x: f64, decimals: i32) -> f64 {
-    let scale = 10f64.powi(decimals);
-    let n = round_half_away(x * scale);
-    if n == 0.0 {
-        0.0
-    } else {
-        n / scale
-    }
-}
-
-/// `f64::round` (half away from zero) without the library call it compiles to on a
-/// baseline x86-64 (no SSE4.1): below 2^52, adding and subtracting 2^52 rounds to an
-/// integer, ties to even, exactly; a tie that went down is moved up.
-#[inline]
-fn round_half_away(y: f64) -> f64 {
-    const TWO_52: f64 = 4_503_599_627_370_496.0;
-    let a = y.abs();
-    // Integral already (or not finite).
-    if a >= TWO_52 || a.is_nan() {
-        return y;
-    }
-    let t = (a + TWO_52) - TWO_52;
-    let r = if t - a == -0.5 { t + 1.0 } else { t };
-    r.copysign(y)
+/// `x` as the log writer writes it with `decimals` places, read back.
+fn fixed(x: f64, decimals: usize) -> f64 {
+    crate::io::number::round_half_away_fixed(x, decimals)
 }
 
 /// A folder for one survey's files, removed when dropped (also on an error).
@@ -506,7 +487,7 @@ struct TempFolder {
 impl TempFolder {
     fn create(dir: &Path, seed: u64) -> Result<Self> {
         let path = dir.join(format!("survey-{seed:016x}"));
-        std::fs::create_dir_all(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        std::fs::create_dir_all(&path).map_err(|e| Error::io("cannot create", path.display(), e))?;
         Ok(TempFolder { path })
     }
 }
@@ -556,30 +537,6 @@ mod tests {
             assert_eq!(r.next_sample().unwrap(), Some(mine));
         }
         assert_eq!(r.next_sample().unwrap(), None);
-    }
-
-    #[test]
-    fn rounding_is_std_round() {
-        let mut x = 0.37f64;
-        for _ in 0..200_000 {
-            x = (x * 7.31 + 0.123).fract() * 2e4 - 1e4;
-            for y in [x, x.trunc() + 0.5, -(x.trunc() + 0.5), x * 1e-6, x * 1e12] {
-                assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
-            }
-        }
-        for y in [
-            0.5,
-            -0.5,
-            1.5,
-            2.5,
-            -2.5,
-            0.49999999999999994,
-            4503599627370495.5,
-            1e300,
-            -0.0,
-        ] {
-            assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
-        }
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! scales the ellipse axes only, by `sqrt(-2 ln(1 - P))`.
 
 use super::Args;
+use crate::cmd::Format;
 use crate::core::budget::ipm::{confidence_scale_2d, covariance_with_terms, CompiledModel, Covariances};
 use crate::core::budget::station::{linear_validity, BudgetOptions, LinearValidity, StationAttitude};
 use crate::core::trajectory::SurveyStation;
@@ -18,7 +19,7 @@ use crate::io::error_model::{
     covariance_names, covariance_values, first_implausible, implausible, load_model, probe_spec, sigma_names,
     sigma_values, site, well_latitude,
 };
-use crate::io::output::{emit, ensure_not_input, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
 use anyhow::{bail, Context, Result};
 use std::io::Write;

@@ -13,6 +13,7 @@
 //! simulated and processed, and what `--through-log` changes: [`crate::survey::monte_carlo`].
 
 use super::Args;
+use crate::cmd::Format;
 use crate::core::budget::ipm::{covariance, CompiledModel, Ellipse};
 use crate::core::budget::monte_carlo::{
     sigma_relative_error, stats_by_station, survey_seed, Spread, StationError, StationStats,
@@ -23,7 +24,7 @@ use crate::core::budget::station::{linear_validity, station_budget, BudgetOption
 use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::trajectory::SurveyStation;
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::io::stations_file::read_stations;
 use crate::survey::monte_carlo::{truth_trajectory, CalibrationSource, Mode, Setup};

@@ -38,12 +38,12 @@ pub fn check(args: &Args, plot: &Path) -> Result<()> {
         .chain(args.allan.as_deref())
         .chain(args.model.as_deref().map(Path::new))
         .collect();
-    ensure_not_input(plot, &inputs)
+    Ok(ensure_not_input(plot, &inputs)?)
 }
 
 /// Draws the form's JSON answer `doc` to `plot`.
 pub fn draw(doc: &Value, plot: &Path) -> Result<()> {
-    plot_against_depth(plot, &depth_plot(doc)?)
+    Ok(plot_against_depth(plot, &depth_plot(doc)?)?)
 }
 
 /// The series of a budget's JSON answer: the covariance form's when it has ellipse keys,

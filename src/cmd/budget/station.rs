@@ -13,6 +13,7 @@
 
 use super::Args;
 use crate::cmd::compass::{load_stations, site_of, SolveArgs};
+use crate::cmd::Format;
 use crate::core::budget::model::ModelSpec;
 use crate::core::budget::probe_model::point_model;
 use crate::core::budget::station::{
@@ -24,7 +25,7 @@ use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::error::{DataError, Location};
-use crate::io::output::{emit, ensure_not_input, render_table, Format};
+use crate::io::output::{emit, ensure_not_input, render_table};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::units::{dph_to_rps, rps_to_dph, wrap_360};
 use anyhow::{bail, Context, Result};

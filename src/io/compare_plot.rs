@@ -4,8 +4,9 @@
 //! [`crate::io::plot`], written by [`crate::io::plot::write_plot`].
 
 use crate::core::qc::{Comparison, StationDiff};
-use crate::io::plot::{area_error, write_plot, Figure, FAMILY};
-use anyhow::{bail, Result};
+use crate::io::plot::{area_error, write_plot, Error, Figure, FAMILY};
+
+type Result<T, E = Error> = std::result::Result<T, E>;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -19,7 +20,10 @@ const FAIL: RGBColor = RED;
 pub fn plot_comparison(path: &Path, a: &str, b: &str, c: &Comparison) -> Result<()> {
     crate::io::plot::check_extension(path)?;
     if c.stations.is_empty() {
-        bail!("{}: nothing to plot: no common depths", path.display());
+        return Err(Error::Empty(format!(
+            "{}: nothing to plot: no common depths",
+            path.display()
+        )));
     }
     let title = format!("B - A: {b} against {a} ({})", c.verdict.name());
     write_plot(path, SIZE, &ComparisonFigure { title, c })
