@@ -247,9 +247,11 @@ fn a_stalled_probe_makes_the_host_retry_then_fail_naming_the_port() {
     let (_dir, log, _, mut s) = host(&emu, "stall.csv", "point", 100, Some(40.0), opts(1.0, 2));
     let e = s.take_station(0, 42.0, 100, &STOP, &mut quiet()).unwrap_err();
     let e = s.wind_down(e);
-    let link = e.downcast_ref::<LinkError>().expect("a link error");
+    let gyrosurvey::device::Error::Link(link) = &e else {
+        panic!("not a link error: {e}")
+    };
     assert!(matches!(link, LinkError::NoAnswer { tries: 3, .. }), "{link}");
-    let text = format!("{e:#}");
+    let text = e.message_chain();
     assert!(text.contains(&emu.port) && text.contains("did not answer"), "{text}");
     assert!(s.link.stats().retries >= 2);
     drop(s);

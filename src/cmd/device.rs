@@ -230,7 +230,7 @@ fn link_options(l: &LinkArgs) -> Result<LinkOptions> {
 
 /// Opens the port and says hello.
 fn connect(l: &LinkArgs) -> Result<Session<TTYPort>> {
-    host::connect(&l.port, l.baud, link_options(l)?)
+    Ok(host::connect(&l.port, l.baud, link_options(l)?)?)
 }
 
 /// A flag that Ctrl-C (and SIGTERM) set.
@@ -383,7 +383,7 @@ fn run_station(a: StationArgs) -> Result<()> {
     if let Err(e) = r {
         let e = s.wind_down(e);
         note(quiet, s.summary());
-        return Err(e.context(format!("station into {} stopped", a.acquire.output.display())));
+        return Err(anyhow::Error::new(e).context(format!("station into {} stopped", a.acquire.output.display())));
     }
     s.stop_sampling()?;
     s.sync()?;
@@ -427,7 +427,7 @@ fn run_stream(a: StreamArgs) -> Result<()> {
     let mut say = |m: String| note(quiet, m);
     let (mut s, first) = begin(&a.acquire, "continuous", a.tau, &mut say)?;
     let rate = a.acquire.rate_hz;
-    let r = (|| -> Result<()> {
+    let r = (|| -> crate::device::Result<()> {
         if let (Some(tau), false) = (a.tau, a.acquire.resume && first == 0) {
             s.take_station(first, tau + a.margin_s, rate, &stop, &mut say)?;
             let hold = s.apsidal_frame_angle(&stop)?;
@@ -454,7 +454,7 @@ fn run_stream(a: StreamArgs) -> Result<()> {
     if let Err(e) = r {
         let e = s.wind_down(e);
         note(quiet, s.summary());
-        return Err(e.context(format!("stream into {} stopped", a.acquire.output.display())));
+        return Err(anyhow::Error::new(e).context(format!("stream into {} stopped", a.acquire.output.display())));
     }
     println!("{}", s.summary());
     s.finish_log()?;

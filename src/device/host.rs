@@ -11,6 +11,7 @@
 //! timeout makes the host ask for its status (with retries), and no answer is an error
 //! naming the port. On any error the log is flushed and synced first.
 
+use super::error::{Error, Result};
 use super::line::open_port;
 use super::link::{Link, LinkError, LinkOptions};
 use super::log::{DeviceLog, ResumeState};
@@ -22,7 +23,6 @@ use crate::core::simulate::NOMINAL_FRAME_RAD;
 use crate::io::log_writer::LogColumns;
 use crate::io::meta::Metadata;
 use crate::units::wrap_pi;
-use anyhow::{anyhow, bail, Result};
 use nalgebra::Vector3;
 use serialport::TTYPort;
 use std::path::Path;
@@ -111,12 +111,11 @@ impl<L: super::line::Line> Session<L> {
             other => return Err(link.unexpected("hello", &other).into()),
         };
         if identity.protocol_version != PROTOCOL_VERSION {
-            bail!(
-                "the probe on {} speaks protocol version {}, this program {}",
-                link.port(),
-                identity.protocol_version,
-                PROTOCOL_VERSION
-            );
+            return Err(Error::Version {
+                port: link.port().to_string(),
+                probe: identity.protocol_version,
+                ours: PROTOCOL_VERSION,
+            });
         }
         Ok(Session {
             link,
@@ -144,7 +143,7 @@ impl<L: super::line::Line> Session<L> {
     }
 
     /// The probe's status.
-    pub fn status(&mut self) -> Result<Status, LinkError> {
+    pub fn status(&mut self) -> std::result::Result<Status, LinkError> {
         self.last_status_at = Instant::now();
         match self.link.request(&Message::GetStatus, "get-status")? {
             Message::Status(s) => {
@@ -616,9 +615,9 @@ impl<L: super::line::Line> Session<L> {
     pub fn apsidal_frame_angle(&mut self, stop: &AtomicBool) -> Result<f64> {
         let st = self.check_alive(true)?;
         self.check_interrupt_and_reboot(stop)?;
-        let n = self
-            .last_accel
-            .ok_or_else(|| anyhow!("no sample from the probe on {} to find its toolface", self.port()))?;
+        let n = self.last_accel.ok_or_else(|| Error::NoSample {
+            port: self.port().to_string(),
+        })?;
         let psi = n.x.atan2(n.y);
         Ok(st.frame_rad as f64 + wrap_pi(std::f64::consts::FRAC_PI_2 - psi))
     }
@@ -710,11 +709,11 @@ impl<L: super::line::Line> Session<L> {
 
     /// Ends a failed acquisition: stops the probe's sampling when the link still works,
     /// notes the end in the log and syncs it; gives the error back.
-    pub fn wind_down(&mut self, e: anyhow::Error) -> anyhow::Error {
-        if e.downcast_ref::<LinkError>().is_none() {
+    pub fn wind_down(&mut self, e: Error) -> Error {
+        if !matches!(e, Error::Link(_)) {
             let _ = self.stop_sampling();
         }
-        let reason: String = format!("{e:#}").chars().take(200).collect();
+        let reason: String = e.message_chain().chars().take(200).collect();
         let _ = self.event("ended", &[("reason", reason)]);
         let _ = self.sync();
         e

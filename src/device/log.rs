@@ -15,10 +15,11 @@
 //! A device log is never written atomically (a half-finished acquisition must be on disk),
 //! and an existing file is only ever appended to, with `--resume`.
 
+use super::error::{Error, Result};
 use crate::core::sample::Sample;
+use crate::error::{DataError, Location};
 use crate::io::log_writer::{LogColumns, LogFormat, LogWriter};
 use crate::io::meta::{read_metadata, Metadata};
-use anyhow::{bail, Context, Result};
 use std::cell::RefCell;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
@@ -108,20 +109,20 @@ impl DeviceLog {
     /// The counters are added to `meta` at 0.
     pub fn create(path: &Path, mut meta: Metadata, columns: LogColumns) -> Result<DeviceLog> {
         if LogFormat::from_path(path) == Some(LogFormat::JsonLines) {
-            bail!("{}: a device log is CSV (name it *.csv)", path.display());
+            return Err(Error::NotCsv {
+                file: path.display().to_string(),
+            });
         }
         let file = OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(path)
-            .with_context(|| {
+            .map_err(|source| {
+                let file = path.display().to_string();
                 if path.exists() {
-                    format!(
-                        "{} exists: a log is never replaced (give --resume to continue it, or another name)",
-                        path.display()
-                    )
+                    Error::Exists { file, source }
                 } else {
-                    format!("cannot create {}", path.display())
+                    Error::io("cannot create", file, source)
                 }
             })?;
         for c in COUNTERS {
@@ -141,9 +142,12 @@ impl DeviceLog {
             .read(true)
             .write(true)
             .open(path)
-            .with_context(|| format!("cannot open {name} to resume it"))?;
+            .map_err(|source| Error::Resume {
+                file: name.clone(),
+                source,
+            })?;
         // Separate opens (not clones: those share one file position) for the two passes.
-        let reopen = || File::open(path).with_context(|| format!("cannot read {name}"));
+        let reopen = || File::open(path).map_err(|e| Error::io("cannot read", &name, e));
         let mut r = BufReader::new(reopen()?);
         let (meta, meta_lines) = read_metadata(&mut r, &name)?;
         let mut offset = 0u64;
@@ -153,7 +157,7 @@ impl DeviceLog {
         let mut head = BufReader::new(reopen()?);
         for _ in 0..meta_lines {
             line.clear();
-            head.read_until(b'\n', &mut line)?;
+            head.read_until(b'\n', &mut line).map_err(Error::Read)?;
             for (i, c) in COUNTERS.iter().enumerate() {
                 if let Some(at) = counter_offset(&line, c) {
                     let value = String::from_utf8_lossy(&line[at as usize..]).trim().parse::<u64>();
@@ -165,20 +169,33 @@ impl DeviceLog {
         let counters: Vec<(u64, u64)> = counters
             .into_iter()
             .zip(COUNTERS)
-            .map(|(c, n)| c.with_context(|| format!("{name}: no `{n}` line in its header: not a device log")))
-            .collect::<Result<_>>()?;
+            .map(|(c, n)| {
+                c.ok_or_else(|| {
+                    DataError::format(
+                        Location::file(&name),
+                        format!("no `{n}` line in its header: not a device log"),
+                    )
+                })
+            })
+            .collect::<std::result::Result<_, _>>()?;
         line.clear();
-        r.read_until(b'\n', &mut line)?;
+        r.read_until(b'\n', &mut line).map_err(Error::Read)?;
         let header = String::from_utf8_lossy(&line).trim().to_string();
-        let columns = columns_of(&header).with_context(|| {
-            format!("{name}: header `{header}` is not one a device log has (t_s, depth_m, frame_deg, gyro_dph, ax_g, ay_g, az_g, temp_c)")
+        let columns = columns_of(&header).ok_or_else(|| {
+            DataError::format(
+                Location::file(&name),
+                format!(
+                    "header `{header}` is not one a device log has (t_s, depth_m, frame_deg, gyro_dph, ax_g, ay_g, \
+                     az_g, temp_c)"
+                ),
+            )
         })?;
         let mut good_end = offset + line.len() as u64;
         let mut state = ResumeState::default();
         let mut last_t_s = None;
         loop {
             line.clear();
-            let n = r.read_until(b'\n', &mut line)?;
+            let n = r.read_until(b'\n', &mut line).map_err(Error::Read)?;
             if n == 0 || line.last() != Some(&b'\n') {
                 break;
             }
@@ -197,9 +214,9 @@ impl DeviceLog {
         }
         state.last_t_s = last_t_s;
         file.set_len(good_end)
-            .with_context(|| format!("cannot cut the unfinished last line of {name}"))?;
+            .map_err(|e| Error::io("cannot cut the unfinished last line of", &name, e))?;
         let mut file = file;
-        file.seek(SeekFrom::End(0))?;
+        file.seek(SeekFrom::End(0)).map_err(Error::Read)?;
         let log = DeviceLog::assemble(path, file, meta, columns, Some(counters), last_t_s)?;
         Ok((log, state))
     }
@@ -223,7 +240,7 @@ impl DeviceLog {
             head: (!resumed).then(Vec::new),
         }));
         let writer = LogWriter::new(SinkHandle(sink.clone()), &meta, columns, LogFormat::Csv)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+            .map_err(|e| Error::io("cannot write", path.display(), e))?;
         let head = {
             let mut s = sink.borrow_mut();
             s.discard = false;
@@ -233,12 +250,7 @@ impl DeviceLog {
             Some(c) => c,
             None => COUNTERS
                 .iter()
-                .map(|c| {
-                    Ok((
-                        counter_offset(&head, c).with_context(|| format!("{c} not in the header"))?,
-                        0,
-                    ))
-                })
+                .map(|c| Ok((counter_offset(&head, c).ok_or(Error::NoCounter(c))?, 0)))
                 .collect::<Result<Vec<_>>>()?,
         };
         Ok(DeviceLog {
@@ -286,7 +298,7 @@ impl DeviceLog {
         }
         self.writer
             .write(s)
-            .with_context(|| format!("cannot write {}", self.path.display()))?;
+            .map_err(|e| Error::io("cannot write", self.path.display(), e))?;
         self.last_t_s = Some(written_t);
         self.rows += 1;
         self.maybe_flush()?;
@@ -337,13 +349,13 @@ impl DeviceLog {
     /// Writes the buffer and the counters to the file (not synced).
     pub fn flush(&mut self) -> Result<()> {
         let name = self.path.display().to_string();
-        self.writer.flush().with_context(|| format!("cannot write {name}"))?;
+        self.writer.flush().map_err(|e| Error::io("cannot write", &name, e))?;
         let s = self.sink.borrow();
         for &(at, value) in &self.counters {
             let text = format!("{value:<COUNTER_WIDTH$}");
             s.file
                 .write_all_at(text.as_bytes(), at)
-                .with_context(|| format!("cannot update the counters of {name}"))?;
+                .map_err(|e| Error::io("cannot update the counters of", &name, e))?;
         }
         drop(s);
         self.last_flush = Instant::now();
@@ -357,7 +369,7 @@ impl DeviceLog {
             .borrow()
             .file
             .sync_data()
-            .with_context(|| format!("cannot sync {}", self.path.display()))
+            .map_err(|e| Error::io("cannot sync", self.path.display(), e))
     }
 }
 
