@@ -2,9 +2,24 @@
 //! stopped ([`Stopped`]), and the device log's (a file that cannot be written or read, one
 //! that is not a device log). The command line prints the chain: `context: cause`.
 
-use super::host::Stopped;
 use super::link::LinkError;
 use crate::error::DataError;
+
+/// Why an acquisition ended early without a link failure.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Stopped {
+    #[error("interrupted: the probe's sampling was stopped and the log synced")]
+    Interrupted,
+    #[error(
+        "the probe on {port} rebooted (boot {from} -> {to}) during the station: its gyro bias changed, so the \
+         station cannot go on; the log keeps every sample received (--resume starts the station again in it)"
+    )]
+    Rebooted { port: String, from: u32, to: u32 },
+    #[error("the probe on {port} stopped sampling by itself")]
+    NotSampling { port: String },
+    #[error("the frame did not reach {target_deg:.1} deg: {why}")]
+    Rotation { target_deg: f64, why: String },
+}
 
 /// Why talking to a probe or keeping its log failed.
 #[derive(Debug, thiserror::Error)]

@@ -11,6 +11,7 @@
 //! timeout makes the host ask for its status (with retries), and no answer is an error
 //! naming the port. On any error the log is flushed and synced first.
 
+pub use super::error::Stopped;
 use super::error::{Error, Result};
 use super::line::open_port;
 use super::link::{Link, LinkError, LinkOptions};
@@ -35,22 +36,6 @@ const POLL: Duration = Duration::from_millis(50);
 /// A frame closer than this to its target is there (the positioning error is hundredths
 /// of a degree), rad.
 const AT_TARGET_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
-
-/// Why an acquisition ended early without a link failure.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum Stopped {
-    #[error("interrupted: the probe's sampling was stopped and the log synced")]
-    Interrupted,
-    #[error(
-        "the probe on {port} rebooted (boot {from} -> {to}) during the station: its gyro bias changed, so the \
-         station cannot go on; the log keeps every sample received (--resume starts the station again in it)"
-    )]
-    Rebooted { port: String, from: u32, to: u32 },
-    #[error("the probe on {port} stopped sampling by itself")]
-    NotSampling { port: String },
-    #[error("the frame did not reach {target_deg:.1} deg: {why}")]
-    Rotation { target_deg: f64, why: String },
-}
 
 /// Counts of one sampling run as the host saw it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
