@@ -397,3 +397,149 @@ fn device_usage_and_port_errors() {
     let out = device(&["emulate", "--ber", "2"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn device_flags_out_of_range_are_usage_errors_naming_the_flag_not_panics() {
+    for (args, flag) in [
+        (
+            &["info", "--port", "/dev/null", "--timeout-s", "1e20"][..],
+            "--timeout-s",
+        ),
+        (
+            &["info", "--port", "/dev/null", "--timeout-s", "1e19"][..],
+            "--timeout-s",
+        ),
+        (
+            &["info", "--port", "/dev/null", "--retries", "4294967295"][..],
+            "--retries",
+        ),
+        (&["emulate", "--time-scale", "1e-300"][..], "--time-scale"),
+        (&["emulate", "--time-scale", "1e300"][..], "--time-scale"),
+        (&["emulate", "--ber", "2"][..], "--ber"),
+        (
+            &["station", "--port", "/dev/null", "--tau", "inf", "-o", "x.csv"][..],
+            "--tau",
+        ),
+        (
+            &["stream", "--port", "/dev/null", "--duration-s", "0", "-o", "x.csv"][..],
+            "--duration-s",
+        ),
+    ] {
+        let out = device(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out.stderr));
+        let err = text(&out.stderr);
+        assert!(err.contains(flag) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn sigint_stops_the_emulator_at_the_fastest_time_scale() {
+    let emu = Emulator::start(&["--time-scale", "1000"]);
+    let port = emu.port();
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("fast.csv");
+    let out = station(&port, &log, &["--latitude", "60", "-q"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let mut child = emu;
+    signal(child.child.id(), "INT");
+    let status = wait_guarded(&mut child.child);
+    assert!(
+        status.code().is_some(),
+        "ended by the signal's handler, not killed: {status:?}"
+    );
+}
+
+/// A station (tau 2 s) on an emulated probe with `faults`, its output and log.
+fn faulty_station(faults: &[&str]) -> (std::process::Output, String) {
+    let emu = Emulator::start(&[&["--time-scale", "20"][..], faults].concat());
+    let port = emu.port();
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("faulty.csv");
+    let l = log.to_str().unwrap();
+    let out = device(&[
+        "station",
+        "--port",
+        &port,
+        "--tau",
+        "2",
+        "--timeout-s",
+        "0.5",
+        "-o",
+        l,
+        "--latitude",
+        "60",
+        "-q",
+    ]);
+    let text = std::fs::read_to_string(&log).unwrap_or_default();
+    emu.stop();
+    (out, text)
+}
+
+#[test]
+fn a_probe_whose_clock_freezes_fails_the_station_and_the_stream_instead_of_hanging() {
+    let (out, log) = faulty_station(&["--freeze-clock-after-s", "3"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("made no progress") && err.contains("clock has not moved"),
+        "{err}"
+    );
+    assert!(
+        log.lines().filter(|l| !l.starts_with('#')).count() > 10,
+        "the log keeps the samples"
+    );
+
+    let emu = Emulator::start(&["--time-scale", "20", "--freeze-clock-after-s", "3"]);
+    let port = emu.port();
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("stream.csv");
+    let l = log.to_str().unwrap();
+    let out = device(&[
+        "stream",
+        "--port",
+        &port,
+        "--duration-s",
+        "5",
+        "--timeout-s",
+        "0.5",
+        "-o",
+        l,
+        "-q",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("made no progress"), "{}", text(&out.stderr));
+    assert!(log.exists());
+    emu.stop();
+}
+
+#[test]
+fn a_motor_that_reports_moving_for_ever_fails_the_station() {
+    let (out, _) = faulty_station(&["--motor-stuck"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("did not reach") && err.contains("still reports moving"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_sample_index_jump_or_a_lying_stop_ack_is_logged_not_counted_as_billions_lost() {
+    for (fault, event) in [
+        (&["--index-jump-after-s", "12"][..], "sample_index_jump"),
+        (&["--index-jump-after-s", "0"][..], "sample_index_jump"),
+        (&["--lying-stop-ack"][..], "implausible_stop_ack"),
+    ] {
+        let (out, log) = faulty_station(fault);
+        assert!(out.status.success(), "{fault:?}: {}", text(&out.stderr));
+        let lost: u64 = log
+            .lines()
+            .find_map(|l| l.strip_prefix("# samples_lost = "))
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap();
+        assert!(lost < 100, "{fault:?}: samples_lost = {lost}");
+        assert!(log.contains(event), "{fault:?}: the log names the fault");
+    }
+}

@@ -41,7 +41,7 @@ pub struct SolveArgs {
     /// Averaging time per position, s: what a station must hold (shorter positions are
     /// reported) and the tau of positions whose duration a summary does not give.
     /// Default: the log's `tau_s`, else 40.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::above(0.0, 3600.0, "s"))]
     pub tau: Option<f64>,
     /// Below this inclination a station is vertical: no azimuth, the frame heading instead.
     #[arg(long, value_name = "DEG", default_value_t = 0.3)]

@@ -31,6 +31,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+/// Baud rates a serial line may be given.
+const BAUD: std::ops::RangeInclusive<i64> = 50..=12_000_000;
+/// Depths a flag may give, m: from above the datum (a rig floor) to deeper than any well.
+const MD_MIN_M: f64 = -1000.0;
+const MD_MAX_M: f64 = 20_000.0;
+/// The longest time a device flag may give, s (about 115 days).
+const TIME_MAX_S: f64 = 1e7;
+
 #[derive(Debug, clap::Subcommand)]
 pub enum Which {
     /// Identify the probe on a port: serial number, firmware, protocol, calibration, state.
@@ -50,13 +58,14 @@ pub struct LinkArgs {
     #[arg(long, value_name = "PATH")]
     pub port: String,
     /// Baud rate of the line, 8N1 (a pseudo-terminal ignores it).
-    #[arg(long, value_name = "N", default_value_t = 921_600)]
+    #[arg(long, value_name = "N", default_value_t = 921_600, value_parser = clap::value_parser!(u32).range(BAUD))]
     pub baud: u32,
-    /// How long to wait for a reply before sending a command again, s.
-    #[arg(long, value_name = "S", default_value_t = 2.0)]
+    /// How long to wait for a reply before sending a command again, s (at most 3600).
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = super::values::within(0.01, 3600.0, "s"))]
     pub timeout_s: f64,
-    /// How many times a command is sent again (same sequence number) before giving up.
-    #[arg(long, value_name = "N", default_value_t = 3)]
+    /// How many times a command is sent again (same sequence number) before giving up
+    /// (at most 100).
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100))]
     pub retries: u32,
 }
 
@@ -81,13 +90,13 @@ pub struct AcquireArgs {
     #[arg(long)]
     pub resume: bool,
     /// Sample rate, Hz.
-    #[arg(long, value_name = "R", default_value_t = 100)]
+    #[arg(long, value_name = "R", default_value_t = 100, value_parser = clap::value_parser!(u16).range(1..=10_000))]
     pub rate_hz: u16,
     /// Latitude, deg (north positive): recorded in the log as `latitude_deg`.
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-90.0, 90.0, "deg"))]
     pub latitude: Option<f64>,
     /// The cable depth, m, for every sample (instead of the probe's depth input).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = super::values::within(MD_MIN_M, MD_MAX_M, "m"))]
     pub depth_m: Option<f64>,
     /// No progress notes on stderr.
     #[arg(short, long)]
@@ -98,9 +107,9 @@ pub struct AcquireArgs {
 pub struct StationArgs {
     #[command(flatten)]
     pub acquire: AcquireArgs,
-    /// Rest beyond --tau at every position, s: the station finder drops the first and the
-    /// last half second of each rest.
-    #[arg(long, value_name = "S", default_value_t = 2.0)]
+    /// Rest beyond --tau at every position, s, 1 to 600: the station finder drops the first
+    /// and the last half second of each rest.
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = super::values::within(1.0, 600.0, "s"))]
     pub margin_s: f64,
     /// The result's form (on stdout).
     #[arg(long, value_enum, default_value_t = Format::Table)]
@@ -118,14 +127,14 @@ pub struct StreamArgs {
     #[command(flatten)]
     pub acquire: AcquireArgs,
     /// Stop after this much time of samples, s (else at Ctrl-C).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::above(0.0, TIME_MAX_S, "s"))]
     pub duration_s: Option<f64>,
     /// Begin with a five-position station of this averaging time (the start station of a
     /// continuous run), then turn the gyro into the apsidal plane and stream.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::above(0.0, 3600.0, "s"))]
     pub tau: Option<f64>,
     /// Rest beyond --tau at every position of the start station, s.
-    #[arg(long, value_name = "S", default_value_t = 2.0)]
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = super::values::within(1.0, 600.0, "s"))]
     pub margin_s: f64,
 }
 
@@ -135,28 +144,28 @@ pub struct EmulateArgs {
     #[arg(long, value_name = "PATH")]
     pub port: Option<String>,
     /// Latitude of the site, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 60.0, allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", default_value_t = 60.0, allow_hyphen_values = true, value_parser = super::values::within(-90.0, 90.0, "deg"))]
     pub latitude: f64,
     /// Azimuth of the hole, deg clockwise from north.
-    #[arg(long, value_name = "A", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub azimuth_deg: f64,
     /// Inclination of the hole, deg from the vertical.
-    #[arg(long, value_name = "I", default_value_t = 0.0)]
+    #[arg(long, value_name = "I", default_value_t = 0.0, value_parser = super::values::within(0.0, 180.0, "deg"))]
     pub inclination_deg: f64,
     /// Toolface of the housing (the frame's toolface at frame angle 0), deg.
-    #[arg(long, value_name = "T", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, value_name = "T", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub toolface_deg: f64,
     /// Measured depth of the probe, m.
-    #[arg(long, value_name = "M", default_value_t = 100.0)]
+    #[arg(long, value_name = "M", default_value_t = 100.0, allow_hyphen_values = true, value_parser = super::values::within(MD_MIN_M, MD_MAX_M, "m"))]
     pub md_m: f64,
     /// Follow this well profile (*.stations.csv) for continuous runs.
     #[arg(long, value_name = "FILE", requires = "speed_mps")]
     pub profile: Option<PathBuf>,
     /// Winch speed along the profile, m/s.
-    #[arg(long, value_name = "V", requires = "profile")]
+    #[arg(long, value_name = "V", requires = "profile", value_parser = super::values::above(0.0, 10.0, "m/s"))]
     pub speed_mps: Option<f64>,
     /// The winch starts at this probe time, s (the start station is taken before).
-    #[arg(long, value_name = "S", default_value_t = 300.0)]
+    #[arg(long, value_name = "S", default_value_t = 300.0, value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
     pub run_at_s: f64,
     /// Sensor specification (*.sensor.json): errors and the frame's turn time.
     #[arg(long, value_name = "FILE")]
@@ -165,34 +174,47 @@ pub struct EmulateArgs {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
     /// Bit error rate on the line (both directions).
-    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = super::values::within(0.0, 1.0, ""))]
     pub ber: f64,
     /// Probability that a byte is lost.
-    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = super::values::within(0.0, 1.0, ""))]
     pub drop: f64,
     /// Probability that a byte is doubled.
-    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = super::values::within(0.0, 1.0, ""))]
     pub dup: f64,
     /// The probe hangs (reads and sends nothing) at this probe time, s...
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
     pub stall_after_s: Option<f64>,
     /// ...for this long (default: for ever).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
     pub stall_for_s: Option<f64>,
     /// The line goes dead at this probe time, s (the port closes)...
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
     pub disconnect_after_s: Option<f64>,
     /// ...and a new one opens this much probe time later (announced as `port: ...` again).
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
     pub reconnect_after_s: f64,
     /// The probe reboots at this probe time, s.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
     pub reboot_after_s: Option<f64>,
-    /// Probe seconds per wall second (a station of tau 40 s in a few seconds).
-    #[arg(long, value_name = "K", default_value_t = 1.0)]
+    /// The probe's clock freezes at this probe time, s, while samples keep coming (a
+    /// firmware fault, for testing the host).
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
+    pub freeze_clock_after_s: Option<f64>,
+    /// The frame motor never finishes a rotation: its status says moving for ever.
+    #[arg(long)]
+    pub motor_stuck: bool,
+    /// Sample indices jump by about 2^32 at this probe time, s.
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, TIME_MAX_S, "s"))]
+    pub index_jump_after_s: Option<f64>,
+    /// The stop-sampling ack claims 2^32 - 1 samples were sent.
+    #[arg(long)]
+    pub lying_stop_ack: bool,
+    /// Probe seconds per wall second (a station of tau 40 s in a few seconds), 0.001 to 1000.
+    #[arg(long, value_name = "K", default_value_t = 1.0, value_parser = super::values::within(1e-3, 1e3, ""))]
     pub time_scale: f64,
     /// The line's baud rate: sample rates it cannot carry are refused.
-    #[arg(long, value_name = "N", default_value_t = 921_600)]
+    #[arg(long, value_name = "N", default_value_t = 921_600, value_parser = clap::value_parser!(u32).range(BAUD))]
     pub baud: u32,
     /// The probe's serial number.
     #[arg(long, value_name = "TEXT", default_value = "EMU-0001")]
@@ -217,12 +239,6 @@ pub fn run(w: Which) -> Result<()> {
 use super::values::usage;
 
 fn link_options(l: &LinkArgs) -> Result<LinkOptions> {
-    if !(l.timeout_s.is_finite() && l.timeout_s > 0.0) {
-        return Err(usage(format!("--timeout-s {}: must be a number > 0", l.timeout_s)));
-    }
-    if l.baud == 0 {
-        return Err(usage("--baud 0: must be > 0"));
-    }
     Ok(LinkOptions {
         timeout: Duration::from_secs_f64(l.timeout_s),
         retries: l.retries,
@@ -314,31 +330,10 @@ fn info_rows(i: &ProbeInfo, l: &LinkArgs, corrupted: u64, retries: u64) -> Vec<(
 
 /// Checks what `station` and `stream` are given before any work.
 fn check_acquire(a: &AcquireArgs) -> Result<()> {
-    if a.rate_hz == 0 {
-        return Err(usage("--rate-hz 0: must be > 0"));
-    }
-    if let Some(l) = a.latitude.filter(|l| !(-90.0..=90.0).contains(l)) {
-        return Err(usage(format!("--latitude {l}: must be within [-90, 90] deg")));
-    }
-    if let Some(d) = a.depth_m.filter(|d| !d.is_finite()) {
-        return Err(usage(format!("--depth-m {d}: must be finite")));
-    }
     if !crate::device::emulator::link_carries(a.rate_hz, a.link.baud) {
         return Err(usage(format!(
             "--rate-hz {}: the sample frames need more than 90 % of {} baud",
             a.rate_hz, a.link.baud
-        )));
-    }
-    Ok(())
-}
-
-fn check_tau(tau: f64, margin_s: f64) -> Result<()> {
-    if !(tau.is_finite() && tau > 0.0) {
-        return Err(usage(format!("--tau {tau}: must be a number > 0")));
-    }
-    if !(margin_s.is_finite() && margin_s >= 1.0) {
-        return Err(usage(format!(
-            "--margin-s {margin_s}: must be at least 1 s (the finder drops 0.5 s at each end)"
         )));
     }
     Ok(())
@@ -375,7 +370,6 @@ fn run_station(a: StationArgs) -> Result<()> {
     let Some(tau) = a.solve.tau else {
         return Err(usage("device station needs --tau S (the averaging time per position)"));
     };
-    check_tau(tau, a.margin_s)?;
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);
@@ -417,12 +411,6 @@ fn run_station(a: StationArgs) -> Result<()> {
 
 fn run_stream(a: StreamArgs) -> Result<()> {
     check_acquire(&a.acquire)?;
-    if let Some(d) = a.duration_s.filter(|d| !(d.is_finite() && *d > 0.0)) {
-        return Err(usage(format!("--duration-s {d}: must be a number > 0")));
-    }
-    if let Some(t) = a.tau {
-        check_tau(t, a.margin_s)?;
-    }
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);
@@ -475,9 +463,6 @@ fn read_profile(path: &Path) -> Result<WellProfile> {
 }
 
 fn run_emulate(a: EmulateArgs) -> Result<()> {
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0) {
-        return Err(usage(format!("--time-scale {}: must be a number > 0", a.time_scale)));
-    }
     let mut cfg = ProbeConfig::new(
         Site::at_latitude(a.latitude.to_radians()),
         Pose {
@@ -515,6 +500,10 @@ fn run_emulate(a: EmulateArgs) -> Result<()> {
         disconnect_after_s: a.disconnect_after_s,
         reconnect_after_s: a.reconnect_after_s,
         reboot_after_s: a.reboot_after_s,
+        freeze_clock_after_s: a.freeze_clock_after_s,
+        motor_stuck: a.motor_stuck,
+        index_jump_after_s: a.index_jump_after_s,
+        lying_stop_ack: a.lying_stop_ack,
     };
     if let Err(e) = faults.validate() {
         return Err(usage(format!("faults: {e}")));

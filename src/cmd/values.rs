@@ -1,7 +1,9 @@
 //! The command line's value parsers, one place for each rule: a number that must be
-//! finite, non-negative, positive, or a level strictly between 0 and 1. Each refuses with
-//! the value as typed; clap turns the refusal into a usage error (exit 2). Shared value
-//! parsers of structured arguments (`--tie-in`) are in the parent module.
+//! finite, non-negative, positive, a level strictly between 0 and 1, or within a stated
+//! range ([`within`], [`above`]: every numeric flag has one, docs/CLI.md "Numeric
+//! arguments"). Each refuses with the value as typed; clap turns the refusal into a usage
+//! error (exit 2) naming the flag. Shared value parsers of structured arguments
+//! (`--tie-in`) are in the parent module.
 
 /// A finite number.
 pub fn finite(s: &str) -> Result<f64, String> {
@@ -44,6 +46,41 @@ pub fn level(s: &str) -> Result<f64, String> {
     })
 }
 
+/// A finite number in `[lo, hi]` (`unit` is written after the range in the refusal).
+pub fn within(lo: f64, hi: f64, unit: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync {
+    move |s: &str| {
+        finite(s).and_then(|x| {
+            if (lo..=hi).contains(&x) {
+                Ok(x)
+            } else {
+                Err(format!("`{s}` must be within [{lo}, {hi}]{}{unit}", sep(unit)))
+            }
+        })
+    }
+}
+
+/// A finite number in `(lo, hi]`: above `lo` (typically 0, for a time, a rate, a speed)
+/// and at most `hi`.
+pub fn above(lo: f64, hi: f64, unit: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync {
+    move |s: &str| {
+        finite(s).and_then(|x| {
+            if x > lo && x <= hi {
+                Ok(x)
+            } else {
+                Err(format!("`{s}` must be > {lo} and at most {hi}{}{unit}", sep(unit)))
+            }
+        })
+    }
+}
+
+fn sep(unit: &str) -> &'static str {
+    if unit.is_empty() {
+        ""
+    } else {
+        " "
+    }
+}
+
 /// A usage error found after parsing (a value out of range only the command can judge):
 /// `main` prints it as clap prints its own and exits 2.
 #[derive(Debug)]
@@ -76,5 +113,12 @@ mod tests {
         assert_eq!(positive("1e3"), Ok(1000.0));
         assert!(level("1").is_err() && level("0").is_err());
         assert_eq!(level("0.95"), Ok(0.95));
+        let t = within(-90.0, 90.0, "deg");
+        assert_eq!(t("-90"), Ok(-90.0));
+        assert_eq!(t("95").unwrap_err(), "`95` must be within [-90, 90] deg");
+        assert!(t("nan").is_err());
+        let a = above(0.0, 3600.0, "s");
+        assert!(a("0").is_err() && a("1e20").is_err() && a("inf").is_err());
+        assert_eq!(a("3600"), Ok(3600.0));
     }
 }

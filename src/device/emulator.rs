@@ -337,6 +337,27 @@ struct LastCommand {
     replies: Vec<Message>,
 }
 
+/// Faults of the probe's firmware, for testing the host against a probe that lies: all
+/// off by default; times are probe time of the current boot, µs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Quirks {
+    /// From this probe time on, every sample and status reports this time (a frozen
+    /// clock) while samples keep coming.
+    pub clock_frozen_after_us: Option<u64>,
+    /// The motor never finishes a rotation: its status says moving for ever.
+    pub motor_stuck: bool,
+    /// From this probe time on, sample indices jump by 2^32 - 2^20 (a counter gone wrong).
+    pub index_jump_after_us: Option<u64>,
+    /// The stop-sampling ack claims 2^32 - 1 samples were sent.
+    pub lying_stop_ack: bool,
+}
+
+impl Quirks {
+    fn reported_us(&self, t_us: u64) -> u64 {
+        self.clock_frozen_after_us.map_or(t_us, |f| t_us.min(f))
+    }
+}
+
 /// The probe's firmware: the protocol's state machine and the sensor model. Pure: the
 /// caller gives the probe time of each call (non-decreasing within a boot).
 #[derive(Debug, Clone)]
@@ -349,6 +370,8 @@ pub struct Probe {
     sampling: Option<Sampling>,
     last: Option<LastCommand>,
     errors: u16,
+    /// Firmware faults to play (the emulator sets them from its [`Faults`]).
+    pub quirks: Quirks,
     /// Bad frames received, as the serving loop's decoder counted them.
     pub rx_bad_frames: u32,
     /// Commands executed and commands answered from the cache (retries).
@@ -369,6 +392,7 @@ impl Probe {
             sampling: None,
             last: None,
             errors: 0,
+            quirks: Quirks::default(),
             rx_bad_frames: 0,
             commands: 0,
             repeated_commands: 0,
@@ -526,11 +550,13 @@ impl Probe {
                 let from = self.motor.angle(t_us);
                 let stop = target + self.cfg.spec.frame_position_error_rad * normal(&mut self.sensors.stops);
                 let dur_s = turn_duration_s(stop - from, self.cfg.turn_time_s);
+                // A stuck motor creeps: its move takes a million times as long.
+                let stuck = if self.quirks.motor_stuck { 1e6 } else { 1.0 };
                 self.motor = Motor {
                     from_rad: from,
                     to_rad: stop,
                     t0_us: t_us,
-                    dur_us: (dur_s * 1e6).round() as u64,
+                    dur_us: (dur_s * stuck * 1e6).round() as u64,
                     target_rad: target,
                     cmd_seq: Some(seq),
                 };
@@ -559,7 +585,7 @@ impl Probe {
             }
             Message::StopSampling => {
                 let n = self.sampling.take().map_or(0, |s| s.next);
-                vec![ack(n)]
+                vec![ack(if self.quirks.lying_stop_ack { u32::MAX } else { n })]
             }
             // A probe-to-host message sent to the probe.
             _ => vec![nack(NackCode::UnknownCommand)],
@@ -598,7 +624,7 @@ impl Probe {
         let pose = self.pose_at(t_us);
         Status {
             cmd_seq: seq,
-            probe_time_us: t_us,
+            probe_time_us: self.quirks.reported_us(t_us),
             boot_count: self.boot_count,
             frame_rad: self.motor.angle(t_us) as f32,
             target_rad: self.motor.target_rad as f32,
@@ -679,9 +705,13 @@ impl Probe {
             None => (0, 1.0),
         };
         let (pose, frame, gyro, accel) = self.reading(t_us, rate_hz);
+        let index = match self.quirks.index_jump_after_us {
+            Some(at) if t_us >= at => index.wrapping_add(u32::MAX - (1 << 20) + 1),
+            _ => index,
+        };
         Message::Sample(ProbeSample {
             index,
-            probe_time_us: t_us,
+            probe_time_us: self.quirks.reported_us(t_us),
             gyro_rps: gyro as f32,
             accel_mps2: [accel.x as f32, accel.y as f32, accel.z as f32],
             frame_rad: frame as f32,
@@ -723,6 +753,14 @@ pub struct Faults {
     pub reconnect_after_s: f64,
     /// The probe reboots at this time.
     pub reboot_after_s: Option<f64>,
+    /// The firmware's faults ([`Quirks`]): a clock that freezes at this time...
+    pub freeze_clock_after_s: Option<f64>,
+    /// ...a motor that never finishes a rotation...
+    pub motor_stuck: bool,
+    /// ...sample indices that jump at this time...
+    pub index_jump_after_s: Option<f64>,
+    /// ...and a stop-sampling ack that claims 2^32 - 1 samples.
+    pub lying_stop_ack: bool,
 }
 
 impl Faults {
@@ -742,6 +780,8 @@ impl Faults {
             ("disconnect after", self.disconnect_after_s),
             ("reconnect after", Some(self.reconnect_after_s)),
             ("reboot after", self.reboot_after_s),
+            ("freeze clock after", self.freeze_clock_after_s),
+            ("index jump after", self.index_jump_after_s),
         ];
         for (name, t) in times {
             if let Some(t) = t.filter(|t| !(t.is_finite() && *t >= 0.0)) {
@@ -930,8 +970,16 @@ impl Emulator {
     pub fn new(cfg: ProbeConfig, faults: Faults, time_scale: f64) -> Self {
         let seed = cfg.seed;
         let (ber, drop, dup) = (faults.bit_error_rate, faults.drop_rate, faults.dup_rate);
+        let us = |s: f64| (s * 1e6) as u64;
+        let mut probe = Probe::new(cfg);
+        probe.quirks = Quirks {
+            clock_frozen_after_us: faults.freeze_clock_after_s.map(us),
+            motor_stuck: faults.motor_stuck,
+            index_jump_after_us: faults.index_jump_after_s.map(us),
+            lying_stop_ack: faults.lying_stop_ack,
+        };
         Emulator {
-            probe: Probe::new(cfg),
+            probe,
             faults,
             clock: Clock {
                 scale: time_scale,

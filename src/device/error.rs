@@ -19,6 +19,11 @@ pub enum Stopped {
     NotSampling { port: String },
     #[error("the frame did not reach {target_deg:.1} deg: {why}")]
     Rotation { target_deg: f64, why: String },
+    #[error(
+        "the probe on {port} made no progress: its clock has not moved for {wall_s:.0} s of wall time \
+         ({refused} samples refused as not after the last); the log keeps every sample received"
+    )]
+    ClockStalled { port: String, wall_s: f64, refused: u64 },
 }
 
 /// Why talking to a probe or keeping its log failed.

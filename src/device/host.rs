@@ -74,7 +74,24 @@ pub struct Session<L: super::line::Line> {
     /// A boot event: the probe's new boot count.
     rebooted: Option<u32>,
     last_status_at: Instant,
+    /// The last probe time any sample or status reported, us, and the wall instant it
+    /// last changed: a probe whose clock does not move makes no progress.
+    seen_probe_us: Option<u64>,
+    progress_at: Instant,
+    /// The rate sampling runs at (None: not sampling), and the probe time of the run's
+    /// first sample: what bounds a count the probe reports.
+    rate_hz: Option<u16>,
+    run_t0_us: Option<u64>,
 }
+
+/// A probe whose clock has not moved for this many of the link's timeouts (and at least
+/// [`STALL_MIN`]) while the host waits on it stops the acquisition (docs/PROTOCOL.md).
+const STALL_TIMEOUTS: u32 = 10;
+const STALL_MIN: Duration = Duration::from_secs(10);
+
+/// A rotation not finished after this much probe time fails: a frame turns 270 deg in
+/// seconds (docs/PROTOCOL.md), us.
+const ROTATION_LIMIT_US: u64 = 300_000_000;
 
 /// The state of the probe as `device info` shows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,6 +137,10 @@ impl<L: super::line::Line> Session<L> {
             done: Vec::new(),
             rebooted: None,
             last_status_at: Instant::now(),
+            seen_probe_us: None,
+            progress_at: Instant::now(),
+            rate_hz: None,
+            run_t0_us: None,
         })
     }
 
@@ -135,10 +156,47 @@ impl<L: super::line::Line> Session<L> {
                 if s.boot_count != self.identity.boot_count && self.rebooted.is_none() {
                     self.rebooted = Some(s.boot_count);
                 }
+                self.saw_probe_time(s.probe_time_us);
                 Ok(s)
             }
             other => Err(self.link.unexpected("get-status", &other)),
         }
+    }
+
+    /// Notes a probe time the probe reported: progress when it differs from the last.
+    fn saw_probe_time(&mut self, t_us: u64) {
+        if self.seen_probe_us != Some(t_us) {
+            self.seen_probe_us = Some(t_us);
+            self.progress_at = Instant::now();
+        }
+    }
+
+    /// How long the probe's clock may stand still while the host waits on it.
+    fn stall_limit(&self) -> Duration {
+        (self.link.options().timeout * STALL_TIMEOUTS).max(STALL_MIN)
+    }
+
+    /// Fails when the probe's clock has not moved for [`Self::stall_limit`] of wall time
+    /// (samples may still be arriving: a frozen clock).
+    fn check_progress(&self) -> Result<()> {
+        let still = self.progress_at.elapsed();
+        if still >= self.stall_limit() {
+            return Err(Stopped::ClockStalled {
+                port: self.port().to_string(),
+                wall_s: still.as_secs_f64(),
+                refused: self.counts.refused,
+            }
+            .into());
+        }
+        Ok(())
+    }
+
+    /// The most samples a run at the current rate can have taken between probe times
+    /// `from_us` and `to_us` (one more for rounding); None when not known.
+    fn samples_between(&self, from_us: Option<u64>, to_us: u64) -> Option<u64> {
+        let rate = self.rate_hz?;
+        let dt_s = to_us.saturating_sub(from_us?) as f64 * 1e-6;
+        Some((dt_s * f64::from(rate)).round() as u64 + 1)
     }
 
     /// Identity and status.
@@ -278,6 +336,8 @@ impl<L: super::line::Line> Session<L> {
         self.link
             .command(&Message::StartSampling { rate_hz }, "start-sampling")?;
         self.expect_index = Some(0);
+        self.rate_hz = Some(rate_hz);
+        self.run_t0_us = None;
         Ok(())
     }
 
@@ -287,8 +347,27 @@ impl<L: super::line::Line> Session<L> {
         let (_, sent) = self.link.command(&Message::StopSampling, "stop-sampling")?;
         self.take_inbox()?;
         if let Some(next) = self.expect_index.take() {
-            self.counts.lost += u64::from(sent.saturating_sub(next));
+            let claimed = u64::from(sent.saturating_sub(next));
+            // The probe cannot have sent more than the run's time allows (and a second's
+            // worth in flight at the stop): a larger claim is a fault, logged, and nothing
+            // is counted from it (what it says is not known to be true).
+            let bound = self
+                .seen_probe_us
+                .and_then(|t| self.samples_between(self.run_t0_us, t + 1_000_000))
+                .map(|most| most.saturating_sub(u64::from(next)));
+            let counted = match bound {
+                Some(b) if claimed > b => {
+                    self.event(
+                        "implausible_stop_ack",
+                        &[("claimed_sent", sent.to_string()), ("received_up_to", next.to_string())],
+                    )?;
+                    0
+                }
+                _ => claimed,
+            };
+            self.counts.lost += counted;
         }
+        self.rate_hz = None;
         self.update_counters();
         Ok(())
     }
@@ -340,10 +419,32 @@ impl<L: super::line::Line> Session<L> {
                 // From before the run (a stale frame): not this run's.
                 return Ok(());
             }
-            self.counts.lost += u64::from(s.index - e);
+            let gap = u64::from(s.index - e);
+            // An index gap larger than the time since the last sample (or, for a run's
+            // first sample, since the probe time last reported) allows is a jump of the
+            // probe's counter, not lost samples: logged, and the samples missing by the
+            // time between them counted instead.
+            let since = self.last_probe_us.or(self.seen_probe_us);
+            let counted = match self.samples_between(since, s.probe_time_us) {
+                Some(most) if gap > most => {
+                    self.event(
+                        "sample_index_jump",
+                        &[("expected", e.to_string()), ("index", s.index.to_string())],
+                    )?;
+                    if self.last_probe_us.is_some() {
+                        most.saturating_sub(2)
+                    } else {
+                        0
+                    }
+                }
+                _ => gap,
+            };
+            self.counts.lost += counted;
         }
         self.expect_index = Some(s.index.saturating_add(1));
         self.last_probe_us = Some(s.probe_time_us);
+        self.run_t0_us.get_or_insert(s.probe_time_us);
+        self.saw_probe_time(s.probe_time_us);
         let finite = |x: f32| Some(x as f64).filter(|v| v.is_finite());
         let depth = self.depth_override_m.or(finite(s.depth_m)).or(self.last_depth_m);
         let temp = finite(s.temp_c).or(self.last_temp_c);
@@ -414,6 +515,8 @@ impl<L: super::line::Line> Session<L> {
         };
         let (seq, _) = self.link.command(&cmd, "rotate")?;
         self.last_status_at = Instant::now();
+        self.progress_at = Instant::now();
+        let began_us = self.seen_probe_us;
         let fail = |why: String| Stopped::Rotation {
             target_deg: angle_rad.to_degrees(),
             why,
@@ -421,6 +524,16 @@ impl<L: super::line::Line> Session<L> {
         loop {
             self.pump(POLL)?;
             self.check_interrupt_and_reboot(stop)?;
+            self.check_progress()?;
+            if let (Some(b), Some(t)) = (began_us, self.seen_probe_us) {
+                if t.saturating_sub(b) > ROTATION_LIMIT_US {
+                    return Err(fail(format!(
+                        "not finished after {} s of probe time (the motor still reports moving)",
+                        ROTATION_LIMIT_US / 1_000_000
+                    ))
+                    .into());
+                }
+            }
             if let Some(&(_, t, f, outcome)) = self.done.iter().find(|d| d.0 == seq) {
                 self.done.retain(|d| d.0 != seq);
                 return match outcome {
@@ -446,9 +559,11 @@ impl<L: super::line::Line> Session<L> {
 
     /// Takes in samples until one at or after probe time `t_end_us` has arrived.
     pub fn hold_until(&mut self, t_end_us: u64, stop: &AtomicBool) -> Result<()> {
+        self.progress_at = Instant::now();
         loop {
             self.pump(POLL)?;
             self.check_interrupt_and_reboot(stop)?;
+            self.check_progress()?;
             if self.last_probe_us.is_some_and(|t| t >= t_end_us) {
                 return Ok(());
             }
@@ -523,15 +638,18 @@ impl<L: super::line::Line> Session<L> {
         let log_t = |s: &Self| s.last_probe_us.map(|t| t as f64 * 1e-6 + s.time_offset_s);
         let mut t_begin: Option<f64> = None;
         let mut last_note = Instant::now();
+        self.progress_at = Instant::now();
         loop {
             self.pump(POLL)?;
             if let Some(to) = self.rebooted.take() {
                 self.after_reboot(to, rate_hz, note)?;
+                self.progress_at = Instant::now();
                 continue;
             }
             if stop.load(Ordering::Relaxed) {
                 break;
             }
+            self.check_progress()?;
             if let Some(t) = log_t(self) {
                 let t0 = *t_begin.get_or_insert(t);
                 if duration_s.is_some_and(|d| t - t0 >= d) {
