@@ -21,6 +21,7 @@ use crate::device::emulator::{Emulator, Faults, Pose, ProbeConfig, ProfileRun};
 use crate::device::host::{self, LogRequest, ProbeInfo, Session};
 use crate::device::line::{open_port, open_pty};
 use crate::device::link::LinkOptions;
+use crate::error::Short;
 use crate::io::output::render_table;
 use crate::io::stations_file::read_stations;
 use anyhow::{Context, Result};
@@ -218,7 +219,10 @@ use super::values::usage;
 
 fn link_options(l: &LinkArgs) -> Result<LinkOptions> {
     if !(l.timeout_s.is_finite() && l.timeout_s > 0.0) {
-        return Err(usage(format!("--timeout-s {}: must be a number > 0", l.timeout_s)));
+        return Err(usage(format!(
+            "--timeout-s {}: must be a number > 0",
+            Short(l.timeout_s)
+        )));
     }
     if l.baud == 0 {
         return Err(usage("--baud 0: must be > 0"));
@@ -318,10 +322,10 @@ fn check_acquire(a: &AcquireArgs) -> Result<()> {
         return Err(usage("--rate-hz 0: must be > 0"));
     }
     if let Some(l) = a.latitude.filter(|l| !(-90.0..=90.0).contains(l)) {
-        return Err(usage(format!("--latitude {l}: must be within [-90, 90] deg")));
+        return Err(usage(format!("--latitude {}: must be within [-90, 90] deg", Short(l))));
     }
     if let Some(d) = a.depth_m.filter(|d| !d.is_finite()) {
-        return Err(usage(format!("--depth-m {d}: must be finite")));
+        return Err(usage(format!("--depth-m {}: must be finite", Short(d))));
     }
     if !crate::device::emulator::link_carries(a.rate_hz, a.link.baud) {
         return Err(usage(format!(
@@ -334,7 +338,7 @@ fn check_acquire(a: &AcquireArgs) -> Result<()> {
 
 fn check_tau(tau: f64, margin_s: f64) -> Result<()> {
     if !(tau.is_finite() && tau > 0.0) {
-        return Err(usage(format!("--tau {tau}: must be a number > 0")));
+        return Err(usage(format!("--tau {}: must be a number > 0", Short(tau))));
     }
     if !(margin_s.is_finite() && margin_s >= 1.0) {
         return Err(usage(format!(
@@ -418,7 +422,7 @@ fn run_station(a: StationArgs) -> Result<()> {
 fn run_stream(a: StreamArgs) -> Result<()> {
     check_acquire(&a.acquire)?;
     if let Some(d) = a.duration_s.filter(|d| !(d.is_finite() && *d > 0.0)) {
-        return Err(usage(format!("--duration-s {d}: must be a number > 0")));
+        return Err(usage(format!("--duration-s {}: must be a number > 0", Short(d))));
     }
     if let Some(t) = a.tau {
         check_tau(t, a.margin_s)?;
@@ -465,8 +469,8 @@ fn run_stream(a: StreamArgs) -> Result<()> {
 /// The profile of `--profile` (a stations file: md, inclination, azimuth).
 fn read_profile(path: &Path) -> Result<WellProfile> {
     let name = path.display().to_string();
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
-    let rows = read_stations(std::io::BufReader::new(f), &name)?.rows;
+    let f = crate::io::text::open(path).with_context(|| format!("cannot open {name}"))?;
+    let rows = read_stations(f, &name)?.rows;
     let points: Vec<(f64, f64, f64)> = rows
         .iter()
         .map(|r| (r.md_m, r.inclination_rad, r.azimuth_rad))
@@ -476,7 +480,10 @@ fn read_profile(path: &Path) -> Result<WellProfile> {
 
 fn run_emulate(a: EmulateArgs) -> Result<()> {
     if !(a.time_scale.is_finite() && a.time_scale > 0.0) {
-        return Err(usage(format!("--time-scale {}: must be a number > 0", a.time_scale)));
+        return Err(usage(format!(
+            "--time-scale {}: must be a number > 0",
+            Short(a.time_scale)
+        )));
     }
     let mut cfg = ProbeConfig::new(
         Site::at_latitude(a.latitude.to_radians()),

@@ -133,7 +133,11 @@ impl<W: Write> LogWriter<W> {
         }
         let values = &values[..n];
         if let Some(i) = values.iter().position(|(x, _)| !x.is_finite()) {
-            return Err(invalid(format!("`{}` is not finite at t_s = {}", self.names[i], s.t_s)));
+            return Err(invalid(format!(
+                "`{}` is not finite at t_s = {}",
+                self.names[i],
+                crate::error::Short(s.t_s)
+            )));
         }
         if s.t_s <= self.last_t_s {
             return Err(invalid(format!(

@@ -27,7 +27,10 @@ pub fn continuous(
 ) -> Result<Compassed> {
     for (what, v) in [("--step-m", run.step_m), ("--block-s", run.block_s)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(Error::Refused(format!("{what} {v}: must be a finite number > 0")));
+            return Err(Error::Refused(format!(
+                "{what} {}: must be a finite number > 0",
+                crate::error::Short(v)
+            )));
         }
     }
     let OpenLog {

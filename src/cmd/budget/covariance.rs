@@ -29,8 +29,12 @@ use std::path::{Path, PathBuf};
 pub fn ellipse_scale(confidence: Option<f64>) -> Result<f64> {
     match confidence {
         None => Ok(1.0),
-        Some(p) => confidence_scale_2d(p)
-            .with_context(|| format!("--confidence {p}: expected a probability between 0 and 1 (e.g. 0.95)")),
+        Some(p) => confidence_scale_2d(p).with_context(|| {
+            format!(
+                "--confidence {}: expected a probability between 0 and 1 (e.g. 0.95)",
+                crate::error::Short(p)
+            )
+        }),
     }
 }
 
@@ -51,8 +55,8 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
         ensure_not_input(out, &inputs)?;
     }
     let name = stations_path.display().to_string();
-    let file = std::fs::File::open(stations_path).with_context(|| format!("cannot open {name}"))?;
-    let table = read_stations(std::io::BufReader::new(file), &name)?;
+    let file = crate::io::text::open(stations_path).with_context(|| format!("cannot open {name}"))?;
+    let table = read_stations(file, &name)?;
     let latitude_deg = well_latitude(&table, &name, common.latitude)?;
     let stations: Vec<SurveyStation> = table.rows.iter().map(SurveyStation::from).collect();
     let site = site(latitude_deg, &model);

@@ -143,7 +143,11 @@ pub fn averaging_factors(spec: &TauSpec, kind: Kind, n: usize, tau0_s: f64) -> R
                 let r = tau / tau0_s;
                 let m = r.round();
                 if !(m >= 1.0 && (r - m).abs() <= 1e-6 * m) {
-                    return Err(format!("tau {tau} s is not a whole multiple of tau0 = {tau0_s} s"));
+                    return Err(format!(
+                        "tau {} s is not a whole multiple of tau0 = {} s",
+                        crate::error::Short(tau),
+                        crate::error::Short(tau0_s)
+                    ));
                 }
                 let m = m as usize;
                 if m > max {

@@ -359,7 +359,10 @@ impl CompiledModel {
         };
         for (k, v) in &spec.parameters {
             if !v.is_finite() {
-                return Err(err(None, format!("parameter {k} is {v}; expected a finite number")));
+                return Err(err(
+                    None,
+                    format!("parameter {k} is {}; expected a finite number", crate::error::Short(*v)),
+                ));
             }
         }
         let param = |name: &str| {
@@ -375,7 +378,10 @@ impl CompiledModel {
             if g <= 0.0 {
                 return Err(err(
                     None,
-                    format!("parameter gfield_mps2 is {g}; expected a positive number"),
+                    format!(
+                        "parameter gfield_mps2 is {}; expected a positive number",
+                        crate::error::Short(g)
+                    ),
                 ));
             }
         }
@@ -383,7 +389,10 @@ impl CompiledModel {
         let mut terms = Vec::with_capacity(spec.terms.len());
         for t in &spec.terms {
             if !t.value.is_finite() {
-                return Err(err(Some(t), format!("value is {}; expected a finite number", t.value)));
+                return Err(err(
+                    Some(t),
+                    format!("value is {}; expected a finite number", crate::error::Short(t.value)),
+                ));
             }
             let scale = unit_scale(&t.units).ok_or_else(|| {
                 err(
@@ -396,7 +405,10 @@ impl CompiledModel {
             })?;
             let deg = |x: Option<f64>, what: &str| -> Result<Option<f64>, ModelError> {
                 match x {
-                    Some(v) if !v.is_finite() => Err(err(Some(t), format!("{what} is {v}; expected a finite number"))),
+                    Some(v) if !v.is_finite() => Err(err(
+                        Some(t),
+                        format!("{what} is {}; expected a finite number", crate::error::Short(v)),
+                    )),
                     Some(v) => Ok(Some(v.to_radians())),
                     None => Ok(None),
                 }

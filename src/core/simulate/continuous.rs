@@ -135,7 +135,10 @@ impl ContinuousPlan {
             ("run_bias_shift_rps", self.run_bias_shift_rps),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(PlanError(format!("{what} = {v}: must be a finite number >= 0")));
+                return Err(PlanError(format!(
+                    "{what} = {}: must be a finite number >= 0",
+                    crate::error::Short(v)
+                )));
             }
         }
         for (what, v) in [
@@ -144,7 +147,10 @@ impl ContinuousPlan {
             ("motor_max_rps", self.motor_max_rps),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(PlanError(format!("{what} = {v}: must be a finite number > 0")));
+                return Err(PlanError(format!(
+                    "{what} = {}: must be a finite number > 0",
+                    crate::error::Short(v)
+                )));
             }
         }
         for (i, &md) in self.mid_stations_m.iter().enumerate() {

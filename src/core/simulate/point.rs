@@ -118,7 +118,8 @@ impl PointSurveyPlan {
     /// Checks that every number is one the simulator can work with (finite, in range).
     /// The message names the field in SI.
     pub fn validate(&self) -> Result<(), PlanError> {
-        let bad = |what: &str, v: f64, want: &str| Err(PlanError(format!("{what} = {v}: {want}")));
+        let bad =
+            |what: &str, v: f64, want: &str| Err(PlanError(format!("{what} = {}: {want}", crate::error::Short(v))));
         if self.stations.is_empty() {
             return Err(PlanError("no stations to simulate".into()));
         }
