@@ -21,7 +21,7 @@ use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
 use crate::units::FOOT_M;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -111,7 +111,7 @@ fn options(args: &Args) -> Result<CompareOptions> {
         ("--vertical-deg", args.solve.vertical_deg),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            bail!("{name} {v}: must be a finite number >= 0");
+            bail!("{name} {}: must be a finite number >= 0", crate::error::Short(v));
         }
     }
     Ok(CompareOptions {
@@ -159,19 +159,21 @@ pub fn read_survey(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Su
 
 /// True when the first line after the `#` metadata is a CSV header with `inclination_deg`.
 fn has_inclination_column(path: &Path) -> Result<bool> {
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut r = std::io::BufReader::new(f);
-    let mut line = String::new();
-    loop {
+    let mut r = crate::io::text::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut line = Vec::new();
+    for n in 1.. {
         line.clear();
-        // Not text: not a stations table; the log reader says what is wrong with it.
-        if r.read_line(&mut line).unwrap_or(0) == 0 {
+        // Not text (or a line beyond the bound): not a stations table; the log reader says
+        // what is wrong with it.
+        if crate::io::text::read_line(&mut r, &mut line, "", n).unwrap_or(0) == 0 {
             return Ok(false);
         }
+        let line = String::from_utf8_lossy(&line);
         if !line.trim_start().starts_with('#') {
             return Ok(line.split(',').any(|c| c.trim().trim_matches('"') == "inclination_deg"));
         }
     }
+    Ok(false)
 }
 
 fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
@@ -213,8 +215,8 @@ fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
 /// compare where the table says so: the compass's CSV gives `heading_deg` exactly where it
 /// gives no azimuth. (Below `--vertical-deg` no azimuth is compared anyway.)
 fn read_stations_table(path: &Path, file: &str) -> Result<Survey> {
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {file}"))?;
-    let t = crate::io::stations_file::read_stations(std::io::BufReader::new(f), file)?;
+    let f = crate::io::text::open(path).with_context(|| format!("cannot open {file}"))?;
+    let t = crate::io::stations_file::read_stations(f, file)?;
     let heading = t.extra_names.iter().position(|n| n == "heading_deg");
     let points = t
         .rows
@@ -240,8 +242,8 @@ fn read_stations_table(path: &Path, file: &str) -> Result<Survey> {
 /// `survey` with one survey (`{"surveys": [{"stations": [...]}]}`). A station with a null
 /// inclination is unsolved and left out; a null or absent azimuth is a vertical station.
 fn read_json(path: &Path, file: &str) -> Result<Survey> {
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {file}"))?;
-    let doc: serde_json::Value = serde_json::from_reader(std::io::BufReader::new(f)).map_err(|e| {
+    let f = crate::io::text::open(path).with_context(|| format!("cannot open {file}"))?;
+    let doc: serde_json::Value = serde_json::from_reader(f).map_err(|e| {
         DataError::format(
             Location::cell(file, e.line() as u64, e.column(), ""),
             format!("not a JSON document: {e}"),

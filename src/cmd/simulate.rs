@@ -279,8 +279,8 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
         ensure_not_input(t, &[&a.log.output])?;
     }
     let name = a.profile.display().to_string();
-    let f = std::fs::File::open(&a.profile).with_context(|| format!("cannot open {name}"))?;
-    let table = read_stations(std::io::BufReader::new(f), &name)?;
+    let f = crate::io::text::open(&a.profile).with_context(|| format!("cannot open {name}"))?;
+    let table = read_stations(f, &name)?;
     let points: Vec<(f64, f64, f64)> = table
         .rows
         .iter()
@@ -464,8 +464,8 @@ fn build_plan(a: &PointArgs) -> Result<PointSurveyPlan> {
     let stations = match (&a.stations, a.md) {
         (Some(path), _) => {
             let name = path.display().to_string();
-            let f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
-            let table = read_stations(std::io::BufReader::new(f), &name)?;
+            let f = crate::io::text::open(path).with_context(|| format!("cannot open {name}"))?;
+            let table = read_stations(f, &name)?;
             table
                 .rows
                 .iter()

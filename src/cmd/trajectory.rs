@@ -226,8 +226,8 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let name = args.stations.display().to_string();
-    let file = std::fs::File::open(&args.stations).with_context(|| format!("cannot open {name}"))?;
-    let table = read_stations(std::io::BufReader::with_capacity(1 << 16, file), &name)?;
+    let file = crate::io::text::open(&args.stations).with_context(|| format!("cannot open {name}"))?;
+    let table = read_stations(file, &name)?;
     let unit = table.unit;
     let stations: Vec<SurveyStation> = table.rows.iter().map(SurveyStation::from).collect();
     // The reader refuses a file without rows.

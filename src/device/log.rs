@@ -179,14 +179,16 @@ impl DeviceLog {
             })
             .collect::<std::result::Result<_, _>>()?;
         line.clear();
-        r.read_until(b'\n', &mut line).map_err(Error::Read)?;
+        let mut line_no = meta_lines + 1;
+        crate::io::text::read_line(&mut r, &mut line, &name, line_no)?;
         let header = String::from_utf8_lossy(&line).trim().to_string();
         let columns = columns_of(&header).ok_or_else(|| {
             DataError::format(
                 Location::file(&name),
                 format!(
-                    "header `{header}` is not one a device log has (t_s, depth_m, frame_deg, gyro_dph, ax_g, ay_g, \
-                     az_g, temp_c)"
+                    "header `{}` is not one a device log has (t_s, depth_m, frame_deg, gyro_dph, ax_g, ay_g, \
+                     az_g, temp_c)",
+                    crate::error::excerpt(&header, crate::error::LIST_CHARS)
                 ),
             )
         })?;
@@ -195,7 +197,8 @@ impl DeviceLog {
         let mut last_t_s = None;
         loop {
             line.clear();
-            let n = r.read_until(b'\n', &mut line).map_err(Error::Read)?;
+            line_no += 1;
+            let n = crate::io::text::read_line(&mut r, &mut line, &name, line_no)?;
             if n == 0 || line.last() != Some(&b'\n') {
                 break;
             }

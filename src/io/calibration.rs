@@ -17,7 +17,7 @@
 //! triad (see [`Calibration`] for the order of the corrections).
 
 use crate::core::sensor::Calibration;
-use crate::error::{DataError, Location};
+use crate::error::{DataError, Location, Short};
 use crate::units::{dph_to_rps, g_to_mps2, g_to_mps2_checked, STANDARD_GRAVITY_MPS2};
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
@@ -54,11 +54,11 @@ pub fn parse_calibration(text: &str, file: &str) -> Result<Calibration, DataErro
     Ok(f.to_si())
 }
 
-/// Reads a calibration file from disk (see [`parse_calibration`]).
+/// Reads a calibration file from disk (see [`parse_calibration`]): at most
+/// [`crate::io::text::MAX_SMALL_FILE_BYTES`], its byte-order mark skipped.
 pub fn read_calibration(path: &Path) -> Result<Calibration, DataError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| DataError::io(Location::file(&file), e))?;
-    parse_calibration(&text, &file)
+    let text = crate::io::text::read_small(path, "a calibration file")?;
+    parse_calibration(&text, &path.display().to_string())
 }
 
 impl CalibrationFile {
@@ -83,7 +83,8 @@ impl CalibrationFile {
         if let Some(m) = &self.accel_misalignment {
             m.iter().for_each(|row| put("accel_misalignment", row));
         }
-        let bad = |key: &str, x: f64, why: &str| DataError::value(Location::file(file), format!("{key} = {x}"), why);
+        let bad =
+            |key: &str, x: f64, why: &str| DataError::value(Location::file(file), format!("{key} = {}", Short(x)), why);
         for (key, x) in values {
             if !x.is_finite() {
                 return Err(bad(key, x, "must be a finite number"));

@@ -52,12 +52,16 @@ pub fn parse_model(text: &str, file: &str) -> Result<ModelSpec, DataError> {
     })
 }
 
-/// Reads, parses and compiles the model file at `path`.
+/// Reads, parses and compiles the model file at `path` (at most
+/// [`crate::io::text::MAX_SMALL_FILE_BYTES`], its byte-order mark skipped).
 pub fn read_model(path: &Path) -> Result<CompiledModel> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-        file: file.clone(),
-        source,
+    let text = crate::io::text::read_small(path, "an error-model file").map_err(|e| match e {
+        DataError::Io { source, .. } => Error::Read {
+            file: file.clone(),
+            source,
+        },
+        other => Error::from(other),
     })?;
     Ok(compile_text(&text, &file)?)
 }
@@ -126,7 +130,8 @@ pub fn probe_spec(
     if let Some(t) = tau_s {
         if !(t.is_finite() && t > 0.0) {
             return Err(Error::Refused(format!(
-                "averaging time {t} s: expected a positive number of seconds"
+                "averaging time {} s: expected a positive number of seconds",
+                crate::error::Short(t)
             )));
         }
         acq.tau_s = t;

@@ -6,7 +6,8 @@
 //! - **CSV** (any file whose first data byte is not `{`): `#` metadata lines
 //!   (`key = value`, read by [`read_metadata`]), one header line, one row a sample.
 //!   Comma-separated; a field may be quoted (`"a, b"`, `""` for a quote) but not span
-//!   lines. Blank lines and `#` lines after the header are comments.
+//!   lines ([`crate::io::text::split_csv_line`]). Blank lines and `#` lines after the
+//!   header are comments.
 //! - **JSON Lines** (`*.jsonl`, `*.ndjson`, or a first data byte `{`): one object a line
 //!   with the same keys as the CSV columns, e.g. `{"t_s": 0.01, "gyro_dph": 5.47, ...}`.
 //!   Metadata is an optional first object `{"meta": {"latitude_deg": 61.2, ...}}`
@@ -14,6 +15,10 @@
 //!   first sample object fixes the columns (its keys, in its order); a later object may
 //!   leave out an optional key or give it `null`; keys that the first object did not
 //!   have are ignored. In errors the "column" of a key is its 1-based place in that list.
+//!   A key given twice in an object is an error.
+//!
+//! Lines are at most [`crate::io::text::MAX_LINE_BYTES`]. The reader sees the input after
+//! its byte-order mark, which the opener skips (`survey::Input`, [`open_log`]).
 //!
 //! Columns: required `t_s` (s, strictly increasing), the gyro as one of `gyro_dph`
 //! (deg/h), `gyro_dps` (deg/s) or `gyro_rps` (rad/s), and each accelerometer as `ax_g`
@@ -31,13 +36,14 @@
 //! always errors.
 
 use crate::core::sample::Sample;
-use crate::error::{DataError, Location};
+use crate::error::{DataError, Location, Short};
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::number;
+use crate::io::text::{split_csv_line, LineSpan, Lines};
 use crate::units::{FOOT_M, RPS_PER_DPH, STANDARD_GRAVITY_MPS2};
 use nalgebra::Vector3;
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read};
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 /// The two forms of a raw log.
@@ -137,13 +143,15 @@ impl Field {
         })
     }
 
-    /// Two columns for one quantity are ambiguous (e.g. `gyro_dph` and `gyro_rps`).
-    fn same_quantity(self, other: Field) -> bool {
-        use Field::*;
-        match (self, other) {
-            (Depth(_), Depth(_)) | (Gyro(_), Gyro(_)) => true,
-            (Accel(a, _), Accel(b, _)) => a == b,
-            _ => false,
+    /// The quantity of a field that may come in two units (two columns for one are
+    /// ambiguous, e.g. `gyro_dph` and `gyro_rps`): depth 0, gyro 1, accelerometer axis
+    /// 2..5.
+    fn quantity(self) -> Option<usize> {
+        match self {
+            Field::Depth(_) => Some(0),
+            Field::Gyro(_) => Some(1),
+            Field::Accel(a, _) => Some(2 + a),
+            _ => None,
         }
     }
 }
@@ -158,21 +166,20 @@ fn resolve_columns(
     line: u64,
     metadata: Metadata,
 ) -> Result<(Vec<Field>, LogHeader), DataError> {
+    if let Some(d) = crate::io::text::first_duplicate(columns) {
+        return Err(crate::io::text::duplicate_column(file, line, columns, d));
+    }
     let mut fields = Vec::with_capacity(columns.len());
     let mut extra_columns = Vec::new();
+    // The column already given for each quantity that may come in two units: depth, gyro,
+    // each accelerometer axis (one look-up a column, not a scan of the ones before).
+    let mut quantity: [Option<usize>; 5] = [None; 5];
     for (i, name) in columns.iter().enumerate() {
         if name.is_empty() {
             return Err(DataError::value(
                 Location::cell(file, line, i + 1, ""),
                 "",
                 "empty column name in the header",
-            ));
-        }
-        if columns[..i].contains(name) {
-            return Err(DataError::value(
-                Location::cell(file, line, i + 1, name),
-                name,
-                "the column appears twice in the header",
             ));
         }
         let f = match Field::of(name) {
@@ -182,12 +189,18 @@ fn resolve_columns(
                 Field::Extra(extra_columns.len() - 1)
             }
         };
-        if let Some(j) = fields.iter().position(|g: &Field| g.same_quantity(f)) {
-            return Err(DataError::value(
-                Location::cell(file, line, i + 1, name),
-                name,
-                format!("the log already has `{}` for the same quantity", columns[j]),
-            ));
+        if let Some(q) = f.quantity() {
+            if let Some(j) = quantity[q] {
+                return Err(DataError::value(
+                    Location::cell(file, line, i + 1, name),
+                    name,
+                    format!(
+                        "the log already has `{}` for the same quantity",
+                        crate::error::excerpt(&columns[j], crate::error::VALUE_CHARS)
+                    ),
+                ));
+            }
+            quantity[q] = Some(i);
         }
         fields.push(f);
     }
@@ -204,7 +217,10 @@ fn resolve_columns(
         if !fields.iter().any(present) {
             return Err(DataError::format(
                 Location::line(file, line),
-                format!("missing required column {name} (header has: {})", columns.join(", ")),
+                format!(
+                    "missing required column {name} (header has: {})",
+                    crate::error::list_excerpt(columns)
+                ),
             ));
         }
     }
@@ -225,97 +241,8 @@ fn resolve_columns(
 /// Why a finite number is refused: it overflows when converted to SI.
 const BEYOND_SI: &str = "out of range: not a finite number once converted to SI units";
 
-/// Largest line accepted; a longer one is not a log line (binary data, a wrong file).
-const MAX_LINE: usize = 1 << 20;
 /// How many skipped rows keep their error for the report.
 const KEEP_SKIPPED: usize = 10;
-
-/// Lines out of a reader through one reusable buffer (no allocation per line).
-struct Lines<R> {
-    inner: R,
-    buf: Vec<u8>,
-    pos: usize,
-    end: usize,
-    eof: bool,
-    bytes: u64,
-}
-
-/// One line: the byte range in the buffer, and whether it ended with a line feed.
-struct LineSpan {
-    start: usize,
-    end: usize,
-    terminated: bool,
-}
-
-impl<R: Read> Lines<R> {
-    fn new(inner: R) -> Self {
-        Lines {
-            inner,
-            buf: vec![0; 1 << 18],
-            pos: 0,
-            end: 0,
-            eof: false,
-            bytes: 0,
-        }
-    }
-
-    /// The next line without its `\n` (and `\r`). Err(None) means the line is too long.
-    fn next(&mut self) -> Result<Option<LineSpan>, Option<std::io::Error>> {
-        let mut scanned = self.pos;
-        loop {
-            if let Some(i) = memchr::memchr(b'\n', &self.buf[scanned..self.end]) {
-                let start = self.pos;
-                let mut end = scanned + i;
-                self.pos = end + 1;
-                if end > start && self.buf[end - 1] == b'\r' {
-                    end -= 1;
-                }
-                return Ok(Some(LineSpan {
-                    start,
-                    end,
-                    terminated: true,
-                }));
-            }
-            if self.eof {
-                if self.pos == self.end {
-                    return Ok(None);
-                }
-                let start = self.pos;
-                self.pos = self.end;
-                return Ok(Some(LineSpan {
-                    start,
-                    end: self.end,
-                    terminated: false,
-                }));
-            }
-            if self.pos > 0 {
-                self.buf.copy_within(self.pos..self.end, 0);
-                self.end -= self.pos;
-                self.pos = 0;
-            }
-            scanned = self.end;
-            if self.end == self.buf.len() {
-                if self.buf.len() >= MAX_LINE {
-                    return Err(None);
-                }
-                self.buf.resize((2 * self.buf.len()).min(MAX_LINE), 0);
-            }
-            match self.inner.read(&mut self.buf[self.end..]) {
-                Ok(0) => self.eof = true,
-                Ok(n) => {
-                    self.end += n;
-                    self.bytes += n as u64;
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(Some(e)),
-            }
-        }
-    }
-
-    fn get(&self, l: &LineSpan) -> &[u8] {
-        &self.buf[l.start..l.end]
-    }
-}
 
 /// A row-level problem (skippable) or a problem of the whole file (fatal).
 enum RowError {
@@ -383,6 +310,8 @@ struct Parser {
     fields: Vec<Field>,
     mark: String,
     extra: Vec<String>,
+    /// JSON Lines: each key's column (0-based).
+    keys: std::collections::HashMap<String, usize>,
 }
 
 impl<R: BufRead> LogReader<R> {
@@ -408,6 +337,7 @@ impl<R: BufRead> LogReader<R> {
                 fields: Vec::new(),
                 mark: String::new(),
                 extra: Vec::new(),
+                keys: Default::default(),
             },
             format,
             opts,
@@ -425,6 +355,9 @@ impl<R: BufRead> LogReader<R> {
         };
         r.p.extra = vec![String::new(); header.extra_columns.len()];
         r.p.fields = fields;
+        if format == LogFormat::JsonLines {
+            r.p.keys = header.columns.iter().enumerate().map(|(i, k)| (k.clone(), i)).collect();
+        }
         r.p.header = header;
         Ok(r)
     }
@@ -450,7 +383,7 @@ impl<R: BufRead> LogReader<R> {
 
     /// Bytes taken from the underlying reader after the metadata (for a progress bar).
     pub fn bytes_read(&self) -> u64 {
-        self.lines.bytes
+        self.lines.bytes()
     }
 
     /// The `mark` text of the row last returned (empty when none or no such column).
@@ -530,19 +463,13 @@ impl<R: BufRead> LogReader<R> {
 
     /// The next line, counted; None at the end of the input.
     fn next_line(&mut self) -> Result<Option<LineSpan>, RowError> {
-        match self.lines.next() {
+        match self.lines.next_line() {
             Ok(Some(l)) => {
                 self.line_no += 1;
                 Ok(Some(l))
             }
             Ok(None) => Ok(None),
-            Err(e) => {
-                let at = Location::line(&self.p.file, self.line_no + 1);
-                Err(RowError::Fatal(match e {
-                    Some(e) => DataError::io(at, e),
-                    None => DataError::format(at, "line longer than 1 MiB: not a log (binary data?)"),
-                }))
-            }
+            Err(e) => Err(RowError::Fatal(e.at(&self.p.file, self.line_no + 1))),
         }
     }
 
@@ -568,10 +495,7 @@ impl<R: BufRead> LogReader<R> {
             return Err(DataError::format(Location::file(file), msg));
         };
         let line = self.line_no;
-        let mut text = self.lines.get(&l);
-        if let Some(rest) = text.strip_prefix(b"\xEF\xBB\xBF") {
-            text = rest;
-        }
+        let text = self.lines.get(&l);
         let cells = split_csv_line(text)
             .map_err(|msg| DataError::value(Location::line(&file, line), String::from_utf8_lossy(text), msg))?;
         let mut columns = Vec::with_capacity(cells.len());
@@ -625,6 +549,23 @@ impl<R: BufRead> LogReader<R> {
             let obj = parse_json_object(self.lines.get(&l), &self.p.file, line)?;
             if let [(key, serde_json::Value::Object(m))] = obj.0.as_slice() {
                 if key == "meta" && !seen_meta {
+                    // The object again with its keys as written: none twice.
+                    if let Ok(meta) = serde_json::from_slice::<MetaLine>(self.lines.get(&l)) {
+                        check_keys(&meta.meta, &self.p.file, line)?;
+                    }
+                    let mut given: std::collections::HashSet<&str> = metadata
+                        .entries
+                        .iter()
+                        .map(|(k, _)| k.as_str())
+                        .filter(|k| *k != crate::io::meta::NOTE)
+                        .collect();
+                    if let Some(k) = m.keys().find(|k| !given.insert(k.as_str())) {
+                        return Err(DataError::value(
+                            Location::line(&self.p.file, line),
+                            k,
+                            "metadata key given twice (in the `#` lines and in the meta object)",
+                        ));
+                    }
                     for (k, v) in m {
                         let text = match v {
                             serde_json::Value::String(s) => s.clone(),
@@ -690,8 +631,8 @@ impl Parser {
                 let c = col(|f| *f == Field::Time);
                 return Err(DataError::value(
                     Location::cell(&self.file, line, c + 1, self.name(c)),
-                    format!("{t}"),
-                    format!("time does not increase (the previous row has t_s = {prev})"),
+                    Short(t).to_string(),
+                    format!("time does not increase (the previous row has t_s = {})", Short(prev)),
                 ));
             }
         }
@@ -846,9 +787,14 @@ impl Parser {
         let mut v = RowValues::default();
         self.mark.clear();
         self.extra.iter_mut().for_each(String::clear);
-        for (key, value) in &obj.0 {
-            let Some(c) = self.header.columns.iter().position(|k| k == key) else {
-                continue;
+        for (j, (key, value)) in obj.0.iter().enumerate() {
+            // Objects mostly keep the first one's order: its place first, else the look-up.
+            let c = match self.header.columns.get(j) {
+                Some(k) if k == key => j,
+                _ => match self.keys.get(key) {
+                    Some(&c) => c,
+                    None => continue,
+                },
             };
             let f = self.fields[c];
             if let Some(slot) = self.text_slot(f) {
@@ -883,8 +829,7 @@ impl Parser {
 /// its first bytes ([`LogFormat::sniff`]).
 pub fn open_log(path: &Path, opts: ReadOptions) -> Result<LogReader<BufReader<File>>, DataError> {
     let file = path.display().to_string();
-    let f = File::open(path).map_err(|e| DataError::io(Location::file(&file), e))?;
-    let mut reader = BufReader::with_capacity(1 << 16, f);
+    let mut reader = crate::io::text::open(path).map_err(|e| DataError::io(Location::file(&file), e))?;
     let format = match LogFormat::from_path(path) {
         Some(f) => f,
         None => LogFormat::sniff(reader.fill_buf().map_err(|e| DataError::io(Location::file(&file), e))?),
@@ -915,15 +860,41 @@ impl<'de> serde::Deserialize<'de> for JsonObject {
     }
 }
 
+/// One line's object; a key given twice in it is an error (JSON leaves it undefined).
 fn parse_json_object(text: &[u8], file: &str, line: u64) -> Result<JsonObject, DataError> {
-    serde_json::from_slice(text).map_err(|e| {
+    let obj: JsonObject = serde_json::from_slice(text).map_err(|e| {
         DataError::value(
             // serde_json puts a wrong type at the line's start (`[...]`) in column 0.
             Location::cell(file, line, e.column().max(1), ""),
             String::from_utf8_lossy(text),
             format!("not a JSON object: {e}"),
         )
-    })
+    })?;
+    check_keys(&obj, file, line)?;
+    Ok(obj)
+}
+
+/// No key twice in an object.
+fn check_keys(obj: &JsonObject, file: &str, line: u64) -> Result<(), DataError> {
+    let keys: Vec<&str> = obj.0.iter().map(|(k, _)| k.as_str()).collect();
+    match crate::io::text::first_duplicate(&keys) {
+        Some((second, first)) => Err(DataError::value(
+            Location::line(file, line),
+            keys[second],
+            format!(
+                "a key appears twice in the object (as its key {} and {})",
+                first + 1,
+                second + 1
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The metadata object `{"meta": {...}}`, its keys in the order written.
+#[derive(serde::Deserialize)]
+struct MetaLine {
+    meta: JsonObject,
 }
 
 fn trim(mut s: &[u8]) -> &[u8] {
@@ -934,59 +905,6 @@ fn trim(mut s: &[u8]) -> &[u8] {
         s = rest;
     }
     s
-}
-
-/// Splits one CSV line with quoting (RFC 4180 within a line): `"a, b"` is one field and
-/// `""` inside quotes is a quote.
-fn split_csv_line(line: &[u8]) -> Result<Vec<std::borrow::Cow<'_, [u8]>>, &'static str> {
-    use std::borrow::Cow;
-    let mut out = Vec::new();
-    let mut i = 0;
-    loop {
-        let rest = &line[i..];
-        let lead = rest.iter().take_while(|b| matches!(b, b' ' | b'\t')).count();
-        if rest.get(lead) == Some(&b'"') {
-            let mut field = Vec::new();
-            let mut j = i + lead + 1;
-            loop {
-                match line.get(j) {
-                    None => return Err("a quoted field is not closed on its line"),
-                    Some(b'"') if line.get(j + 1) == Some(&b'"') => {
-                        field.push(b'"');
-                        j += 2;
-                    }
-                    Some(b'"') => {
-                        j += 1;
-                        break;
-                    }
-                    Some(&b) => {
-                        field.push(b);
-                        j += 1;
-                    }
-                }
-            }
-            while line.get(j) == Some(&b' ') {
-                j += 1;
-            }
-            out.push(Cow::Owned(field));
-            match line.get(j) {
-                None => return Ok(out),
-                Some(b',') => i = j + 1,
-                Some(_) => return Err("text after a closing quote"),
-            }
-        } else {
-            match memchr::memchr(b',', rest) {
-                Some(k) => {
-                    out.push(Cow::Borrowed(&rest[..k]));
-                    i += k + 1;
-                }
-                None => {
-                    out.push(Cow::Borrowed(rest));
-                    return Ok(out);
-                }
-            }
-        }
-    }
 }
 
 /// Parses a cell trimmed of spaces and tabs; NaN and infinity are errors (the message
@@ -1210,10 +1128,14 @@ mod tests {
 
     #[test]
     fn quoted_fields() {
-        let cells = split_csv_line(b"1, \"a, \"\"b\"\"\" ,c").unwrap();
-        let cells: Vec<&[u8]> = cells.iter().map(|c| c.as_ref()).collect();
-        assert_eq!(cells, vec![&b"1"[..], b"a, \"b\"", b"c"]);
-        assert!(split_csv_line(b"\"open").is_err());
+        let h = "t_s,gyro_dph,ax_g,ay_g,az_g,mark\n";
+        let (_, s, _) = read_all(&format!("{h}0,1,0,0,1,\"a, b\"\n"), LogFormat::Csv, false).unwrap();
+        assert_eq!(s.len(), 1);
+        let e = err(&format!("{h}0,1,0,0,1,\"open\n1,1,0,0,1,x\n"));
+        assert!(
+            e.starts_with("log.csv:2: a quoted field is not closed on its line"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! `# gyrosurvey-log 1` (no `=`) names the file kind and version.
 
 use crate::error::{DataError, Location};
+use std::collections::HashMap;
 use std::io::BufRead;
 
 /// Metadata of a file, in the order it was given; unknown keys are kept.
@@ -54,7 +55,7 @@ impl Metadata {
         match self.get_f64("latitude_deg", file)? {
             Some(x) if !(-90.0..=90.0).contains(&x) => Err(DataError::value(
                 Location::file(file),
-                format!("latitude_deg = {x}"),
+                format!("latitude_deg = {}", crate::error::Short(x)),
                 "metadata `latitude_deg` must lie within [-90, 90] deg",
             )),
             v => Ok(v),
@@ -75,18 +76,23 @@ impl Metadata {
 
 /// Reads the leading `#` lines of `reader`, leaving it at the header line. Returns the
 /// metadata and the number of lines consumed (so later line numbers stay true).
+///
+/// # Errors
+/// A line longer than [`crate::io::text::MAX_LINE_BYTES`], a line that is not UTF-8, a key
+/// given twice (naming both lines: which value was meant is not for the reader to guess;
+/// free comments, kept as `note`, may repeat).
 pub fn read_metadata<R: BufRead>(reader: &mut R, file: &str) -> Result<(Metadata, u64), DataError> {
     let mut meta = Metadata::default();
     let mut lines = 0u64;
+    let mut seen: HashMap<String, u64> = HashMap::new();
+    let mut line = Vec::new();
     loop {
         let buf = reader.fill_buf().map_err(|e| DataError::io(Location::file(file), e))?;
         if buf.first() != Some(&b'#') {
             return Ok((meta, lines));
         }
-        let mut line = Vec::new();
-        reader
-            .read_until(b'\n', &mut line)
-            .map_err(|e| DataError::io(Location::file(file), e))?;
+        line.clear();
+        crate::io::text::read_line(reader, &mut line, file, lines + 1)?;
         lines += 1;
         let text = std::str::from_utf8(&line).map_err(|_| {
             DataError::value(
@@ -100,13 +106,28 @@ pub fn read_metadata<R: BufRead>(reader: &mut R, file: &str) -> Result<(Metadata
             continue;
         }
         match body.split_once('=') {
-            Some((k, v)) => meta.entries.push((k.trim().to_string(), v.trim().to_string())),
+            Some((k, v)) => {
+                let k = k.trim();
+                if k != NOTE {
+                    if let Some(first) = seen.insert(k.to_string(), lines) {
+                        return Err(DataError::value(
+                            Location::line(file, lines),
+                            k,
+                            format!("metadata key given twice (on lines {first} and {lines})"),
+                        ));
+                    }
+                }
+                meta.entries.push((k.to_string(), v.trim().to_string()));
+            }
             None if lines == 1 => meta.kind = Some(body.to_string()),
             // A free comment: kept as a key without value would confuse; keep as a note.
-            None => meta.entries.push(("note".to_string(), body.to_string())),
+            None => meta.entries.push((NOTE.to_string(), body.to_string())),
         }
     }
 }
+
+/// The key of a free comment line (one without `=`), which may repeat.
+pub const NOTE: &str = "note";
 
 #[cfg(test)]
 mod tests {
@@ -124,6 +145,24 @@ mod tests {
         let mut rest = String::new();
         std::io::Read::read_to_string(&mut r, &mut rest).unwrap();
         assert!(rest.starts_with("t_s,"));
+    }
+
+    #[test]
+    fn a_key_given_twice_names_both_lines() {
+        let mut r =
+            std::io::Cursor::new(b"# gyrosurvey-log 1\n# a = 1\n# free text\n# free text\n# a = 2\n".as_slice());
+        let e = read_metadata(&mut r, "x.csv").unwrap_err().to_string();
+        assert_eq!(e, "x.csv:5: metadata key given twice (on lines 2 and 5): `a`");
+    }
+
+    #[test]
+    fn a_long_line_is_refused() {
+        let mut text = b"# a = ".to_vec();
+        text.resize(3 << 20, b'x');
+        let e = read_metadata(&mut std::io::Cursor::new(text), "x.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("x.csv:1: a line longer than the 1 MiB"), "{e}");
     }
 
     #[test]

@@ -16,4 +16,5 @@ pub mod plot;
 pub mod positions;
 pub mod sensor_file;
 pub mod stations_file;
+pub mod text;
 pub mod witsml;

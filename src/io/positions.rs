@@ -21,7 +21,8 @@ use crate::core::sample::{PositionMean, StationPositions, StationProblem};
 use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::number::Fixed;
-use crate::io::stations_file::{csv_error, parse_cell};
+use crate::io::stations_file::parse_number;
+use crate::io::text::{field_count, CsvRecords};
 use crate::units::{dph_to_rps, g_to_mps2_checked, mps2_to_g, rps_to_dph, FOOT_M};
 use nalgebra::Vector3;
 use std::io::{BufRead, Write};
@@ -74,23 +75,22 @@ pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPo
 /// other columns are ignored. Returns the metadata and the stations in file order, SI.
 pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec<StationPositions>), DataError> {
     let (meta, meta_lines) = read_metadata(&mut r, file)?;
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(r);
-    let headers: Vec<String> = rdr
-        .byte_headers()
-        .map_err(|e| csv_error(e, file, meta_lines))?
-        .iter()
-        .map(|h| String::from_utf8_lossy(h).trim().to_string())
-        .collect();
-    let header_line = meta_lines + 1;
+    let mut records = CsvRecords::new(r, file, meta_lines);
+    let no_header = || DataError::format(Location::file(file), "empty file: no header line");
+    let headers = records.header()?.ok_or_else(no_header)?;
     if headers.iter().all(|h| h.is_empty()) {
-        return Err(DataError::format(Location::file(file), "empty file: no header line"));
+        return Err(no_header());
     }
+    let header_line = records.line();
     let find = |name: &str| headers.iter().position(|h| h == name);
     let need = |name: &str| {
         find(name).ok_or_else(|| {
             DataError::format(
                 Location::line(file, header_line),
-                format!("missing required column `{name}` (header has: {})", headers.join(", ")),
+                format!(
+                    "missing required column `{name}` (header has: {})",
+                    crate::error::list_excerpt(&headers)
+                ),
             )
         })
     };
@@ -113,25 +113,21 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
     let (frame_col, samples_col, duration_col) = (find("frame_deg"), find("samples"), find("duration_s"));
 
     let mut stations: Vec<StationPositions> = Vec::new();
-    let mut rec = csv::ByteRecord::new();
-    loop {
-        match rdr.read_byte_record(&mut rec) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(e, file, meta_lines)),
+    while let Some((line, rec)) = records.next_record()? {
+        if rec.len() != headers.len() {
+            return Err(field_count(file, line, rec.len(), headers.len()));
         }
-        let line = rec.position().map_or(0, |p| p.line()) + meta_lines;
-        let num = |c: usize| parse_cell(&rec, c, &headers[c], file, line);
+        let num = |c: usize| parse_number(&rec[c], c, &headers[c], file, line);
         let opt = |c: Option<usize>| -> Result<Option<f64>, DataError> {
             match c {
-                Some(c) if !rec.get(c).unwrap_or(b"").trim_ascii().is_empty() => num(c).map(Some),
+                Some(c) if !rec[c].trim_ascii().is_empty() => num(c).map(Some),
                 _ => Ok(None),
             }
         };
         let bad = |c: usize, why: &str| {
             DataError::value(
                 Location::cell(file, line, c + 1, &headers[c]),
-                String::from_utf8_lossy(rec.get(c).unwrap_or(b"")),
+                String::from_utf8_lossy(&rec[c]),
                 why,
             )
         };
@@ -179,6 +175,13 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
                 }
                 if (md_m - st.md_m).abs() > 1e-6 {
                     return Err(bad(depth.map_or(0, |d| d.0), "the depth differs within one station"));
+                }
+                // The positions were visited in this order, so their mid-times increase.
+                if st.positions.last().is_some_and(|p| mean.t_s <= p.t_s) {
+                    return Err(bad(
+                        t_col,
+                        "time does not increase within the station (positions are visited in order)",
+                    ));
                 }
                 st.positions.push(mean);
             }
@@ -299,6 +302,8 @@ mod tests {
         assert!(e.contains("p.csv:4:1") && e.contains("together"), "{e}");
         let e = err("1,0,2,80,x,0,0,1\n");
         assert!(e.contains("p.csv:3:5 (column `gyro_dph`)") && e.contains("`x`"), "{e}");
+        let e = err("1,0,2,40,5,0,0,1\n");
+        assert!(e.contains("p.csv:3:4 (column `t_s`)") && e.contains("`40`"), "{e}");
         let e = read_positions("station,position\n".as_bytes(), "p.csv")
             .unwrap_err()
             .to_string();

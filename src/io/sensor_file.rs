@@ -115,7 +115,7 @@ impl SensorFile {
                 if !x.is_finite() || (!signed && x < 0.0) {
                     return Err(DataError::value(
                         Location::file(file),
-                        format!("{key} = {x}"),
+                        format!("{key} = {}", crate::error::Short(x)),
                         if signed {
                             "must be finite"
                         } else {
@@ -221,11 +221,11 @@ impl SensorFile {
     }
 }
 
-/// Reads a sensor file from disk.
+/// Reads a sensor file from disk: at most [`crate::io::text::MAX_SMALL_FILE_BYTES`], its
+/// byte-order mark skipped.
 pub fn read_sensor_file(path: &std::path::Path) -> Result<SensorFile, DataError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| DataError::io(Location::file(&file), e))?;
-    SensorFile::parse(&text, &file)
+    let text = crate::io::text::read_small(path, "a sensor file")?;
+    SensorFile::parse(&text, &path.display().to_string())
 }
 
 #[cfg(test)]

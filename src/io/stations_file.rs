@@ -5,6 +5,7 @@
 use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::number;
+use crate::io::text::{field_count, CsvRecords};
 use crate::units::FOOT_M;
 use std::io::BufRead;
 
@@ -74,23 +75,18 @@ pub struct StationsTable {
 /// (any finite value, wrapped to [0, 360); may be empty below [`VERTICAL_BELOW_DEG`] of
 /// inclination, then filled by [`crate::core::trajectory::fill_missing_azimuths`]).
 /// Optional: `toolface_deg`. Depth must not
-/// decrease. Other columns are kept as text.
+/// decrease. Other columns are kept as text. One line a row ([`crate::io::text`]: a field
+/// may be quoted but not span lines, a line is at most 1 MiB); a column named twice is an
+/// error.
 pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTable, DataError> {
     let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(false)
-        .from_reader(reader);
-    let headers = rdr
-        .byte_headers()
-        .map_err(|e| csv_error(e, file, meta_lines))?
-        .iter()
-        .map(|h| String::from_utf8_lossy(h).trim().to_string())
-        .collect::<Vec<_>>();
+    let mut records = CsvRecords::new(reader, file, meta_lines);
+    let no_header = || DataError::format(Location::file(file), "empty file: no header line");
+    let headers = records.header()?.ok_or_else(no_header)?;
     if headers.iter().all(|h| h.is_empty()) {
-        return Err(DataError::format(Location::file(file), "empty file: no header line"));
+        return Err(no_header());
     }
-    let header_line = meta_lines + 1;
+    let header_line = records.line();
     let find = |name: &str| headers.iter().position(|h| h == name);
     let (md_col, unit) = match (find("md_m"), find("md_ft")) {
         (Some(c), None) => (c, LengthUnit::Metre),
@@ -111,27 +107,24 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
     let extra_names = extra_cols.iter().map(|&c| headers[c].clone()).collect();
 
     let mut rows = Vec::new();
-    let mut rec = csv::ByteRecord::new();
     let mut last_md = f64::NEG_INFINITY;
-    loop {
-        match rdr.read_byte_record(&mut rec) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(e, file, meta_lines)),
+    while let Some((line, rec)) = records.next_record()? {
+        if rec.len() != headers.len() {
+            return Err(field_count(file, line, rec.len(), headers.len()));
         }
-        let line = rec.position().map(|p| p.line()).unwrap_or(0) + meta_lines;
-        let num = |c: usize| -> Result<f64, DataError> { parse_cell(&rec, c, &headers[c], file, line) };
+        let cell = |c: usize| -> &[u8] { &rec[c] };
+        let num = |c: usize| -> Result<f64, DataError> { parse_number(cell(c), c, &headers[c], file, line) };
         let md = num(md_col)? * unit.metres();
         let inc_deg = num(inc_col)?;
         if !(0.0..=180.0).contains(&inc_deg) {
             return Err(DataError::value(
                 Location::cell(file, line, inc_col + 1, &headers[inc_col]),
-                cell_text(&rec, inc_col),
+                text(cell(inc_col)),
                 "inclination must be within [0, 180] deg",
             ));
         }
         // A vertical station has no azimuth (compass leaves it empty): filled in below.
-        let blank_azimuth = rec.get(azi_col).unwrap_or(b"").iter().all(u8::is_ascii_whitespace);
+        let blank_azimuth = cell(azi_col).iter().all(u8::is_ascii_whitespace);
         let azimuth_rad = if blank_azimuth && inc_deg < VERTICAL_BELOW_DEG {
             None
         } else {
@@ -140,13 +133,13 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
         if md < last_md {
             return Err(DataError::value(
                 Location::cell(file, line, md_col + 1, &headers[md_col]),
-                cell_text(&rec, md_col),
+                text(cell(md_col)),
                 "measured depth decreases",
             ));
         }
         last_md = md;
         let toolface_rad = match tf_col {
-            Some(c) if !rec.get(c).unwrap_or(b"").iter().all(u8::is_ascii_whitespace) => Some(num(c)?.to_radians()),
+            Some(c) if !cell(c).iter().all(u8::is_ascii_whitespace) => Some(num(c)?.to_radians()),
             _ => None,
         };
         rows.push(StationRow {
@@ -154,7 +147,7 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
             inclination_rad: inc_deg.to_radians(),
             azimuth_rad: azimuth_rad.unwrap_or(f64::NAN),
             toolface_rad,
-            extra: extra_cols.iter().map(|&c| cell_text(&rec, c)).collect(),
+            extra: extra_cols.iter().map(|&c| text(cell(c))).collect(),
         });
     }
     let given: Vec<Option<f64>> = rows
@@ -184,12 +177,15 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
 fn missing(file: &str, line: u64, name: &str, headers: &[String]) -> DataError {
     DataError::format(
         Location::line(file, line),
-        format!("missing required column `{name}` (header has: {})", headers.join(", ")),
+        format!(
+            "missing required column `{name}` (header has: {})",
+            crate::error::list_excerpt(headers)
+        ),
     )
 }
 
-fn cell_text(rec: &csv::ByteRecord, c: usize) -> String {
-    String::from_utf8_lossy(rec.get(c).unwrap_or(b"")).into_owned()
+fn text(cell: &[u8]) -> String {
+    String::from_utf8_lossy(cell).into_owned()
 }
 
 /// Parses one numeric cell: finite numbers only, the error names line, column and value.

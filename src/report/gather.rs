@@ -157,10 +157,13 @@ fn calibration(applied: &Applied) -> Result<(Option<SettingsFile>, String)> {
         return Ok((None, applied.sentence().into()));
     };
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| crate::survey::Error::Io {
-        what: "cannot read",
-        file: name,
-        source: e,
+    let text = crate::io::text::read_small(path, "a calibration file").map_err(|e| match e {
+        crate::error::DataError::Io { source, .. } => crate::survey::Error::Io {
+            what: "cannot read",
+            file: name,
+            source,
+        },
+        other => other.into(),
     })?;
     let values = match serde_json::from_str::<serde_json::Value>(&text) {
         Ok(serde_json::Value::Object(m)) => m.into_iter().map(|(k, v)| (k, short(&v))).collect(),

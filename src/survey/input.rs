@@ -1,6 +1,7 @@
 //! One input, opened once: a file or standard input (`-`), its kind sniffed from the first
 //! bytes of the one open handle, which the reader then goes on with (nothing is read
-//! twice, so a pipe works as well as a file).
+//! twice, so a pipe works as well as a file). A UTF-8 byte-order mark at its start is
+//! skipped here, for every kind and form, so that no reader has to.
 
 use super::error::{Error, Result};
 use crate::io::log_reader::LogFormat;
@@ -91,6 +92,9 @@ impl Input {
             .take(SNIFF_BYTES as u64)
             .read_to_end(&mut prefix)
             .map_err(|e| Error::read(name, e))?;
+        // A byte-order mark is skipped here, once, for every kind and form: no reader sees it
+        // (the identity still counts its bytes: they are the file's).
+        prefix.drain(..crate::io::text::bom_len(&prefix));
         let (kind, metadata) = sniff(&prefix, name);
         let format = path
             .and_then(LogFormat::from_path)
@@ -335,6 +339,14 @@ mod tests {
         );
         assert_eq!(kind_of("t_s,gyro_dph\n0,1\n"), Kind::Log { continuous: false });
         assert_eq!(kind_of(""), Kind::Log { continuous: false });
+        assert_eq!(
+            kind_of("\u{feff}# gyrosurvey-positions 1\nstation,position\n"),
+            Kind::PositionSummary
+        );
+        assert_eq!(
+            kind_of("\u{feff}# mode = continuous\nt_s,gyro_dph\n"),
+            Kind::Log { continuous: true }
+        );
     }
 
     #[test]

@@ -180,8 +180,8 @@ fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Anal
 /// Everything the surveys share, from the arguments and files; checked before any work.
 fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
     let name = stations_path.display().to_string();
-    let f = std::fs::File::open(stations_path).with_context(|| format!("cannot open {name}"))?;
-    let table = read_stations(std::io::BufReader::new(f), &name)?;
+    let f = crate::io::text::open(stations_path).with_context(|| format!("cannot open {name}"))?;
+    let table = read_stations(f, &name)?;
     if table.rows.len() < 2 {
         bail!("{name}: a Monte Carlo needs at least two stations");
     }

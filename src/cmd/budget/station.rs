@@ -154,7 +154,7 @@ fn rps_per_unit(column: &str) -> Option<f64> {
 /// neighbouring points).
 pub fn read_allan_at(path: &Path, tau_s: f64) -> Result<AllanAtTau, DataError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| DataError::io(Location::file(&file), e))?;
+    let text = crate::io::text::read_small(path, "an Allan result")?;
     let doc: AllanDoc = serde_json::from_str(&text).map_err(|e| {
         DataError::format(
             Location::cell(&file, e.line() as u64, e.column(), ""),
@@ -183,13 +183,21 @@ pub fn read_allan_at(path: &Path, tau_s: f64) -> Result<AllanAtTau, DataError> {
     let mut pts = Vec::with_capacity(doc.points.len());
     for (i, p) in doc.points.iter().enumerate() {
         if !(p.tau_s.is_finite() && p.tau_s > 0.0) {
-            return Err(bad(format!("points[{i}].tau_s = {}", p.tau_s), "must be a number > 0"));
+            return Err(bad(
+                format!("points[{i}].tau_s = {}", crate::error::Short(p.tau_s)),
+                "must be a number > 0",
+            ));
         }
         match p.dev {
             Some(d) if d.is_finite() && d > 0.0 => pts.push((p.tau_s, d)),
             // An unresolved point (too few samples) carries no value: skipped.
             None => {}
-            Some(d) => return Err(bad(format!("points[{i}].dev = {d}"), "must be a number > 0")),
+            Some(d) => {
+                return Err(bad(
+                    format!("points[{i}].dev = {}", crate::error::Short(d)),
+                    "must be a number > 0",
+                ))
+            }
         }
     }
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -200,7 +208,11 @@ pub fn read_allan_at(path: &Path, tau_s: f64) -> Result<AllanAtTau, DataError> {
     let Some(j) = pts.iter().position(|p| p.0 >= tau_s).filter(|_| tau_s >= lo) else {
         return Err(bad(
             format!("tau {tau_s} s"),
-            &format!("outside the result's taus [{lo}, {hi}] s: give --tau within them"),
+            &format!(
+                "outside the result's taus [{}, {}] s: give --tau within them",
+                crate::error::Short(lo),
+                crate::error::Short(hi)
+            ),
         ));
     };
     let (t1, d1) = pts[j];
@@ -495,8 +507,8 @@ type Budgeted = (String, Site, Setup, Vec<Row>, &'static str);
 fn from_stations(args: &Args, path: &Path) -> Result<Budgeted> {
     use rayon::prelude::*;
     let name = path.display().to_string();
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
-    let table = crate::io::stations_file::read_stations(std::io::BufReader::new(f), &name)?;
+    let f = crate::io::text::open(path).with_context(|| format!("cannot open {name}"))?;
+    let table = crate::io::stations_file::read_stations(f, &name)?;
     let site = site_of(&table.metadata, args.common.latitude, &name)?;
     let setup = setup(args, table.metadata.get_f64("tau_s", &name)?)?;
     let unit = table.unit;
