@@ -6,11 +6,15 @@
 //! what the reader promises in its documentation, not only that it did not panic:
 //!
 //! - every error names the input file, a line that exists (at most one past the last) and a
-//!   1-based column no further right than the longest line allows;
+//!   1-based column no further right than the longest line allows, and its message is
+//!   short whatever the input (a bounded excerpt, never the input itself);
 //! - every accepted value is finite, in SI, within the range its doc comment gives;
 //! - feeding the same bytes in small reads (a slow pipe, a serial port) gives the same
-//!   answer as one buffer, and for the raw log the lenient mode (`skip_bad_rows`) agrees
-//!   with the strict one up to the first bad row;
+//!   answer as one buffer, and so does the input behind a byte-order mark through its
+//!   opener; for the raw log the lenient mode (`skip_bad_rows`) agrees with the strict one
+//!   up to the first bad row;
+//! - an accepted header names no column twice, accepted metadata no key twice, and the
+//!   positions of an accepted station have increasing times;
 //! - the frame decoder's counters add up to the pieces of the stream, every frame it yields
 //!   carries a CRC that checks, and every message decoded from one re-encodes to itself.
 //!
@@ -80,8 +84,33 @@ fn check_error(e: &DataError, shape: &Shape) {
             shape.longest
         );
     }
-    // The message itself must render (it goes to the terminal).
-    let _ = e.to_string();
+    // The message itself must render (it goes to the terminal), and stay short.
+    let text = e.to_string();
+    assert!(
+        text.chars().count() <= MAX_ERROR_CHARS,
+        "an error of {} characters: {}...",
+        text.chars().count(),
+        crate::error::excerpt(&text, 200)
+    );
+}
+
+/// The longest error text: the location (the file, numbers, a column name's escaped
+/// excerpt), a message and a value's escaped excerpt (`crate::error`'s bounds).
+const MAX_ERROR_CHARS: usize = 200 + crate::error::MESSAGE_CHARS + 2 * 10 * (crate::error::VALUE_CHARS + 3);
+
+/// No metadata key twice (free comments, kept as `note`, may repeat).
+fn check_metadata(m: &crate::io::meta::Metadata) {
+    let keys: Vec<&str> = m
+        .entries
+        .iter()
+        .map(|(k, _)| k.as_str())
+        .filter(|k| *k != crate::io::meta::NOTE)
+        .collect();
+    assert_eq!(
+        crate::io::text::first_duplicate(&keys),
+        None,
+        "a metadata key twice: {keys:?}"
+    );
 }
 
 /// The same bytes as a reader that hands out a few bytes at a time (sizes taken from the
@@ -122,6 +151,15 @@ fn read_both_ways<T: std::fmt::Debug>(
         format!("{whole:?}"),
         format!("{slow:?}"),
         "reading in small pieces changed the result"
+    );
+    // Behind a byte-order mark, through the opener's skip: the same.
+    let marked = [&crate::io::text::BOM[..], data].concat();
+    let mut r = &marked[..];
+    crate::io::text::skip_bom(&mut r).unwrap();
+    assert_eq!(
+        format!("{whole:?}"),
+        format!("{:?}", read(&mut r)),
+        "a byte-order mark changed the result"
     );
     match whole {
         Ok(v) => Some(v),
@@ -168,6 +206,13 @@ fn read_log<R: BufRead>(reader: R, format: LogFormat, opts: ReadOptions, shape: 
     };
     let h = r.header().clone();
     assert!(!h.columns.is_empty(), "a header without columns");
+    assert_eq!(
+        crate::io::text::first_duplicate(&h.columns),
+        None,
+        "a column twice: {:?}",
+        h.columns
+    );
+    check_metadata(&h.metadata);
     assert!(
         (1..=shape.lines).contains(&h.header_line),
         "header line {} of {}",
@@ -228,6 +273,16 @@ pub fn raw_log(data: &[u8], format: LogFormat) {
     let whole = read_log(data, format, strict, &shape);
     let slow = read_log(trickle(data), format, strict, &shape);
     assert_eq!(whole, slow, "reading in small pieces changed the result");
+    // Behind a byte-order mark, opened as a survey input: the same.
+    let marked = [&crate::io::text::BOM[..], data].concat();
+    let input = crate::survey::Input::from_reader(FILE, None, None, std::io::Cursor::new(marked))
+        .expect("an in-memory input opens");
+    let (reader, _) = input.into_reader();
+    assert_eq!(
+        whole,
+        read_log(reader, format, strict, &shape),
+        "a byte-order mark changed the result"
+    );
     let lenient = read_log(data, format, ReadOptions { skip_bad_rows: true }, &shape);
     assert_eq!(whole.header, lenient.header, "the header depends on skip_bad_rows");
     assert!(
@@ -251,9 +306,10 @@ pub fn log_jsonl(data: &[u8]) {
 
 /// Position summaries (`io::positions::read_positions`).
 pub fn positions(data: &[u8]) {
-    let Some((_, stations)) = read_both_ways(data, |r| read_positions(r, FILE)) else {
+    let Some((meta, stations)) = read_both_ways(data, |r| read_positions(r, FILE)) else {
         return;
     };
+    check_metadata(&meta);
     assert!(!stations.is_empty(), "accepted without a station");
     for (i, st) in stations.iter().enumerate() {
         check_station(st);
@@ -274,6 +330,7 @@ fn check_station(st: &StationPositions) {
     );
     assert!(!st.positions.is_empty(), "station {} without positions", st.station);
     let mut last = 0u8;
+    let mut last_t = f64::NEG_INFINITY;
     for p in &st.positions {
         assert!(
             p.position > last && p.position <= 5,
@@ -281,6 +338,8 @@ fn check_station(st: &StationPositions) {
             p.position
         );
         last = p.position;
+        assert!(p.t_s > last_t, "t_s {} after {last_t} in one station", p.t_s);
+        last_t = p.t_s;
         let a = p.accel_mps2;
         assert!(
             all_finite(&[p.t_s, p.gyro_rps, a.x, a.y, a.z]) && p.frame_rad.map_or(true, f64::is_finite),
@@ -306,6 +365,13 @@ pub fn stations(data: &[u8]) {
         return;
     };
     assert!(!table.rows.is_empty(), "accepted without a station");
+    check_metadata(&table.metadata);
+    assert_eq!(
+        crate::io::text::first_duplicate(&table.extra_names),
+        None,
+        "a column twice: {:?}",
+        table.extra_names
+    );
     let mut last_md = f64::NEG_INFINITY;
     for r in &table.rows {
         assert!(
