@@ -453,8 +453,8 @@ fn run_stream(a: StreamArgs) -> Result<()> {
 /// The profile of `--profile` (a stations file: md, inclination, azimuth).
 fn read_profile(path: &Path) -> Result<WellProfile> {
     let name = path.display().to_string();
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
-    let rows = read_stations(std::io::BufReader::new(f), &name)?.rows;
+    let f = crate::io::text::open(path).with_context(|| format!("cannot open {name}"))?;
+    let rows = read_stations(f, &name)?.rows;
     let points: Vec<(f64, f64, f64)> = rows
         .iter()
         .map(|r| (r.md_m, r.inclination_rad, r.azimuth_rad))

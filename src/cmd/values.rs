@@ -5,11 +5,16 @@
 //! error (exit 2) naming the flag. Shared value parsers of structured arguments
 //! (`--tie-in`) are in the parent module.
 
+/// The value as typed, cut to a short excerpt for a refusal.
+fn typed(s: &str) -> String {
+    crate::error::excerpt(s, 40)
+}
+
 /// A finite number.
 pub fn finite(s: &str) -> Result<f64, String> {
     match crate::io::number::parse_f64(s) {
         Some(x) if x.is_finite() => Ok(x),
-        _ => Err(format!("`{s}` is not a finite number")),
+        _ => Err(format!("`{}` is not a finite number", typed(s))),
     }
 }
 
@@ -19,7 +24,7 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
         if x >= 0.0 {
             Ok(x)
         } else {
-            Err(format!("`{s}` must be >= 0"))
+            Err(format!("`{}` must be >= 0", typed(s)))
         }
     })
 }
@@ -30,7 +35,7 @@ pub fn positive(s: &str) -> Result<f64, String> {
         if x > 0.0 {
             Ok(x)
         } else {
-            Err(format!("`{s}` must be > 0"))
+            Err(format!("`{}` must be > 0", typed(s)))
         }
     })
 }
@@ -41,7 +46,7 @@ pub fn level(s: &str) -> Result<f64, String> {
         if x > 0.0 && x < 1.0 {
             Ok(x)
         } else {
-            Err(format!("`{s}` is not a level between 0 and 1"))
+            Err(format!("`{}` is not a level between 0 and 1", typed(s)))
         }
     })
 }
@@ -53,7 +58,7 @@ pub fn within(lo: f64, hi: f64, unit: &'static str) -> impl Fn(&str) -> Result<f
             if (lo..=hi).contains(&x) {
                 Ok(x)
             } else {
-                Err(format!("`{s}` must be within [{lo}, {hi}]{}{unit}", sep(unit)))
+                Err(format!("`{}` must be within [{lo}, {hi}]{}{unit}", typed(s), sep(unit)))
             }
         })
     }
@@ -67,7 +72,11 @@ pub fn above(lo: f64, hi: f64, unit: &'static str) -> impl Fn(&str) -> Result<f6
             if x > lo && x <= hi {
                 Ok(x)
             } else {
-                Err(format!("`{s}` must be > {lo} and at most {hi}{}{unit}", sep(unit)))
+                Err(format!(
+                    "`{}` must be > {lo} and at most {hi}{}{unit}",
+                    typed(s),
+                    sep(unit)
+                ))
             }
         })
     }
