@@ -53,7 +53,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = DataArg::Rate)]
     pub data: DataArg,
     /// Sample rate, Hz, where the file has no t_s column.
-    #[arg(long, value_name = "HZ", value_parser = super::values::positive)]
+    #[arg(long, value_name = "HZ", value_parser = super::values::above(0.0, 1e6, "Hz"))]
     pub rate: Option<f64>,
     /// What to do with gaps.
     #[arg(long, value_enum, default_value_t = GapsArg::Refuse)]
@@ -69,13 +69,13 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ChiSquareArg::Exact)]
     pub chi_square: ChiSquareArg,
     /// Time budget of one point station, s (all positions and turns).
-    #[arg(long, default_value_t = 240.0, value_parser = super::values::positive)]
+    #[arg(long, default_value_t = 240.0, value_parser = super::values::above(0.0, 86_400.0, "s"))]
     pub station_budget_s: f64,
     /// Frame positions a station.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     pub positions: u32,
     /// Time of one frame turn, s.
-    #[arg(long, default_value_t = 5.0, value_parser = super::values::non_negative)]
+    #[arg(long, default_value_t = 5.0, value_parser = super::values::within(0.0, 3600.0, "s"))]
     pub turn_time_s: f64,
     /// Also draw the curve: FILE.svg or FILE.png.
     #[arg(long, value_name = "FILE")]

@@ -32,19 +32,19 @@ pub struct Args {
     /// The survey compared with it (e.g. the out-run), in any of the same forms.
     pub b: PathBuf,
     /// Inclination tolerance, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 0.23)]
+    #[arg(long, value_name = "DEG", default_value_t = 0.23, value_parser = super::values::above(0.0, 90.0, "deg"))]
     pub inc_tol_deg: f64,
     /// Azimuth tolerance at or above --low-inc-deg of inclination, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 1.0)]
+    #[arg(long, value_name = "DEG", default_value_t = 1.0, value_parser = super::values::above(0.0, 180.0, "deg"))]
     pub azi_tol_deg: f64,
     /// Azimuth tolerance below --low-inc-deg of inclination, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 5.0)]
+    #[arg(long, value_name = "DEG", default_value_t = 5.0, value_parser = super::values::above(0.0, 180.0, "deg"))]
     pub azi_tol_low_deg: f64,
     /// The inclination (mean of the two surveys') where the azimuth tolerance changes, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    #[arg(long, value_name = "DEG", default_value_t = 10.0, value_parser = super::values::within(0.0, 90.0, "deg"))]
     pub low_inc_deg: f64,
     /// Fewer stations compared than this: the verdict is "insufficient".
-    #[arg(long, value_name = "N", default_value_t = 10)]
+    #[arg(long, value_name = "N", default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
     pub min_stations: usize,
     /// interpolate: B along its minimum-curvature arcs at A's depths; nearest: B's station
     /// nearest in depth within --depth-tol-m.
@@ -52,7 +52,7 @@ pub struct Args {
     pub matching: Matching,
     /// How far B's matched station may be from A's depth (nearest), or an A station beyond B's
     /// first or last (interpolate), m.
-    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    #[arg(long, value_name = "M", default_value_t = 0.5, value_parser = super::values::above(0.0, 1000.0, "m"))]
     pub depth_tol_m: f64,
     /// A known point of the well, `MD,N,E,TVD` in metres, starting both trajectories;
     /// default: vertical from MD 0 at the origin.

@@ -44,7 +44,7 @@ pub struct SolveArgs {
     #[arg(long, value_name = "S", value_parser = super::values::above(0.0, 3600.0, "s"))]
     pub tau: Option<f64>,
     /// Below this inclination a station is vertical: no azimuth, the frame heading instead.
-    #[arg(long, value_name = "DEG", default_value_t = 0.3)]
+    #[arg(long, value_name = "DEG", default_value_t = 0.3, value_parser = super::values::within(0.0, 90.0, "deg"))]
     pub vertical_deg: f64,
     /// QC fails beyond this many predicted sigmas.
     #[arg(long, value_name = "N", default_value_t = 3.0)]

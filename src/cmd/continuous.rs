@@ -34,10 +34,10 @@ pub struct Args {
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
     /// Station spacing along measured depth, m.
-    #[arg(long, value_name = "M", default_value_t = 10.0)]
+    #[arg(long, value_name = "M", default_value_t = 10.0, value_parser = super::values::above(0.0, 1000.0, "m"))]
     pub step_m: f64,
     /// Start from this azimuth, deg, instead of the start station's (its bias is still used).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub initial_azimuth: Option<f64>,
     /// Use a point station ending the run to estimate the gyro's drift over the run from
     /// the azimuth mismatch and redistribute it.
@@ -48,13 +48,13 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_station_accel_bias: bool,
     /// Below this inclination the azimuth is held (flag `near_vertical`), deg.
-    #[arg(long, value_name = "DEG", default_value_t = 3.0)]
+    #[arg(long, value_name = "DEG", default_value_t = 3.0, value_parser = super::values::within(0.0, 90.0, "deg"))]
     pub min_inclination_deg: f64,
     /// Drift the start station cannot see, for the predicted sigma, deg/h (1 sigma).
-    #[arg(long, value_name = "DPH", default_value_t = 0.1 / 3.0)]
+    #[arg(long, value_name = "DPH", default_value_t = 0.1 / 3.0, value_parser = super::values::within(0.0, 1000.0, "deg/h"))]
     pub residual_drift_dph: f64,
     /// Averaging block and integration step, s.
-    #[arg(long, value_name = "S", default_value_t = 0.1)]
+    #[arg(long, value_name = "S", default_value_t = 0.1, value_parser = super::values::above(0.0, 60.0, "s"))]
     pub block_s: f64,
 }
 

@@ -37,7 +37,7 @@ pub struct Args {
     pub skip_bad_rows: bool,
     /// Averaging time each frame position must have been held, s (default: the log's
     /// `tau_s` metadata; without either, not checked).
-    #[arg(long, value_name = "S", value_parser = super::values::positive)]
+    #[arg(long, value_name = "S", value_parser = super::values::above(0.0, 3600.0, "s"))]
     pub tau: Option<f64>,
     #[command(flatten)]
     pub common: Common,

@@ -76,7 +76,7 @@ where
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Latitude in degrees (north positive); overrides the log's `latitude_deg`.
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = values::within(-90.0, 90.0, "deg"))]
     pub latitude: Option<f64>,
     /// A calibration file (*.cal.json, docs/FORMATS.md section 4).
     #[arg(long, value_name = "FILE")]

@@ -44,19 +44,19 @@ pub struct PointArgs {
     #[arg(long, value_name = "FILE", required_unless_present = "md", conflicts_with = "md")]
     pub stations: Option<PathBuf>,
     /// One station instead of a file: its measured depth, m.
-    #[arg(long, value_name = "M", requires_all = ["inclination_deg", "azimuth_deg"], allow_hyphen_values = true)]
+    #[arg(long, value_name = "M", requires_all = ["inclination_deg", "azimuth_deg"], allow_hyphen_values = true, value_parser = super::values::within(-1000.0, 20_000.0, "m"))]
     pub md: Option<f64>,
     /// The one station's inclination, deg [0, 180].
-    #[arg(long, value_name = "I", requires = "md", value_parser = super::values::finite)]
+    #[arg(long, value_name = "I", requires = "md", value_parser = super::values::within(0.0, 180.0, "deg"))]
     pub inclination_deg: Option<f64>,
     /// The one station's azimuth, deg clockwise from north.
-    #[arg(long, value_name = "A", requires = "md", allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "A", requires = "md", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub azimuth_deg: Option<f64>,
     /// The one station's housing toolface, deg (default: drawn from the seed).
-    #[arg(long, value_name = "T", requires = "md", allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "T", requires = "md", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub toolface_deg: Option<f64>,
     /// Cable speed between stations, m/s.
-    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = super::values::positive)]
+    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = super::values::above(0.0, 10.0, "m/s"))]
     pub speed: f64,
     /// Write the factory calibration matching the simulated g-sensitivity (*.cal.json);
     /// the log's `calibration` metadata names it.
@@ -74,7 +74,7 @@ pub struct ContinuousArgs {
     #[arg(long, value_name = "FILE")]
     pub profile: PathBuf,
     /// Running speed, m/s.
-    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = super::values::positive)]
+    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = super::values::above(0.0, 10.0, "m/s"))]
     pub speed: f64,
     /// Run out of the hole (from the profile's last depth to its first) instead of in.
     #[arg(long)]
@@ -84,25 +84,25 @@ pub struct ContinuousArgs {
     pub end_station: bool,
     /// Stop for a five-position point station at these depths in the middle of the run, m
     /// (comma-separated; strictly inside the profile's depth range).
-    #[arg(long, value_name = "MD[,MD...]", value_delimiter = ',', value_parser = super::values::finite)]
+    #[arg(long, value_name = "MD[,MD...]", value_delimiter = ',', value_parser = super::values::within(-1000.0, 20_000.0, "m"))]
     pub station_at: Vec<f64>,
     /// Housing twist rate while running, deg/s (at the running speed).
-    #[arg(long, value_name = "DPS", default_value_t = 3.6, allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "DPS", default_value_t = 3.6, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg/s"))]
     pub twist_rate_dps: f64,
     /// Random part of the twist rate (Gauss-Markov, 30 s), deg/s 1 sigma.
-    #[arg(long, value_name = "DPS", default_value_t = 1.0, value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "DPS", default_value_t = 1.0, value_parser = super::values::within(0.0, 360.0, "deg/s"))]
     pub twist_noise_dps: f64,
     /// Frame control law gain, 1/s.
-    #[arg(long, value_name = "K", default_value_t = 5.0, value_parser = super::values::positive)]
+    #[arg(long, value_name = "K", default_value_t = 5.0, value_parser = super::values::above(0.0, 1000.0, "1/s"))]
     pub frame_gain: f64,
     /// The frame motor's rate limit, deg/s.
-    #[arg(long, value_name = "DPS", default_value_t = 60.0, value_parser = super::values::positive)]
+    #[arg(long, value_name = "DPS", default_value_t = 60.0, value_parser = super::values::above(0.0, 3600.0, "deg/s"))]
     pub motor_max_dps: f64,
     /// Gyro bias shift of the run that the start station cannot see, deg/h 1 sigma.
-    #[arg(long, value_name = "DPH", default_value_t = 0.0, value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "DPH", default_value_t = 0.0, value_parser = super::values::within(0.0, 1e4, "deg/h"))]
     pub run_bias_shift_dph: f64,
     /// The housing toolface at the start, deg (default: drawn from the seed).
-    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub toolface_deg: Option<f64>,
     #[command(flatten)]
     pub log: LogArgs,
@@ -112,7 +112,7 @@ pub struct ContinuousArgs {
 #[derive(Debug, clap::Args)]
 pub struct LogArgs {
     /// Latitude of the site, deg (north positive).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-90.0, 90.0, "deg"))]
     pub latitude: f64,
     /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
     #[arg(long, value_name = "MPS2", value_parser = super::values::positive)]
@@ -131,10 +131,10 @@ pub struct LogArgs {
     #[command(flatten)]
     pub sensor_flags: Box<SensorFlags>,
     /// Rest at a station before the first position, s.
-    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = super::values::within(0.0, 3600.0, "s"))]
     pub settle: f64,
     /// Rest beyond tau at every position, s (room for a station finder's settling time).
-    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = super::values::within(0.0, 600.0, "s"))]
     pub rest_margin: f64,
     /// Seed of the random errors: the same seed gives the same log, byte for byte.
     #[arg(long, value_name = "N", default_value_t = 1)]
@@ -151,41 +151,41 @@ pub struct LogArgs {
 #[derive(Debug, clap::Args)]
 pub struct SensorFlags {
     /// Gyro bias, deg/h (survey-constant; each station adds a 10 % turn-on variation).
-    #[arg(long, value_name = "X", allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "X", allow_hyphen_values = true, value_parser = super::values::within(-1e4, 1e4, "deg/h"))]
     pub gyro_bias_dph: Option<f64>,
     /// Gyro linear drift within a station, deg/h per hour (1 sigma).
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 1e4, "deg/h/h"))]
     pub gyro_drift_dph_per_h: Option<f64>,
     /// Gyro angle random walk, deg/sqrt(h).
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 100.0, "deg/sqrt(h)"))]
     pub gyro_arw_dprh: Option<f64>,
     /// Gyro bias instability (Gauss-Markov sigma, 100 s correlation), deg/h.
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 1e4, "deg/h"))]
     pub gyro_bias_instability_dph: Option<f64>,
     /// Gyro g-sensitive drift along x, y, z, deg/h per g (systematic; see
     /// --write-calibration).
-    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',', allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',', allow_hyphen_values = true, value_parser = super::values::within(-1e4, 1e4, "deg/h/g"))]
     pub gyro_g_sensitivity_dph_per_g: Option<Vec<f64>>,
     /// Accelerometer bias per axis, g (1 sigma).
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 1.0, "g"))]
     pub accel_bias_g: Option<f64>,
     /// Accelerometer scale-factor error per axis (1 sigma).
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 0.5, ""))]
     pub accel_scale: Option<f64>,
     /// Accelerometer white noise, g/sqrt(Hz).
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 1.0, "g/sqrt(Hz)"))]
     pub accel_noise_g_rhz: Option<f64>,
     /// Frame positioning error of each stop, deg (1 sigma).
-    #[arg(long, value_name = "X", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "X", value_parser = super::values::within(0.0, 10.0, "deg"))]
     pub frame_error_deg: Option<f64>,
     /// Averaging time per frame position, s.
-    #[arg(long, value_name = "S", value_parser = super::values::positive)]
+    #[arg(long, value_name = "S", value_parser = super::values::above(0.0, 3600.0, "s"))]
     pub tau: Option<f64>,
     /// Time of a 90-degree frame turn, s.
-    #[arg(long, value_name = "S", value_parser = super::values::non_negative)]
+    #[arg(long, value_name = "S", value_parser = super::values::within(0.0, 600.0, "s"))]
     pub turn_time: Option<f64>,
     /// Sample rate, Hz (at most 10000: t_s is written to 4 decimals).
-    #[arg(long, value_name = "HZ", value_parser = super::values::positive)]
+    #[arg(long, value_name = "HZ", value_parser = super::values::above(0.0, 10_000.0, "Hz"))]
     pub rate: Option<f64>,
 }
 

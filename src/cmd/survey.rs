@@ -34,10 +34,10 @@ pub struct Args {
     /// The azimuth a station's branch is decided by where the gyro cannot decide it
     /// (QC `ambiguous`) and no gyro-decided station lies above or below it, deg (the
     /// planned azimuth, say).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub azimuth_hint: Option<f64>,
     /// Azimuth of the vertical section, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub vs_azimuth: f64,
     /// Also write the survey report: one self-contained HTML page (tables and inline SVG
     /// plots, one part per log), written atomically.

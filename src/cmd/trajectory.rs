@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = MethodArg::MinimumCurvature)]
     pub method: MethodArg,
     /// Azimuth of the vertical-section plane, degrees clockwise from north.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::finite)]
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub vs_azimuth: f64,
     /// A known point MD,N,E,TVD (the input's length unit) at or above the first station.
     #[arg(long, value_name = "MD,N,E,TVD", allow_hyphen_values = true, value_parser = parse_tie_in)]

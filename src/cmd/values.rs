@@ -1,5 +1,5 @@
 //! The command line's value parsers, one place for each rule: a number that must be
-//! finite, non-negative, positive, a level strictly between 0 and 1, or within a stated
+//! finite, positive, a level strictly between 0 and 1, or within a stated
 //! range ([`within`], [`above`]: every numeric flag has one, docs/CLI.md "Numeric
 //! arguments"). Each refuses with the value as typed; clap turns the refusal into a usage
 //! error (exit 2) naming the flag. Shared value parsers of structured arguments
@@ -16,17 +16,6 @@ pub fn finite(s: &str) -> Result<f64, String> {
         Some(x) if x.is_finite() => Ok(x),
         _ => Err(format!("`{}` is not a finite number", typed(s))),
     }
-}
-
-/// A finite number >= 0.
-pub fn non_negative(s: &str) -> Result<f64, String> {
-    finite(s).and_then(|x| {
-        if x >= 0.0 {
-            Ok(x)
-        } else {
-            Err(format!("`{}` must be >= 0", typed(s)))
-        }
-    })
 }
 
 /// A finite number > 0.
@@ -116,8 +105,6 @@ mod tests {
     fn each_rule_refuses_what_it_must() {
         assert_eq!(finite(" 2.5 "), Ok(2.5));
         assert!(finite("inf").is_err() && finite("nan").is_err() && finite("x").is_err());
-        assert_eq!(non_negative("0"), Ok(0.0));
-        assert!(non_negative("-1e-9").is_err());
         assert!(positive("0").is_err());
         assert_eq!(positive("1e3"), Ok(1000.0));
         assert!(level("1").is_err() && level("0").is_err());

@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub allan: Option<PathBuf>,
     /// Averaging time per frame position, s (default: the sensor file's, else 40).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::values::above(0.0, 3600.0, "s"))]
     pub tau: Option<f64>,
     /// Compassing method whose sigmas are budgeted: paper, closed or lsq.
     #[arg(long, default_value = "lsq")]
@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long)]
     pub sweep: bool,
     /// Simulate N surveys of the well and process each through the real pipeline.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
     pub monte_carlo: Option<usize>,
     /// Survey mode the Monte Carlo simulates (and `probe` models describe): point or continuous.
     #[arg(long, default_value = "point")]
@@ -63,26 +63,26 @@ pub struct Args {
     pub through_log: bool,
     /// Monte Carlo: cable speed between point stations, or the running speed of a
     /// continuous run, m/s.
-    #[arg(long, value_name = "MPS", default_value_t = 1.0)]
+    #[arg(long, value_name = "MPS", default_value_t = 1.0, value_parser = super::values::above(0.0, 10.0, "m/s"))]
     pub speed: f64,
     /// Monte Carlo, continuous mode: a gyro bias shift at the run's start that the start
     /// station cannot see, deg/h (1 sigma; `simulate continuous --run-bias-shift-dph`).
-    #[arg(long, value_name = "DPH", default_value_t = 0.0)]
+    #[arg(long, value_name = "DPH", default_value_t = 0.0, value_parser = super::values::within(0.0, 1e4, "deg/h"))]
     pub run_bias_shift_dph: f64,
     /// Probability content of the printed ellipses (e.g. 0.95); default: 1-sigma axes.
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", value_parser = super::values::level)]
     pub confidence: Option<f64>,
     /// Write this probe's error model (from `--sensor`, `--mode`) to FILE and stop.
     #[arg(long, value_name = "FILE")]
     pub write_model: Option<PathBuf>,
     /// `--sweep`: the base point's inclination, deg (default 30).
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", value_parser = super::values::within(0.0, 180.0, "deg"))]
     pub inclination_deg: Option<f64>,
     /// `--sweep`: the base point's azimuth, deg (default 45).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub azimuth_deg: Option<f64>,
     /// `--sweep`: the frame toolface, deg (default: unknown, the RMS over toolface).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub toolface_deg: Option<f64>,
     /// Also draw the sigmas against measured depth to FILE (.svg or .png).
     #[arg(long, value_name = "FILE")]
