@@ -1,9 +1,19 @@
-//! Writing results: the output forms (table, CSV, JSON), atomic files, and the rule
-//! that an output never replaces an input.
+//! Writing results: the output forms (table, CSV, JSON), atomic files, the rule that an
+//! output never replaces an input, and the temporaries a signal handler removes
+//! ([`exit_removing_temporaries`]).
+//!
+//! One temporary rule for every file the crate writes: [`AtomicFile`] creates its temporary
+//! beside the destination, exclusively (`O_EXCL`, never through a link planted there), under
+//! an unpredictable name (`.gyrosurvey-XXXXXXXXXXXX.tmp`, short whatever the destination's
+//! name), syncs it, renames it into place and syncs the folder. Every temporary alive is in a
+//! process-wide list: an error path drops it (and the file with it), and a program's signal
+//! handler calls [`exit_removing_temporaries`], which removes them all before the process
+//! exits.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 /// Why an output could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -17,7 +27,8 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// The output would replace something it must not (`path` as given, `why` which input).
+    /// The output would replace something it must not (`path` as given, `why` which input
+    /// or output, or what else is there).
     #[error("refusing to write {path}: {why}")]
     Refused { path: String, why: String },
 }
@@ -30,72 +41,200 @@ impl Error {
             source,
         }
     }
+
+    fn refused(path: &Path, why: impl Into<String>) -> Self {
+        Error::Refused {
+            path: path.display().to_string(),
+            why: why.into(),
+        }
+    }
 }
 
 /// An output's result.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// What the process-wide list of temporaries holds: a file, or a folder removed with
+/// everything in it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Live {
+    File(PathBuf),
+    Dir(PathBuf),
+}
+
+/// The temporaries alive in this process. Held while one is created, renamed into place or
+/// removed, and by [`exit_removing_temporaries`] until the process ends: a signal never
+/// falls between the creation of a temporary and its listing, nor lets a rename happen after
+/// the temporaries were removed.
+static LIVE: Mutex<Vec<Live>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<Live>> {
+    // A panic elsewhere while the list was held leaves it as consistent as it was.
+    LIVE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn forget(list: &mut Vec<Live>, item: &Live) {
+    if let Some(i) = list.iter().position(|l| l == item) {
+        list.swap_remove(i);
+    }
+}
+
+/// Removes every temporary this process has alive (the files [`AtomicFile`] is writing and
+/// the folders [`TempDir`] holds) and exits with `code`. For a program's signal handler
+/// (SIGINT, SIGTERM): no other thread renames a temporary into place or creates one after
+/// this was called.
+pub fn exit_removing_temporaries(code: i32) -> ! {
+    let list = live();
+    for item in list.iter() {
+        match item {
+            Live::File(p) => {
+                let _ = std::fs::remove_file(p);
+            }
+            Live::Dir(p) => {
+                let _ = std::fs::remove_dir_all(p);
+            }
+        }
+    }
+    // The list stays locked: the process ends with it.
+    std::process::exit(code)
+}
+
+/// True when `path` is a temporary alive now (for tests).
+#[cfg(test)]
+fn is_live(path: &Path) -> bool {
+    live()
+        .iter()
+        .any(|l| matches!(l, Live::File(p) | Live::Dir(p) if p == path))
+}
+
+/// The folder a destination's temporary is made in: the destination's own (a rename does
+/// not cross file systems).
+fn folder_of(dest: &Path) -> PathBuf {
+    match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// The builder of every temporary: hidden, 12 random characters, `.tmp` at the end (26
+/// characters in all, so a destination name of up to 255 works); a file readable as a
+/// plain `File::create` would make it (0666 less the umask), since it becomes the output.
+fn builder() -> tempfile::Builder<'static, 'static> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(".gyrosurvey-").suffix(".tmp").rand_bytes(12);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    b
+}
+
+/// Syncs the folder `dir` (the rename's entry); where a folder cannot be opened (not unix),
+/// nothing.
+fn sync_folder(dir: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        File::open(dir)?.sync_all()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        Ok(())
+    }
+}
+
+/// The temporary of an [`AtomicFile`]: its path (removed when dropped) and its place in the
+/// list of temporaries.
+struct Temporary {
+    path: Option<tempfile::TempPath>,
+    listed: Live,
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        let mut list = live();
+        drop(self.path.take());
+        forget(&mut list, &self.listed);
+    }
+}
+
 /// A file written under a temporary name beside its destination and renamed into place
-/// by [`AtomicFile::commit`]; dropped without commit, it removes the temporary and the
-/// destination is untouched (docs/FORMATS.md section 5). A destination that exists and is not
-/// a regular file (`/dev/null`, a FIFO, a terminal) is written in place instead: renaming
-/// over it would replace the device with a file.
+/// by [`AtomicFile::commit`]; dropped without commit, or failing at the commit (a full disk,
+/// a rename refused), it removes the temporary and the destination is untouched
+/// (docs/FORMATS.md section 5). A destination that exists and is not a regular file
+/// (`/dev/null`, a FIFO, a terminal) is written in place instead: renaming over it would
+/// replace the device with a file. A destination that is a folder is refused.
 pub struct AtomicFile {
-    /// The temporary name; None when writing in place to a non-regular destination.
-    tmp: Option<PathBuf>,
+    /// None when writing in place to a non-regular destination.
+    tmp: Option<Temporary>,
     dest: PathBuf,
     out: Option<BufWriter<File>>,
 }
 
 impl AtomicFile {
     pub fn create(dest: &Path) -> Result<Self> {
-        if std::fs::metadata(dest).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
-            let f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(dest)
-                .map_err(|e| Error::io("cannot open", dest.display(), e))?;
-            return Ok(AtomicFile {
-                tmp: None,
-                dest: dest.to_path_buf(),
-                out: Some(BufWriter::with_capacity(1 << 16, f)),
-            });
+        match std::fs::metadata(dest) {
+            Ok(m) if m.is_dir() => return Err(Error::refused(dest, "it is a folder")),
+            Ok(m) if !m.is_file() => {
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(dest)
+                    .map_err(|e| Error::io("cannot open", dest.display(), e))?;
+                return Ok(AtomicFile {
+                    tmp: None,
+                    dest: dest.to_path_buf(),
+                    out: Some(BufWriter::with_capacity(1 << 16, f)),
+                });
+            }
+            _ => {}
         }
-        let dir = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let name = dest.file_name().ok_or_else(|| Error::Refused {
-            path: dest.display().to_string(),
-            why: "not a file name".to_string(),
-        })?;
-        let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-        let f = File::create(&tmp).map_err(|e| Error::io("cannot create", tmp.display(), e))?;
+        if dest.file_name().is_none() {
+            return Err(Error::refused(dest, "not a file name"));
+        }
+        let dir = folder_of(dest);
+        let mut list = live();
+        let (file, path) = builder()
+            .tempfile_in(&dir)
+            .map_err(|e| Error::io("cannot create a temporary file in", dir.display(), e))?
+            .into_parts();
+        let listed = Live::File(path.to_path_buf());
+        list.push(listed.clone());
+        drop(list);
         Ok(AtomicFile {
-            tmp: Some(tmp),
+            tmp: Some(Temporary {
+                path: Some(path),
+                listed,
+            }),
             dest: dest.to_path_buf(),
-            out: Some(BufWriter::with_capacity(1 << 16, f)),
+            out: Some(BufWriter::with_capacity(1 << 16, file)),
         })
     }
 
-    /// Flushes, syncs and renames into place (a non-regular destination: flushes only).
+    /// Flushes, syncs and renames into place, then syncs the folder (a non-regular
+    /// destination: flushes only). On any error the temporary is removed.
     pub fn commit(mut self) -> Result<()> {
         let out = self.out.take().expect("committed once");
-        let shown = self.tmp.as_deref().unwrap_or(&self.dest).display().to_string();
+        let shown = self.dest.display().to_string();
         let f = out
             .into_inner()
             .map_err(|e| Error::io("cannot write", &shown, e.into_error()))?;
-        let Some(tmp) = self.tmp.take() else {
+        let Some(mut tmp) = self.tmp.take() else {
             return Ok(());
         };
         f.sync_all().map_err(|e| Error::io("cannot sync", &shown, e))?;
-        std::fs::rename(&tmp, &self.dest).map_err(|e| {
-            Error::io(
-                "cannot rename",
-                format!("{} to {}", tmp.display(), self.dest.display()),
-                e,
-            )
-        })?;
-        Ok(())
+        drop(f);
+        {
+            let mut list = live();
+            let path = tmp.path.take().expect("a temporary until renamed");
+            if let Err(e) = path.persist(&self.dest) {
+                // Removed by the Temporary's drop, the list still held.
+                tmp.path = Some(e.path);
+                drop(list);
+                return Err(Error::io("cannot rename into", &shown, e.error));
+            }
+            forget(&mut list, &tmp.listed);
+        }
+        sync_folder(&folder_of(&self.dest)).map_err(|e| Error::io("cannot sync the folder of", &shown, e))
     }
 }
 
@@ -108,13 +247,40 @@ impl Write for AtomicFile {
     }
 }
 
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.out.take().is_some() {
-            if let Some(tmp) = &self.tmp {
-                let _ = std::fs::remove_file(tmp);
-            }
+/// A folder of temporaries (the Monte Carlo's `--through-log` logs): created exclusively
+/// with an unpredictable name, listed for [`exit_removing_temporaries`], removed with
+/// everything in it when dropped.
+pub struct TempDir {
+    dir: Option<tempfile::TempDir>,
+    listed: Live,
+}
+
+impl TempDir {
+    /// A new folder under the system's temporary folder, its name starting `prefix`.
+    pub fn new(prefix: &str) -> Result<Self> {
+        let mut list = live();
+        let dir = tempfile::Builder::new()
+            .prefix(prefix)
+            .rand_bytes(12)
+            .tempdir()
+            .map_err(|e| Error::io("cannot create a temporary folder in", std::env::temp_dir().display(), e))?;
+        let listed = Live::Dir(dir.path().to_path_buf());
+        list.push(listed.clone());
+        Ok(TempDir { dir: Some(dir), listed })
+    }
+
+    pub fn path(&self) -> &Path {
+        match &self.listed {
+            Live::Dir(p) | Live::File(p) => p,
         }
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let mut list = live();
+        drop(self.dir.take());
+        forget(&mut list, &self.listed);
     }
 }
 
@@ -216,6 +382,16 @@ pub fn fmt_opt(x: Option<f64>, digits: usize) -> String {
 mod tests {
     use super::*;
 
+    /// The files in `dir` (names).
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
     /// `-o /dev/null` must write to the device, not rename a file over it.
     #[cfg(unix)]
     #[test]
@@ -239,14 +415,65 @@ mod tests {
         {
             let mut f = AtomicFile::create(&dest).unwrap();
             f.write_all(b"half").unwrap();
+            assert_eq!(names(dir.path()).len(), 2, "the temporary is beside the destination");
             // dropped without commit
         }
         assert_eq!(std::fs::read_to_string(&dest).unwrap(), "old");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        assert_eq!(names(dir.path()), ["out.csv"]);
         let mut f = AtomicFile::create(&dest).unwrap();
         f.write_all(b"new").unwrap();
         f.commit().unwrap();
         assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new");
+        assert_eq!(names(dir.path()), ["out.csv"]);
+    }
+
+    /// A rename refused at the commit (the destination became a folder meanwhile) removes
+    /// the temporary and takes it off the list.
+    #[test]
+    fn a_failed_rename_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out");
+        let mut f = AtomicFile::create(&dest).unwrap();
+        f.write_all(b"x").unwrap();
+        std::fs::create_dir_all(dest.join("inside")).unwrap();
+        let e = f.commit().unwrap_err();
+        assert!(e.to_string().starts_with("cannot rename into"), "{e}");
+        assert_eq!(names(dir.path()), ["out"]);
+        assert!(matches!(
+            AtomicFile::create(&dest),
+            Err(Error::Refused { ref why, .. }) if why == "it is a folder"
+        ));
+        assert_eq!(names(dir.path()), ["out"]);
+    }
+
+    /// The temporary is made exclusively under a random name: two at once differ, and both
+    /// leave the list when done.
+    #[test]
+    fn temporaries_are_unpredictable_and_listed() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = AtomicFile::create(&dir.path().join("a")).unwrap();
+        let b = AtomicFile::create(&dir.path().join("a")).unwrap();
+        let tmp = names(dir.path());
+        assert_eq!(tmp.len(), 2);
+        assert_ne!(tmp[0], tmp[1]);
+        assert!(tmp
+            .iter()
+            .all(|n| n.starts_with(".gyrosurvey-") && n.ends_with(".tmp") && n.len() == 28));
+        assert!(tmp.iter().all(|n| is_live(&dir.path().join(n))));
+        a.commit().unwrap();
+        drop(b);
+        assert_eq!(names(dir.path()), ["a"]);
+        assert!(tmp.iter().all(|n| !is_live(&dir.path().join(n))));
+    }
+
+    #[test]
+    fn a_temporary_folder_goes_with_its_contents() {
+        let t = TempDir::new("gyrosurvey-test-").unwrap();
+        let p = t.path().to_path_buf();
+        assert!(is_live(&p));
+        std::fs::write(p.join("x"), "x").unwrap();
+        drop(t);
+        assert!(!p.exists());
     }
 
     #[test]

@@ -1,13 +1,15 @@
 //! Plots drawn in pure Rust (plotters) with the bundled DejaVu Sans
 //! (`assets/fonts/DejaVuSans.ttf`, Bitstream Vera / DejaVu licence beside it), so a plot
 //! renders the same on a machine without any fonts installed. SVG or PNG by the file's
-//! extension; written under a temporary name and renamed into place.
+//! extension; drawn in memory and written through [`crate::io::output::AtomicFile`].
 
 use crate::core::allan::noise::{model_dev, Term};
+use crate::io::output::AtomicFile;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::Path;
 
 /// Why a plot could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -197,21 +199,11 @@ pub fn area_error<E: std::error::Error + Send + Sync + 'static>(e: DrawingAreaEr
 }
 
 /// Draws `figure` to `path` (`size` pixels): SVG or PNG by the extension, with the bundled
-/// font, under a temporary name beside `path` and renamed into place (nothing is left
-/// behind on failure).
+/// font. The picture is drawn in memory (an SVG string, an RGB buffer encoded as PNG) and
+/// written through [`AtomicFile`]: nothing is left behind on failure.
 pub fn write_plot(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<()> {
     check_extension(path)?;
     register();
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = extension(path).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp{}.{ext}", std::process::id()));
     fn on<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, figure: &impl Figure) -> Result<()>
     where
         DB::ErrorType: 'static,
@@ -220,34 +212,38 @@ pub fn write_plot(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result
         figure.draw(&root)?;
         root.present().map_err(area_error)
     }
-    let drawn = if ext == "svg" {
-        let mut svg = String::new();
-        on(SVGBackend::with_string(&mut svg, size).into_drawing_area(), figure).and_then(|_| {
-            std::fs::write(&tmp, svg.as_bytes())
-                .map_err(|e| super::output::Error::Io {
-                    what: "cannot write",
-                    path: tmp.display().to_string(),
-                    source: e,
-                })
-                .map_err(Error::from)
-        })
-    } else {
-        on(BitMapBackend::new(&tmp, size).into_drawing_area(), figure)
+    let draw_error = |e| Error::Draw {
+        path: path.display().to_string(),
+        source: Box::new(e),
     };
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::Draw {
-            path: path.display().to_string(),
-            source: Box::new(e),
-        });
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
+    let bytes = if extension(path).as_deref() == Some("svg") {
+        let mut svg = String::new();
+        on(SVGBackend::with_string(&mut svg, size).into_drawing_area(), figure).map_err(draw_error)?;
+        svg.into_bytes()
+    } else {
+        let (w, h) = size;
+        let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+        on(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(), figure).map_err(draw_error)?;
+        let mut png = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut png),
+            &rgb,
+            w,
+            h,
+            image::ColorType::Rgb8,
+        )
+        .map_err(|e| draw_error(Error::Backend(e.to_string())))?;
+        png
+    };
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(&bytes).map_err(|e| {
         Error::from(super::output::Error::Io {
-            what: "cannot rename",
-            path: format!("{} to {}", tmp.display(), path.display()),
+            what: "cannot write",
+            path: path.display().to_string(),
             source: e,
         })
-    })
+    })?;
+    Ok(f.commit()?)
 }
 
 /// A chart of two linear axes.
