@@ -7,7 +7,7 @@ use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Te
 use crate::core::allan::recommend::{recommend, Recommendation};
 use crate::core::allan::{self, analyse, averaging_factors, ChiSquare, CiOptions, Gaps, Kind, Point, TauSpec};
 use crate::io::column::{read_column_from, Column};
-use crate::io::output::{emit, ensure_not_input, render_table};
+use crate::io::output::{emit, render_table};
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
 use std::io::Write;
@@ -339,12 +339,14 @@ pub struct Analysis {
 
 pub fn run(args: Args) -> Result<()> {
     let common = &args.common;
-    for out in common.output.iter().chain(&args.plot) {
-        ensure_not_input(out, &[&args.log])?;
-    }
     if let Some(p) = &args.plot {
         crate::io::plot::check_extension(p)?;
     }
+    common
+        .guard()
+        .maybe_output(args.plot.as_ref(), "the --plot output of this command")
+        .input(&args.log, "the log of this command")
+        .check()?;
     let file = args.log.display().to_string();
     let reader = std::fs::File::open(&args.log).with_context(|| format!("cannot open {file}"))?;
     let col = read_column_from(

@@ -17,7 +17,7 @@ use crate::core::qc::{
 };
 use crate::core::trajectory::TieIn;
 use crate::error::{DataError, Location};
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
+use crate::io::output::{emit, fmt_opt, render_table};
 use crate::units::FOOT_M;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -74,15 +74,24 @@ fn parse_matching(s: &str) -> Result<Matching, String> {
 
 pub fn run(args: Args) -> Result<()> {
     let opts = options(&args)?;
-    let inputs = [args.a.as_path(), args.b.as_path()];
-    for out in args.common.output.iter().chain(&args.plot) {
-        ensure_not_input(out, &inputs)?;
-    }
+    let mut guard = args.common.guard();
+    guard
+        .maybe_output(args.plot.as_ref(), "the --plot output of this command")
+        .input(&args.a, "survey A of this command")
+        .input(&args.b, "survey B of this command")
+        .maybe_input(args.solve.sensor.as_ref(), super::SENSOR_FILE);
     if let Some(p) = &args.plot {
         crate::io::plot::check_extension(p)?;
     }
+    guard.check()?;
     let a = read_survey(&args.a, &args.solve, &args.common)?;
     let b = read_survey(&args.b, &args.solve, &args.common)?;
+    for s in [&a, &b] {
+        if let Some(applied) = &s.calibration {
+            super::guard_metadata_calibration(&mut guard, applied, &s.file);
+        }
+    }
+    guard.check()?;
     let c = qc::compare(&a.points, &b.points, &opts)
         .with_context(|| format!("comparing {} (A) with {} (B)", a.file, b.file))?;
     let report = Report {
@@ -138,6 +147,8 @@ pub struct Survey {
     pub points: Vec<SurveyPoint>,
     /// Stations without an inclination (unsolved), left out.
     pub unsolved: usize,
+    /// A raw log's calibration, and where it came from (None: not a log).
+    pub calibration: Option<crate::survey::calibration::Applied>,
 }
 
 /// Reads a survey to compare: by name, `*.json` is the JSON output of `compass`,
@@ -205,6 +216,7 @@ fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
         file: c.file,
         kind: "log",
         points,
+        calibration: Some(c.facts.calibration),
     })
 }
 
@@ -233,6 +245,7 @@ fn read_stations_table(path: &Path, file: &str) -> Result<Survey> {
         kind: "stations",
         points,
         unsolved: 0,
+        calibration: None,
     })
 }
 
@@ -303,6 +316,7 @@ fn read_json(path: &Path, file: &str) -> Result<Survey> {
         kind: "json",
         points,
         unsolved,
+        calibration: None,
     })
 }
 

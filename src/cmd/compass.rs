@@ -9,7 +9,7 @@ use super::Common;
 use crate::cmd::Format;
 use crate::core::compass::{Method, StationSolution};
 use crate::io::number::{self, Fixed};
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
+use crate::io::output::{emit, fmt_opt, render_table};
 pub use crate::survey::compass::{site_of, Compassed, Loaded};
 use crate::survey::{CompassSettings, Input};
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
@@ -63,10 +63,14 @@ fn parse_method(s: &str) -> Result<Method, String> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    if let Some(out) = &args.common.output {
-        ensure_not_input(out, &[&args.input])?;
-    }
+    let mut guard = args.common.guard();
+    guard
+        .input(&args.input, "the input of this command")
+        .maybe_input(args.solve.sensor.as_ref(), super::SENSOR_FILE)
+        .check()?;
     let survey = compass_file(&args.input, &args.solve, &args.common)?;
+    super::guard_metadata_calibration(&mut guard, &survey.facts.calibration, &survey.file);
+    guard.check()?;
     emit(args.common.output.as_deref(), |w| {
         write_solutions(w, args.common.format, &survey)
     })

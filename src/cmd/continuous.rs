@@ -12,7 +12,7 @@
 use super::compass::{write_solutions, Compassed, SolveArgs};
 use super::Common;
 use crate::core::continuous::ContinuousOptions;
-use crate::io::output::{emit, ensure_not_input};
+use crate::io::output::emit;
 use crate::survey::{Input, RunSettings};
 use crate::units::{dph_to_rps, rps_to_dph};
 use anyhow::Result;
@@ -74,10 +74,14 @@ impl Default for RunArgs {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    if let Some(out) = &args.common.output {
-        ensure_not_input(out, &[&args.log])?;
-    }
+    let mut guard = args.common.guard();
+    guard
+        .input(&args.log, "the log of this command")
+        .maybe_input(args.solve.sensor.as_ref(), super::SENSOR_FILE)
+        .check()?;
     let c = continuous_file(&args.log, &args.run, &args.solve, &args.common)?;
+    super::guard_metadata_calibration(&mut guard, &c.facts.calibration, &c.file);
+    guard.check()?;
     emit(args.common.output.as_deref(), |w| {
         write_solutions(w, args.common.format, &c)
     })

@@ -21,7 +21,7 @@ use crate::device::emulator::{Emulator, Faults, Pose, ProbeConfig, ProfileRun};
 use crate::device::host::{self, LogRequest, ProbeInfo, Session};
 use crate::device::line::{open_port, open_pty};
 use crate::device::link::LinkOptions;
-use crate::io::output::render_table;
+use crate::io::output::{render_table, Guard};
 use crate::io::stations_file::read_stations;
 use anyhow::{Context, Result};
 use serialport::TTYPort;
@@ -344,6 +344,16 @@ fn check_tau(tau: f64, margin_s: f64) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a log that is one of the command's inputs or a folder, before the probe is
+/// touched (the one output rule, [`Guard`]).
+fn guard_log(a: &AcquireArgs, calibration: Option<&Path>, sensor: Option<&Path>) -> Result<()> {
+    Ok(Guard::new()
+        .output(&a.output, "the -o log of this command")
+        .maybe_input(calibration, "the --calibration file of this command")
+        .maybe_input(sensor, "the --sensor file of this command")
+        .check()?)
+}
+
 /// Opens the probe and the log of an acquisition; the frame position to go on with.
 fn begin(
     a: &AcquireArgs,
@@ -376,6 +386,7 @@ fn run_station(a: StationArgs) -> Result<()> {
         return Err(usage("device station needs --tau S (the averaging time per position)"));
     };
     check_tau(tau, a.margin_s)?;
+    guard_log(&a.acquire, a.calibration.as_deref(), a.solve.sensor.as_deref())?;
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);
@@ -423,6 +434,7 @@ fn run_stream(a: StreamArgs) -> Result<()> {
     if let Some(t) = a.tau {
         check_tau(t, a.margin_s)?;
     }
+    guard_log(&a.acquire, None, None)?;
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);

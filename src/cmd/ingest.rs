@@ -15,7 +15,7 @@ use super::Common;
 use crate::cmd::Format;
 use crate::core::sample::StationPositions;
 use crate::core::stations::FinderOptions;
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
+use crate::io::output::{emit, fmt_opt, render_table};
 use crate::io::positions::write_positions;
 use crate::survey::ingest::{ingest, IngestOptions, Ingested};
 use crate::survey::Input;
@@ -45,9 +45,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     let common = &args.common;
-    if let Some(out) = &common.output {
-        ensure_not_input(out, &[&args.log])?;
-    }
+    let mut guard = common.guard();
+    guard.input(&args.log, "the log of this command").check()?;
     if let Some(lat) = common.latitude {
         if !(-90.0..=90.0).contains(&lat) {
             bail!("--latitude {lat}: outside [-90, 90] deg");
@@ -70,6 +69,8 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     notes(&ing, common.quiet);
+    super::guard_metadata_calibration(&mut guard, &ing.applied, &ing.file);
+    guard.check()?;
     if let Some(out) = &common.output {
         emit(Some(out), |w| {
             Ok::<_, anyhow::Error>(write_positions(w, &ing.metadata, &ing.stations)?)

@@ -13,6 +13,7 @@ pub mod survey;
 pub mod trajectory;
 pub mod values;
 
+use crate::io::output::Guard;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -98,6 +99,33 @@ where
         }
     }
 }
+
+impl<F> Common<F>
+where
+    F: clap::ValueEnum + Clone + Send + Sync + 'static,
+{
+    /// The guard of the command's outputs ([`Guard`]) with what these options name: `-o`
+    /// and `--calibration` (an input even where the command ignores it).
+    pub fn guard(&self) -> Guard {
+        let mut g = Guard::new();
+        g.maybe_output(self.output.as_ref(), "the -o output of this command")
+            .maybe_input(self.calibration.as_ref(), "the --calibration file of this command");
+        g
+    }
+}
+
+/// Adds to `guard` the calibration that the metadata of `file` named, if that is where
+/// `applied` came from: an input found only by reading the log, checked before any output
+/// is created.
+pub fn guard_metadata_calibration(guard: &mut Guard, applied: &crate::survey::calibration::Applied, file: &str) {
+    guard.maybe_input(
+        applied.named_by_metadata(),
+        format!("the calibration that the metadata of {file} names (an input of this command)"),
+    );
+}
+
+/// The role of `--sensor` in a [`Guard`].
+pub const SENSOR_FILE: &str = "the --sensor file of this command";
 
 /// A progress callback that draws a bar on stderr (hidden when stderr is not a terminal,
 /// or `quiet`), and the notes of a result printed the same way.

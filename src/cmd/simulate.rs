@@ -16,7 +16,7 @@ use crate::core::simulate::{
 };
 use crate::io::log_writer::{LogColumns, LogFormat, LogWriter};
 use crate::io::meta::Metadata;
-use crate::io::output::{ensure_not_input, AtomicFile};
+use crate::io::output::{AtomicFile, Guard};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::io::stations_file::read_stations;
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
@@ -36,6 +36,21 @@ pub enum Which {
 /// The highest sample rate whose time stamps stay distinct with `t_s` written to 4
 /// decimals.
 const MAX_RATE_HZ: f64 = 10_000.0;
+
+/// The guard of `simulate`'s outputs (the log, `--truth`, and `extra`) against `inputs`.
+fn guard(log: &LogArgs, inputs: &[(Option<&Path>, &str)], extra: Option<(&Path, &str)>) -> Result<()> {
+    let mut g = Guard::new();
+    g.output(&log.output, "the -o log of this command")
+        .maybe_output(log.truth.as_ref(), "the --truth output of this command")
+        .maybe_input(log.sensor.as_ref(), super::SENSOR_FILE);
+    if let Some((p, role)) = extra {
+        g.output(p, role);
+    }
+    for (p, role) in inputs {
+        g.maybe_input(*p, *role);
+    }
+    Ok(g.check()?)
+}
 
 #[derive(Debug, clap::Args)]
 pub struct PointArgs {
@@ -202,22 +217,13 @@ fn run_point(a: PointArgs) -> Result<()> {
     if !(-90.0..=90.0).contains(&a.log.latitude) {
         bail!("--latitude {}: must be within [-90, 90] deg", a.log.latitude);
     }
-    let inputs: Vec<&Path> = [a.stations.as_deref(), a.log.sensor.as_deref()]
-        .into_iter()
-        .flatten()
-        .collect();
-    let outputs: Vec<&Path> = [
-        Some(a.log.output.as_path()),
-        a.log.truth.as_deref(),
-        a.write_calibration.as_deref(),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    for (i, out) in outputs.iter().enumerate() {
-        ensure_not_input(out, &inputs)?;
-        ensure_not_input(out, &outputs[..i])?;
-    }
+    guard(
+        &a.log,
+        &[(a.stations.as_deref(), "the --stations file of this command")],
+        a.write_calibration
+            .as_deref()
+            .map(|p| (p, "the --write-calibration output of this command")),
+    )?;
     let plan = build_plan(&a)?;
     if plan.acquisition.sample_rate_hz > MAX_RATE_HZ {
         bail!(
@@ -269,15 +275,11 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
     if !(-90.0..=90.0).contains(&a.log.latitude) {
         bail!("--latitude {}: must be within [-90, 90] deg", a.log.latitude);
     }
-    let inputs: Vec<&Path> = [Some(a.profile.as_path()), a.log.sensor.as_deref()]
-        .into_iter()
-        .flatten()
-        .collect();
-    ensure_not_input(&a.log.output, &inputs)?;
-    if let Some(t) = &a.log.truth {
-        ensure_not_input(t, &inputs)?;
-        ensure_not_input(t, &[&a.log.output])?;
-    }
+    guard(
+        &a.log,
+        &[(Some(a.profile.as_path()), "the --profile file of this command")],
+        None,
+    )?;
     let name = a.profile.display().to_string();
     let f = std::fs::File::open(&a.profile).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(std::io::BufReader::new(f), &name)?;

@@ -11,7 +11,7 @@ use crate::cmd::Format;
 use crate::core::compass::BranchDecision;
 use crate::core::qc::RepeatOptions;
 use crate::core::trajectory::{self, TieIn};
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table, AtomicFile};
+use crate::io::output::{emit, fmt_opt, render_table, AtomicFile};
 use crate::report::LogReport;
 use crate::survey::{qc_summary, Input, QcSummary, RepeatRow, Settings};
 use anyhow::{bail, Context, Result};
@@ -70,17 +70,14 @@ impl Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let inputs: Vec<&Path> = args.logs.iter().map(PathBuf::as_path).collect();
-    if let Some(out) = &args.common.output {
-        ensure_not_input(out, &inputs)?;
+    let mut guard = args.common.guard();
+    guard
+        .maybe_output(args.report.as_ref(), "the --report output of this command")
+        .maybe_input(args.solve.sensor.as_ref(), super::SENSOR_FILE);
+    for log in &args.logs {
+        guard.input(log, "a log of this command");
     }
-    if let Some(rep) = &args.report {
-        ensure_not_input(rep, &inputs)?;
-        if let Some(out) = &args.common.output {
-            ensure_not_input(rep, &[out.as_path()])
-                .context("--report and -o name the same file: one would replace the other")?;
-        }
-    }
+    guard.check()?;
     let results: Vec<Result<Survey>> = args.logs.par_iter().map(|log| survey_one(log, &args)).collect();
     let mut surveys = Vec::new();
     let mut errors = Vec::new();
@@ -99,6 +96,11 @@ pub fn run(args: Args) -> Result<()> {
             errors.join("\n  ")
         );
     }
+    for s in &surveys {
+        let c = &s.survey.compassed;
+        super::guard_metadata_calibration(&mut guard, &c.facts.calibration, &c.file);
+    }
+    guard.check()?;
     // The report is made (in memory, then under a temporary name) before any output is
     // written, and renamed into place after it: a failure leaves neither.
     let report = match &args.report {

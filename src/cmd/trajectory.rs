@@ -5,7 +5,7 @@
 use crate::cmd::Format;
 use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
 use crate::io::export::{ExportStation, TieInPoint, TrajectoryExport, WellInfo};
-use crate::io::output::{emit, ensure_not_input, render_table};
+use crate::io::output::{emit, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
 use anyhow::{bail, Context, Result};
 use std::io::Write;
@@ -200,19 +200,17 @@ pub fn run(args: Args) -> Result<()> {
         Some(m) => Some(crate::io::error_model::load_model(m, None, None)?),
         None => None,
     };
-    let mut inputs: Vec<&std::path::Path> = vec![&args.stations];
-    inputs.extend(
-        budget_model
-            .iter()
-            .flat_map(|(_, files)| files.iter().map(PathBuf::as_path)),
-    );
-    if let Some(out) = &common.output {
-        ensure_not_input(out, &inputs)?;
+    let mut guard = common.guard();
+    guard
+        .maybe_output(args.plot.as_ref(), "the --plot output of this command")
+        .input(&args.stations, "the stations file of this command");
+    for f in budget_model.iter().flat_map(|(_, files)| files) {
+        guard.input(f, "the --budget model of this command");
     }
     if let Some(plot) = &args.plot {
         crate::io::plot::check_extension(plot)?;
-        ensure_not_input(plot, &inputs)?;
     }
+    guard.check()?;
     let plain_format = match common.format {
         TrajectoryFormat::Table => Some(Format::Table),
         TrajectoryFormat::Csv => Some(Format::Csv),

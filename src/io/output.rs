@@ -1,6 +1,6 @@
 //! Writing results: the output forms (table, CSV, JSON), atomic files, the rule that an
-//! output never replaces an input, and the temporaries a signal handler removes
-//! ([`exit_removing_temporaries`]).
+//! output never replaces an input or another output ([`Guard`]), and the temporaries a
+//! signal handler removes ([`exit_removing_temporaries`]).
 //!
 //! One temporary rule for every file the crate writes: [`AtomicFile`] creates its temporary
 //! beside the destination, exclusively (`O_EXCL`, never through a link planted there), under
@@ -12,7 +12,7 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 /// Why an output could not be written.
@@ -284,22 +284,152 @@ impl Drop for TempDir {
     }
 }
 
-/// Refuses an output path that names one of the inputs (an input is never overwritten).
-pub fn ensure_not_input(output: &Path, inputs: &[&Path]) -> Result<()> {
-    let out = std::fs::canonicalize(output).ok();
-    for input in inputs {
-        let same = match (&out, std::fs::canonicalize(input).ok()) {
-            (Some(a), Some(b)) => *a == b,
-            _ => output == *input,
-        };
-        if same {
-            return Err(Error::Refused {
-                path: output.display().to_string(),
-                why: "it is an input of this command".to_string(),
-            });
+/// What a path is, for [`Guard`]: a regular file by its identity (device and inode, so a
+/// symlink, a hard link or `./x` is the same file), a path that names nothing yet by its
+/// normalized spelling, or what an output does not replace.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Identity {
+    #[cfg(unix)]
+    File {
+        dev: u64,
+        ino: u64,
+    },
+    /// Not there yet (or, off unix, a file by its canonical path).
+    Path(PathBuf),
+    /// There and not a regular file: a device, a FIFO, a terminal (written in place).
+    Special,
+    Folder,
+}
+
+impl Identity {
+    fn of(path: &Path) -> Identity {
+        match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => Identity::Folder,
+            Ok(m) if m.is_file() => {
+                #[cfg(unix)]
+                {
+                    use std::os::unix::fs::MetadataExt;
+                    Identity::File {
+                        dev: m.dev(),
+                        ino: m.ino(),
+                    }
+                }
+                #[cfg(not(unix))]
+                {
+                    Identity::Path(std::fs::canonicalize(path).unwrap_or_else(|_| normalized(path)))
+                }
+            }
+            Ok(_) => Identity::Special,
+            Err(_) => Identity::Path(normalized(path)),
         }
     }
-    Ok(())
+
+    /// A file an output could replace (not a device, not a folder).
+    fn replaceable(&self) -> bool {
+        !matches!(self, Identity::Special | Identity::Folder)
+    }
+}
+
+/// `path` absolute, its folder as the file system resolves it (symlinks, `..`) where the
+/// folder exists, its name as written; else `.` and `..` taken out by spelling.
+fn normalized(path: &Path) -> PathBuf {
+    let abs = match std::env::current_dir() {
+        Ok(cwd) if path.is_relative() => cwd.join(path),
+        _ => path.to_path_buf(),
+    };
+    if let (Some(dir), Some(name)) = (abs.parent(), abs.file_name()) {
+        if let Ok(dir) = std::fs::canonicalize(dir) {
+            return dir.join(name);
+        }
+    }
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// The one rule of every command's outputs: none replaces one of the command's inputs, nor
+/// another of its outputs, nor a folder. A command names each input and each output with its
+/// role ("the --sensor file of this command", "the --plot output of this command"), and
+/// [`Guard::check`]s before it creates any output (again once it knows an input it found on
+/// the way, such as the calibration a log's metadata names). Files that exist compare by
+/// identity (device and inode: a symlink, a hard link or `./x` does not slip through), paths
+/// that name nothing yet by their normalized spelling (`out.csv` and `./out.csv`). An output
+/// that is a device or a FIFO (`/dev/null`) is written in place and replaces nothing: it is
+/// never refused, however often it is named.
+#[derive(Debug, Default, Clone)]
+pub struct Guard {
+    inputs: Vec<(PathBuf, String)>,
+    outputs: Vec<(PathBuf, String)>,
+}
+
+impl Guard {
+    pub fn new() -> Self {
+        Guard::default()
+    }
+
+    /// An input (`-`, standard input, is no file and is left out).
+    pub fn input(&mut self, path: impl AsRef<Path>, role: impl Into<String>) -> &mut Self {
+        let path = path.as_ref();
+        if path != Path::new("-") {
+            self.inputs.push((path.to_path_buf(), role.into()));
+        }
+        self
+    }
+
+    /// An input, if given.
+    pub fn maybe_input(&mut self, path: Option<impl AsRef<Path>>, role: impl Into<String>) -> &mut Self {
+        if let Some(p) = path {
+            self.input(p, role);
+        }
+        self
+    }
+
+    /// An output.
+    pub fn output(&mut self, path: impl AsRef<Path>, role: impl Into<String>) -> &mut Self {
+        self.outputs.push((path.as_ref().to_path_buf(), role.into()));
+        self
+    }
+
+    /// An output, if asked for.
+    pub fn maybe_output(&mut self, path: Option<impl AsRef<Path>>, role: impl Into<String>) -> &mut Self {
+        if let Some(p) = path {
+            self.output(p, role);
+        }
+        self
+    }
+
+    /// Refuses the first output that is an input, another output or a folder, saying which
+    /// (`refusing to write X: it is the --sensor file of this command`).
+    pub fn check(&self) -> Result<()> {
+        let inputs: Vec<Identity> = self.inputs.iter().map(|(p, _)| Identity::of(p)).collect();
+        let outputs: Vec<Identity> = self.outputs.iter().map(|(p, _)| Identity::of(p)).collect();
+        for (i, ((path, _), id)) in self.outputs.iter().zip(&outputs).enumerate() {
+            match id {
+                Identity::Folder => return Err(Error::refused(path, "it is a folder")),
+                Identity::Special => continue,
+                _ => {}
+            }
+            if let Some(k) = inputs.iter().position(|x| x == id) {
+                return Err(Error::refused(path, format!("it is {}", self.inputs[k].1)));
+            }
+            let other = outputs
+                .iter()
+                .enumerate()
+                .position(|(j, x)| j != i && x.replaceable() && x == id);
+            if let Some(j) = other {
+                return Err(Error::refused(path, format!("it is also {}", self.outputs[j].1)));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Writes `body` to `path` atomically, or to stdout when `path` is None. `body` gets the
@@ -481,8 +611,81 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("in.csv");
         std::fs::write(&p, "x").unwrap();
-        assert!(ensure_not_input(&p, &[&p]).is_err());
-        assert!(ensure_not_input(&dir.path().join("other.csv"), &[&p]).is_ok());
+        let e = Guard::new()
+            .input(&p, "the log of this command")
+            .output(&p, "-o")
+            .check()
+            .unwrap_err();
+        assert!(e.to_string().ends_with(": it is the log of this command"), "{e}");
+        Guard::new()
+            .input(&p, "the log")
+            .output(dir.path().join("other.csv"), "-o")
+            .check()
+            .unwrap();
+    }
+
+    /// A symlink, a hard link or another spelling of an input is the input.
+    #[cfg(unix)]
+    #[test]
+    fn an_input_is_known_by_its_identity() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.json");
+        std::fs::write(&p, "{}").unwrap();
+        let link = dir.path().join("link.json");
+        std::os::unix::fs::symlink(&p, &link).unwrap();
+        let hard = dir.path().join("hard.json");
+        std::fs::hard_link(&p, &hard).unwrap();
+        let dotted = dir.path().join(".").join("sub").join("..").join("s.json");
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        for out in [&link, &hard, &dotted] {
+            let e = Guard::new()
+                .input(&p, "the --sensor file of this command")
+                .output(out, "the -o output of this command")
+                .check()
+                .unwrap_err();
+            assert!(
+                e.to_string().contains("it is the --sensor file"),
+                "{}: {e}",
+                out.display()
+            );
+        }
+    }
+
+    /// Two outputs are one when they name one file, existing or not; devices never clash.
+    #[test]
+    fn two_outputs_are_one_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("out.csv");
+        let b = dir.path().join(".").join("out.csv");
+        let e = Guard::new()
+            .output(&a, "the -o output of this command")
+            .output(&b, "the --plot output of this command")
+            .check()
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "refusing to write {}: it is also the --plot output of this command",
+                a.display()
+            )
+        );
+        std::fs::write(&a, "x").unwrap();
+        assert!(Guard::new().output(&a, "-o").output(&b, "--plot").check().is_err());
+        Guard::new()
+            .output(&a, "-o")
+            .output(dir.path().join("b"), "--plot")
+            .check()
+            .unwrap();
+        #[cfg(unix)]
+        Guard::new()
+            .output("/dev/null", "-o")
+            .output("/dev/null", "--plot")
+            .check()
+            .unwrap();
+        let e = Guard::new().output(dir.path(), "-o").check().unwrap_err();
+        assert!(e.to_string().ends_with(": it is a folder"), "{e}");
+        // Standard input is no file.
+        Guard::new().input("-", "the log").output("-", "-o").check().unwrap();
     }
 
     #[test]

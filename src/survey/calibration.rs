@@ -43,6 +43,15 @@ impl Applied {
         }
     }
 
+    /// The file the input's metadata named, when the calibration came from there (an input
+    /// the caller found only by reading: no output may replace it).
+    pub fn named_by_metadata(&self) -> Option<&Path> {
+        match self.source {
+            Source::Metadata => self.file.as_deref(),
+            _ => None,
+        }
+    }
+
     /// A sentence for people: where the calibration came from (or why there is none).
     pub fn sentence(&self) -> &'static str {
         match self.source {

@@ -19,11 +19,10 @@ use crate::io::error_model::{
     covariance_names, covariance_values, first_implausible, implausible, load_model, probe_spec, sigma_names,
     sigma_values, site, well_latitude,
 };
-use crate::io::output::{emit, ensure_not_input, render_table};
+use crate::io::output::{emit, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
 use anyhow::{bail, Context, Result};
 use std::io::Write;
-use std::path::{Path, PathBuf};
 
 /// The factor on the 1-sigma ellipse axes for `--confidence`.
 pub fn ellipse_scale(confidence: Option<f64>) -> Result<f64> {
@@ -44,12 +43,9 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
         super::super::note(common.quiet, "--calibration does not apply to the covariance; ignored");
     }
     let scale = ellipse_scale(args.confidence)?;
-    let (model, model_files) = load_model(model_arg, args.sensor.as_deref(), args.tau)?;
-    if let Some(out) = &common.output {
-        let mut inputs: Vec<&Path> = vec![stations_path];
-        inputs.extend(model_files.iter().map(PathBuf::as_path));
-        ensure_not_input(out, &inputs)?;
-    }
+    // The files the model was read from are the --model and --sensor files: the command's
+    // guard has them.
+    let (model, _) = load_model(model_arg, args.sensor.as_deref(), args.tau)?;
     let name = stations_path.display().to_string();
     let file = std::fs::File::open(stations_path).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(std::io::BufReader::new(file), &name)?;

@@ -17,6 +17,7 @@ mod monte_carlo;
 mod plot;
 mod station;
 
+use crate::io::output::Guard;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -93,16 +94,38 @@ pub struct Args {
 
 /// Runs `budget` in the form its options choose (see the module table), and `--plot`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(path) = &args.plot {
+        plot::check(&args, path)?;
+    }
+    let mut guard = guard(&args);
+    guard.check()?;
     match args.plot.clone() {
         Some(path) => {
-            plot::check(&args, &path)?;
             let mut answer = None;
-            run_form(&args, Some(&mut answer))?;
+            run_form(&args, &mut guard, Some(&mut answer))?;
             let doc = answer.ok_or_else(|| anyhow::anyhow!("--plot: this form keeps no answer to draw"))?;
             plot::draw(&doc, &path)
         }
-        None => run_form(&args, None),
+        None => run_form(&args, &mut guard, None),
     }
+}
+
+/// The guard of every form's outputs (`-o`, `--plot`, `--write-model`) against every file
+/// the options name, whichever form uses it.
+fn guard(args: &Args) -> Guard {
+    let model = args
+        .model
+        .as_deref()
+        .filter(|m| !matches!(*m, "probe" | "probe-continuous"));
+    let mut g = args.common.guard();
+    g.maybe_output(args.plot.as_ref(), "the --plot output of this command")
+        .maybe_output(args.write_model.as_ref(), "the --write-model output of this command")
+        .maybe_input(args.log.as_ref(), "the log of this command")
+        .maybe_input(args.stations.as_ref(), "the --stations file of this command")
+        .maybe_input(args.sensor.as_ref(), super::SENSOR_FILE)
+        .maybe_input(args.allan.as_ref(), "the --allan file of this command")
+        .maybe_input(model, "the --model file of this command");
+    g
 }
 
 /// Where a form leaves its JSON answer (the document `--format json` prints) for `--plot`:
@@ -122,7 +145,9 @@ pub(crate) fn keep_answer(
     Ok(())
 }
 
-fn run_form(args: &Args, answer: Answer) -> anyhow::Result<()> {
+/// Runs the form the options choose; `guard` has been checked, and the per-station form of a
+/// raw log checks it again with the calibration the log's metadata names.
+fn run_form(args: &Args, guard: &mut Guard, answer: Answer) -> anyhow::Result<()> {
     if args.monte_carlo.is_some() {
         monte_carlo::run(args)
     } else if args.sweep {
@@ -132,6 +157,6 @@ fn run_form(args: &Args, answer: Answer) -> anyhow::Result<()> {
     } else if args.model.is_some() {
         covariance::run(args, answer)
     } else {
-        station::run(args, answer)
+        station::run(args, guard, answer)
     }
 }

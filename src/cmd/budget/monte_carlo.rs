@@ -24,7 +24,7 @@ use crate::core::budget::station::{linear_validity, station_budget, BudgetOption
 use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::trajectory::SurveyStation;
-use crate::io::output::{emit, ensure_not_input, fmt_opt, render_table};
+use crate::io::output::{emit, fmt_opt, render_table};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::io::stations_file::read_stations;
 use crate::survey::monte_carlo::{truth_trajectory, CalibrationSource, Mode, Setup};
@@ -60,17 +60,6 @@ pub fn run(args: &Args) -> Result<()> {
     };
     if args.log.is_some() {
         bail!("--monte-carlo simulates its surveys: give --stations FILE, not a LOG");
-    }
-    if let Some(out) = &args.common.output {
-        let inputs: Vec<&Path> = [
-            Some(stations_path),
-            args.sensor.as_deref(),
-            args.common.calibration.as_deref(),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
-        ensure_not_input(out, &inputs)?;
     }
     let setup = setup(args, mode, stations_path)?;
     let (model, analytic) = analytic(&setup)?;

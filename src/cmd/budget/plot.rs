@@ -11,13 +11,13 @@
 //! plot.
 
 use super::Args;
-use crate::io::output::ensure_not_input;
 use crate::io::plot::{check_extension, plot_against_depth, DepthPlot};
 use anyhow::{bail, Result};
 use serde_json::Value;
 use std::path::Path;
 
-/// Refuses a plot the options cannot have, before any work.
+/// Refuses a plot the options cannot have, before any work (the files it must not
+/// replace are the command's [`crate::io::output::Guard`]'s).
 pub fn check(args: &Args, plot: &Path) -> Result<()> {
     check_extension(plot)?;
     let form = if args.monte_carlo.is_some() {
@@ -32,13 +32,7 @@ pub fn check(args: &Args, plot: &Path) -> Result<()> {
     if let Some(form) = form {
         bail!("--plot draws sigma against depth: it is not available with {form}");
     }
-    let inputs: Vec<&Path> = [args.log.as_deref(), args.stations.as_deref(), args.sensor.as_deref()]
-        .into_iter()
-        .flatten()
-        .chain(args.allan.as_deref())
-        .chain(args.model.as_deref().map(Path::new))
-        .collect();
-    Ok(ensure_not_input(plot, &inputs)?)
+    Ok(())
 }
 
 /// Draws the form's JSON answer `doc` to `plot`.

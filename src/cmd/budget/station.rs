@@ -25,7 +25,7 @@ use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::error::{DataError, Location};
-use crate::io::output::{emit, ensure_not_input, render_table};
+use crate::io::output::{emit, render_table, Guard};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::units::{dph_to_rps, rps_to_dph, wrap_360};
 use anyhow::{bail, Context, Result};
@@ -436,25 +436,13 @@ fn toolface_note(any_unknown: bool) -> String {
 }
 
 /// `budget --stations FILE` or `budget LOG`: the per-station budget.
-pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
-    let inputs: Vec<&Path> = [
-        args.log.as_deref(),
-        args.stations.as_deref(),
-        args.sensor.as_deref(),
-        args.allan.as_deref(),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if let Some(out) = &args.common.output {
-        ensure_not_input(out, &inputs)?;
-    }
+pub fn run(args: &Args, guard: &mut Guard, answer: super::Answer) -> Result<()> {
     let (file, site, setup, rows, unit) = match (&args.log, &args.stations) {
         (Some(_), Some(_)) => bail!("budget: give a raw LOG or --stations FILE, not both"),
         (None, None) => bail!(
             "budget: nothing to budget: give a raw LOG, --stations FILE (add --model for the covariance), --sweep or --write-model"
         ),
-        (Some(log), None) => from_log(args, log)?,
+        (Some(log), None) => from_log(args, log, guard)?,
         (None, Some(st)) => from_stations(args, st)?,
     };
     let method = setup.opts.method.name();
@@ -531,8 +519,9 @@ fn from_stations(args: &Args, path: &Path) -> Result<Budgeted> {
 
 /// A raw log (or a position summary): read and calibrated as `compass` does, each station
 /// solved by the method and budgeted at its own positions (the total is the compass's
-/// sigma when the gyro noise is the specification's).
-fn from_log(args: &Args, path: &Path) -> Result<Budgeted> {
+/// sigma when the gyro noise is the specification's). `guard` learns the calibration the
+/// log's metadata names and is checked again before anything is written.
+fn from_log(args: &Args, path: &Path, guard: &mut Guard) -> Result<Budgeted> {
     use rayon::prelude::*;
     let solve = SolveArgs {
         method: method_of(args)?,
@@ -543,6 +532,8 @@ fn from_log(args: &Args, path: &Path) -> Result<Budgeted> {
         skip_bad_rows: false,
     };
     let loaded = load_stations(path, &solve, &args.common)?;
+    crate::cmd::guard_metadata_calibration(guard, &loaded.applied, &loaded.file);
+    guard.check()?;
     let site = site_of(&loaded.metadata, args.common.latitude, &loaded.file)?;
     let setup = setup(args, loaded.metadata.get_f64("tau_s", &loaded.file)?)?;
     let gyro_axis = loaded
@@ -576,13 +567,6 @@ fn from_log(args: &Args, path: &Path) -> Result<Budgeted> {
 
 /// `budget --sweep`: the budget against inclination, azimuth and latitude around a base point.
 pub fn run_sweep(args: &Args) -> Result<()> {
-    let inputs: Vec<&Path> = [args.sensor.as_deref(), args.allan.as_deref()]
-        .into_iter()
-        .flatten()
-        .collect();
-    if let Some(out) = &args.common.output {
-        ensure_not_input(out, &inputs)?;
-    }
     let setup = setup(args, None)?;
     let lat_deg = args.common.latitude.unwrap_or(SWEEP_BASE_LATITUDE_DEG);
     if !(-90.0..=90.0).contains(&lat_deg) {
@@ -696,11 +680,6 @@ pub fn run_write_model(args: &Args) -> Result<()> {
     let Some(path) = args.write_model.as_deref() else {
         bail!("--write-model needs a file name");
     };
-    let inputs: Vec<&Path> = [args.sensor.as_deref(), args.allan.as_deref()]
-        .into_iter()
-        .flatten()
-        .collect();
-    ensure_not_input(path, &inputs)?;
     if args.mode != "point" {
         bail!(
             "budget --write-model --mode {}: only the point-mode model is written here (point)",
