@@ -283,7 +283,10 @@ fn bad_requests_are_refused_with_a_reason() {
             ],
             "inclined",
         ),
-        (vec!["--monte-carlo", "5", "--stations", &w3, "-o", &w3], "input"),
+        (
+            vec!["--monte-carlo", "5", "--stations", &w3, "-o", &w3],
+            "it is the --stations file",
+        ),
     ];
     for (args, want) in cases {
         let out = bin().arg("budget").args(&args).output().unwrap();

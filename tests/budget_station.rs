@@ -595,7 +595,10 @@ fn malformed_inputs_exit_1_naming_the_file() {
         (vec!["budget", "--stations", &st, "--method", "best"], "best"),
         (vec!["budget", &log, "--stations", &st], "not both"),
         (vec!["budget"], "nothing to budget"),
-        (vec!["budget", "--stations", &st, "-o", &st], "input"),
+        (
+            vec!["budget", "--stations", &st, "-o", &st],
+            "it is the --stations file",
+        ),
     ];
     for (args, says) in cases {
         let out = bin().current_dir(dir.path()).args(&args).output().unwrap();

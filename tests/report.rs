@@ -516,7 +516,7 @@ fn report_never_replaces_an_input_nor_the_output() {
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("is an input"));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("it is a log of this command"));
     assert_eq!(std::fs::read(&log).unwrap(), before);
     let same = dir.path().join("out.html");
     let r = bin()

@@ -350,7 +350,7 @@ fn never_overwrites_an_input() {
         .args(["-o", "well.stations.csv"])
         .assert()
         .code(1)
-        .stderr(predicate::str::contains("input"));
+        .stderr(predicate::str::contains("it is the --stations file of this command"));
     from_stations(dir.path(), "well.stations.csv")
         .args(["-o", "log.csv", "--truth", "log.csv"])
         .assert()

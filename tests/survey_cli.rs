@@ -184,7 +184,7 @@ fn output_never_replaces_an_input() {
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("input"));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("it is a log of this command"));
     assert_eq!(std::fs::read(&log).unwrap(), before);
 }
 
