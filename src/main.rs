@@ -11,6 +11,8 @@ use cmd::{run, Cli};
 
 fn main() {
     let cli = Cli::parse();
+    // Before any output is begun: a signal removes the temporaries (`cmd::signal`).
+    cmd::signal::install();
     if let Err(e) = run(cli) {
         // A closed pipe on stdout (`gyrosurvey ... | head`) is success, not an error.
         if e.chain().any(|c| {

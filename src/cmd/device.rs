@@ -234,12 +234,9 @@ fn connect(l: &LinkArgs) -> Result<Session<TTYPort>> {
     Ok(host::connect(&l.port, l.baud, link_options(l)?)?)
 }
 
-/// A flag that Ctrl-C (and SIGTERM) set.
+/// A flag that Ctrl-C (and SIGTERM) set: the process's one handler (`cmd::signal`).
 fn interrupt_flag() -> Result<Arc<AtomicBool>> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
-    ctrlc::set_handler(move || f.store(true, Ordering::SeqCst)).context("cannot catch Ctrl-C")?;
-    Ok(flag)
+    Ok(super::signal::stop_flag())
 }
 
 fn run_info(a: InfoArgs) -> Result<()> {

@@ -8,6 +8,7 @@ pub mod compass;
 pub mod continuous;
 pub mod device;
 pub mod ingest;
+pub mod signal;
 pub mod simulate;
 pub mod survey;
 pub mod trajectory;

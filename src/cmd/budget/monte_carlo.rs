@@ -34,7 +34,7 @@ use nalgebra::Matrix3;
 use rayon::prelude::*;
 use serde::ser::{Serialize, SerializeMap, Serializer};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The analytic answer at one station (the error model through the ISCWSA propagation).
 ///
@@ -73,7 +73,9 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let through_log = if args.through_log {
-        Some(TempRoot::create()?)
+        // Exclusive and unpredictable under the system's temporary folder; removed at the
+        // end, on an error and on a signal.
+        Some(crate::io::output::TempDir::new("gyrosurvey-monte-carlo-")?)
     } else {
         None
     };
@@ -86,7 +88,7 @@ pub fn run(args: &Args) -> Result<()> {
         .map(|k| {
             let seed = survey_seed(args.seed, k);
             let r = setup
-                .survey(seed, through_log.as_ref().map(|t| t.path.as_path()))
+                .survey(seed, through_log.as_ref().map(|t| t.path()))
                 .with_context(|| format!("survey {} of the Monte Carlo (seed {seed})", k + 1));
             bar.inc(1);
             r
@@ -303,25 +305,6 @@ fn analytic(setup: &Setup) -> Result<(String, Vec<Analytic>)> {
         })
         .collect();
     Ok((compiled.name.clone(), stations))
-}
-
-/// A folder under the system's temporary directory for `--through-log`, removed at the end.
-struct TempRoot {
-    path: PathBuf,
-}
-
-impl TempRoot {
-    fn create() -> Result<Self> {
-        let path = std::env::temp_dir().join(format!("gyrosurvey-monte-carlo-{}", std::process::id()));
-        std::fs::create_dir_all(&path).with_context(|| format!("cannot create {}", path.display()))?;
-        Ok(TempRoot { path })
-    }
-}
-
-impl Drop for TempRoot {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.path);
-    }
 }
 
 /// What the command prints.
