@@ -37,6 +37,23 @@ pub enum Which {
 /// decimals.
 const MAX_RATE_HZ: f64 = 10_000.0;
 
+/// The most samples one simulated log may have (docs/CLI.md): 5 x 10^7, about 4 GB of CSV,
+/// 139 hours at 100 Hz. A plan beyond it (`--tau 1e9`) is refused before anything is written.
+pub const MAX_SAMPLES: u64 = 50_000_000;
+
+/// Refuses (a usage error) a plan of `count` samples beyond [`MAX_SAMPLES`]; `why` names
+/// the flags that made it so long.
+fn check_size(mode: &str, count: u64, rate_hz: f64, why: &str) -> Result<()> {
+    if count <= MAX_SAMPLES {
+        return Ok(());
+    }
+    Err(super::values::usage(format!(
+        "simulate {mode}: the plan has {count} samples ({:.1e} s at --rate {rate_hz} Hz; {why}): \
+         at most {MAX_SAMPLES} samples are written",
+        count as f64 / rate_hz
+    )))
+}
+
 /// The guard of `simulate`'s outputs (the log, `--truth`, and `extra`) against `inputs`.
 fn guard(log: &LogArgs, inputs: &[(Option<&Path>, &str)], extra: Option<(&Path, &str)>) -> Result<()> {
     let mut g = Guard::new();
@@ -233,6 +250,17 @@ fn run_point(a: PointArgs) -> Result<()> {
     }
     plan.validate()?;
     let sim = PointSimulator::new(&plan);
+    check_size(
+        "point",
+        sim.sample_count(),
+        plan.acquisition.sample_rate_hz,
+        &format!(
+            "{} station{} of 5 positions of --tau {} s, with --settle, --rest-margin, --turn-time and the travel at --speed",
+            plan.stations.len(),
+            if plan.stations.len() == 1 { "" } else { "s" },
+            plan.acquisition.tau_s
+        ),
+    )?;
 
     // All outputs are written under temporary names and renamed only when all succeeded.
     let truth_file = match &a.log.truth {
@@ -320,6 +348,17 @@ fn run_continuous(a: ContinuousArgs) -> Result<()> {
     }
     plan.validate()?;
     let sim = ContinuousSimulator::new(&plan);
+    check_size(
+        "continuous",
+        sim.sample_count(),
+        plan.acquisition.sample_rate_hz,
+        &format!(
+            "the --profile's {:.1} m at --speed {} m/s, and stations of 5 positions of --tau {} s",
+            plan.profile.md_range_m().1 - plan.profile.md_range_m().0,
+            plan.speed_mps,
+            plan.acquisition.tau_s
+        ),
+    )?;
     let meta = crate::survey::monte_carlo::log_metadata(
         a.log.latitude,
         &plan.site,
