@@ -366,6 +366,27 @@ fn output_onto_a_folder_leaves_no_temporary() {
     assert!(names(&dir.path().join("plots.svg")).is_empty());
 }
 
+/// A write refused when the output is committed (here EFBIG: files limited to 1 KiB with
+/// SIGXFSZ ignored, so the write fails instead of killing) left `.NAME.tmpPID` behind.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_write_error_at_commit_leaves_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let stations = data("demo-point.stations.csv");
+    let out = std::process::Command::new("sh")
+        .current_dir(dir.path())
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 1; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_gyrosurvey"))
+        .args(["trajectory", s(&stations), "--format", "csv", "-o", "out.csv"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write out.csv"), "{err}");
+    assert!(names(dir.path()).is_empty(), "left: {:?}", names(dir.path()));
+}
+
 /// The temporary's name no longer grows with the output's: a 250-character name works.
 #[test]
 fn an_output_name_of_250_characters_works() {
