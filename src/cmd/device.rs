@@ -21,7 +21,7 @@ use crate::device::emulator::{Emulator, Faults, Pose, ProbeConfig, ProfileRun};
 use crate::device::host::{self, LogRequest, ProbeInfo, Session};
 use crate::device::line::{open_port, open_pty};
 use crate::device::link::LinkOptions;
-use crate::io::output::render_table;
+use crate::io::output::{render_table, Guard};
 use crate::io::stations_file::read_stations;
 use anyhow::{Context, Result};
 use serialport::TTYPort;
@@ -250,12 +250,9 @@ fn connect(l: &LinkArgs) -> Result<Session<TTYPort>> {
     Ok(host::connect(&l.port, l.baud, link_options(l)?)?)
 }
 
-/// A flag that Ctrl-C (and SIGTERM) set.
+/// A flag that Ctrl-C (and SIGTERM) set: the process's one handler (`cmd::signal`).
 fn interrupt_flag() -> Result<Arc<AtomicBool>> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
-    ctrlc::set_handler(move || f.store(true, Ordering::SeqCst)).context("cannot catch Ctrl-C")?;
-    Ok(flag)
+    Ok(super::signal::stop_flag())
 }
 
 fn run_info(a: InfoArgs) -> Result<()> {
@@ -339,6 +336,16 @@ fn check_acquire(a: &AcquireArgs) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a log that is one of the command's inputs or a folder, before the probe is
+/// touched (the one output rule, [`Guard`]).
+fn guard_log(a: &AcquireArgs, calibration: Option<&Path>, sensor: Option<&Path>) -> Result<()> {
+    Ok(Guard::new()
+        .output(&a.output, "the -o log of this command")
+        .maybe_input(calibration, "the --calibration file of this command")
+        .maybe_input(sensor, "the --sensor file of this command")
+        .check()?)
+}
+
 /// Opens the probe and the log of an acquisition; the frame position to go on with.
 fn begin(
     a: &AcquireArgs,
@@ -370,6 +377,7 @@ fn run_station(a: StationArgs) -> Result<()> {
     let Some(tau) = a.solve.tau else {
         return Err(usage("device station needs --tau S (the averaging time per position)"));
     };
+    guard_log(&a.acquire, a.calibration.as_deref(), a.solve.sensor.as_deref())?;
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);
@@ -411,6 +419,7 @@ fn run_station(a: StationArgs) -> Result<()> {
 
 fn run_stream(a: StreamArgs) -> Result<()> {
     check_acquire(&a.acquire)?;
+    guard_log(&a.acquire, None, None)?;
     let quiet = a.acquire.quiet;
     let stop = interrupt_flag()?;
     let mut say = |m: String| note(quiet, m);
