@@ -125,7 +125,7 @@ fn confidence_scales_the_ellipse_only() {
     budget_cmd(3, 3, "-40")
         .args(["--confidence", "1.5"])
         .assert()
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("--confidence"));
 }
 

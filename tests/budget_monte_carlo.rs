@@ -271,7 +271,6 @@ fn bad_requests_are_refused_with_a_reason() {
             vec!["--monte-carlo", "5", "--stations", &w3, "--method", "guess"],
             "--method guess",
         ),
-        (vec!["--monte-carlo", "5", "--stations", &w3, "--speed", "0"], "--speed"),
         (
             vec![
                 "--monte-carlo",
@@ -288,6 +287,14 @@ fn bad_requests_are_refused_with_a_reason() {
             "it is the --stations file",
         ),
     ];
+    // A flag out of its range is a usage error, named.
+    let out = bin()
+        .arg("budget")
+        .args(["--monte-carlo", "5", "--stations", &w3, "--speed", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--speed"));
     for (args, want) in cases {
         let out = bin().arg("budget").args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(1), "{args:?}");

@@ -455,7 +455,7 @@ fn bad_input_exits_1_naming_file_line_column_and_value() {
         .args(["compare", s(&plan()), s(&b), "--inc-tol-deg=-1"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--inc-tol-deg"));
     let out = bin()
         .args(["compare", s(&plan()), s(&b), "--match", "closest"])

@@ -217,7 +217,7 @@ fn bad_arguments_are_refused() {
         .args(["continuous", log.to_str().unwrap(), "--step-m", "0"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--step-m"));
     let out = bin()
         .args(["continuous", log.to_str().unwrap(), "-o", log.to_str().unwrap()])

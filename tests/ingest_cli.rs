@@ -395,7 +395,7 @@ fn an_input_is_never_overwritten_and_bad_arguments_are_usage_errors() {
         .arg(&log)
         .args(["--latitude", "95"])
         .assert()
-        .code(1);
+        .code(2);
     bin()
         .arg("ingest")
         .arg(dir.path().join("none.csv"))

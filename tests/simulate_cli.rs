@@ -328,7 +328,7 @@ fn bad_sensor_file_and_bad_flags() {
         .code(1)
         .stderr(predicate::str::contains("three numbers"));
     run(&["--latitude", "95"])
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("latitude"));
     // Usage errors exit 2: a negative noise, a missing latitude, no station at all.
     run(&["--latitude", "61.2", "--gyro-arw-dprh", "-1"]).code(2);
