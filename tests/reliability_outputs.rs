@@ -499,7 +499,8 @@ fn sigterm_during_simulate_leaves_no_temporary() {
 }
 
 /// `--tau 1e9` asked for 5 x 10^12 samples (terabytes): refused as a usage error before
-/// anything is written.
+/// anything is written (now by the flag's range); a plan within every flag's range that
+/// still exceeds the maximum of samples (`--tau 3600 --rate 10000`) by the plan's bound.
 #[test]
 fn simulate_with_an_absurd_duration_is_refused_before_writing() {
     let dir = tempfile::tempdir().unwrap();
@@ -528,8 +529,35 @@ fn simulate_with_an_absurd_duration_is_refused_before_writing() {
         30,
     );
     assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--tau") && err.contains("at most 3600 s"), "{err}");
+    assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
+    let (code, err) = run_bounded(
+        dir.path(),
+        &[
+            "simulate",
+            "point",
+            "--md",
+            "100",
+            "--inclination-deg",
+            "20",
+            "--azimuth-deg",
+            "40",
+            "--latitude",
+            "60",
+            "--tau",
+            "3600",
+            "--rate",
+            "10000",
+            "-o",
+            s(&log),
+            "--truth",
+            s(&truth),
+        ],
+        30,
+    );
+    assert_eq!(code, Some(2), "{err}");
     assert!(
-        err.contains("--tau 1000000000 s") && err.contains("--rate") && err.contains("at most 50000000 samples"),
+        err.contains("--tau 3600 s") && err.contains("--rate") && err.contains("at most 50000000 samples"),
         "{err}"
     );
     assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
