@@ -72,12 +72,17 @@ fn log_csv_crash_accel_1e308_g_is_infinite_in_si() {
         let e = read_log(text, format).unwrap_err();
         assert_eq!(e.location().line, Some(line), "{e}");
         assert_eq!(e.location().column, Some((3, "ax_g".to_string())), "{e}");
-        // The value as written (CSV) or as serde_json prints it (`-1e+308`).
-        assert!(e.to_string().contains("308") && e.to_string().contains("SI"), "{e}");
+        // The value as written (CSV) or as serde_json prints it (`-1e+308`), refused by
+        // the physical range (docs/LIMITS.md).
+        assert!(
+            e.to_string().contains("308") && e.to_string().contains("out of range"),
+            "{e}"
+        );
     }
-    // The largest value that stays finite in m/s^2 is still data.
+    // A finite value in m/s^2 beyond the physical range is refused too; within it, data.
+    assert!(read_log("t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,1e307,0,1\n", LogFormat::Csv).is_err());
     assert_eq!(
-        read_log("t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,1e307,0,1\n", LogFormat::Csv).unwrap(),
+        read_log("t_s,gyro_dph,ax_g,ay_g,az_g\n0,1,999,0,1\n", LogFormat::Csv).unwrap(),
         1
     );
 }
@@ -91,11 +96,15 @@ fn calibration_crash_accel_bias_1e308_g_is_infinite_in_si() {
     fuzzing::calibration(text.as_bytes());
     let e = gyrosurvey::io::calibration::parse_calibration(text, "a.cal.json").unwrap_err();
     assert!(
-        e.to_string().contains("accel_bias_g") && e.to_string().contains("m/s^2"),
+        e.to_string().contains("accel_bias_g") && e.to_string().contains("out of range"),
         "{e}"
     );
-    // Large but finite in m/s^2 is still a value (the harness checks the SI form).
-    let ok = r#"{"accel_bias_g": [0, 0, 1e307]}"#;
+    // Finite in m/s^2 but beyond the physical range (docs/LIMITS.md) is refused as well;
+    // within it, a value (the harness checks the SI form).
+    let big = r#"{"accel_bias_g": [0, 0, 1e307]}"#;
+    fuzzing::calibration(big.as_bytes());
+    assert!(gyrosurvey::io::calibration::parse_calibration(big, "a.cal.json").is_err());
+    let ok = r#"{"accel_bias_g": [0, 0, 0.5]}"#;
     fuzzing::calibration(ok.as_bytes());
     assert!(gyrosurvey::io::calibration::parse_calibration(ok, "a.cal.json").is_ok());
 }

@@ -114,8 +114,8 @@ pub struct LogArgs {
     /// Latitude of the site, deg (north positive).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::finite)]
     pub latitude: f64,
-    /// Local gravity, m/s^2 (default: WGS-84 normal gravity at the latitude).
-    #[arg(long, value_name = "MPS2", value_parser = super::values::positive)]
+    /// Local gravity, m/s^2, within [9.7, 9.9] (default: WGS-84 normal gravity at the latitude).
+    #[arg(long, value_name = "MPS2", value_parser = super::values::gravity_mps2)]
     pub gravity_mps2: Option<f64>,
     /// The raw log to write (atomically).
     #[arg(short = 'o', long = "output", value_name = "LOG")]

@@ -1,5 +1,6 @@
 //! The command line's value parsers, one place for each rule: a number that must be
-//! finite, non-negative, positive, or a level strictly between 0 and 1. Each refuses with
+//! finite, non-negative, positive, a gravity within its physical range, or a level
+//! strictly between 0 and 1. Each refuses with
 //! the value as typed; clap turns the refusal into a usage error (exit 2). Shared value
 //! parsers of structured arguments (`--tie-in`) are in the parent module.
 
@@ -31,6 +32,15 @@ pub fn positive(s: &str) -> Result<f64, String> {
             Err(format!("`{s}` must be > 0"))
         }
     })
+}
+
+/// A local gravity, m/s^2, within its physical range (docs/LIMITS.md: [9.7, 9.9]).
+pub fn gravity_mps2(s: &str) -> Result<f64, String> {
+    let x = finite(s)?;
+    match crate::io::limits::metadata("gravity_mps2") {
+        Some(l) if !l.contains(x) => Err(format!("`{s}` is not a gravity within {}", l.range_text())),
+        _ => Ok(x),
+    }
 }
 
 /// A level (a probability) strictly between 0 and 1.
@@ -76,5 +86,7 @@ mod tests {
         assert_eq!(positive("1e3"), Ok(1000.0));
         assert!(level("1").is_err() && level("0").is_err());
         assert_eq!(level("0.95"), Ok(0.95));
+        assert_eq!(gravity_mps2("9.81"), Ok(9.81));
+        assert!(gravity_mps2("0").is_err() && gravity_mps2("1e308").is_err() && gravity_mps2("-9.8").is_err());
     }
 }

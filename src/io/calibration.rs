@@ -18,7 +18,7 @@
 
 use crate::core::sensor::Calibration;
 use crate::error::{DataError, Location};
-use crate::units::{dph_to_rps, g_to_mps2, g_to_mps2_checked, STANDARD_GRAVITY_MPS2};
+use crate::units::{dph_to_rps, g_to_mps2, STANDARD_GRAVITY_MPS2};
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use std::path::Path;
@@ -62,8 +62,9 @@ pub fn read_calibration(path: &Path) -> Result<Calibration, DataError> {
 }
 
 impl CalibrationFile {
-    /// Every number finite; scale factors and the misalignment matrix invertible, so the
-    /// correction cannot zero a channel.
+    /// Every number within its physical range (docs/LIMITS.md: finite, scale factors within
+    /// [0.5, 2]); the misalignment matrix invertible, so the correction cannot zero a
+    /// channel.
     fn validate(&self, file: &str) -> Result<(), DataError> {
         let mut values: Vec<(&str, f64)> = Vec::new();
         let mut put = |key: &'static str, xs: &[f64]| values.extend(xs.iter().map(|&x| (key, x)));
@@ -83,16 +84,22 @@ impl CalibrationFile {
         if let Some(m) = &self.accel_misalignment {
             m.iter().for_each(|row| put("accel_misalignment", row));
         }
-        let bad = |key: &str, x: f64, why: &str| DataError::value(Location::file(file), format!("{key} = {x}"), why);
+        let bad = |key: &str, x: f64, why: &str| {
+            DataError::value(
+                Location::file(file),
+                format!("{key} = {}", crate::io::limits::show(x)),
+                why,
+            )
+        };
         for (key, x) in values {
-            if !x.is_finite() {
+            // Every key has a physical range (docs/LIMITS.md): finite, and far from an
+            // overflow or a lost digit once converted to SI.
+            if let Some(limit) = crate::io::limits::calibration(key) {
+                if !limit.contains(x) {
+                    return Err(bad(key, x, &limit.refusal()));
+                }
+            } else if !x.is_finite() {
                 return Err(bad(key, x, "must be a finite number"));
-            }
-            if key.ends_with("_scale") && x <= 0.0 {
-                return Err(bad(key, x, "a scale factor must be > 0"));
-            }
-            if key == "accel_bias_g" && g_to_mps2_checked(x).is_none() {
-                return Err(bad(key, x, "out of range: not a finite number in m/s^2"));
             }
         }
         if let Some(m) = self.accel_misalignment {

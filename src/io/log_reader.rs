@@ -222,9 +222,6 @@ fn resolve_columns(
     Ok((fields, header))
 }
 
-/// Why a finite number is refused: it overflows when converted to SI.
-const BEYOND_SI: &str = "out of range: not a finite number once converted to SI units";
-
 /// Largest line accepted; a longer one is not a log line (binary data, a wrong file).
 const MAX_LINE: usize = 1 << 20;
 /// How many skipped rows keep their error for the report.
@@ -341,21 +338,40 @@ struct RowValues {
 }
 
 impl RowValues {
-    /// Stores `x` (in the column's unit) as SI. False when the SI value is not finite: a
-    /// finite number near the limit of an f64 times its unit's factor (1e308 g) overflows.
+    /// Stores `x` (in the column's unit) as SI, or says why not: the SI value outside the
+    /// column's physical range ([`crate::io::limits::sample`], docs/LIMITS.md), which also
+    /// refuses a finite number that overflows once converted (1e308 g).
     #[inline]
-    fn set(&mut self, f: Field, x: f64) -> bool {
-        let (slot, si) = match f {
-            Field::Time => (&mut self.t, x),
-            Field::Depth(k) => (&mut self.depth, x * k),
-            Field::Frame => (&mut self.frame, x.to_radians()),
-            Field::Gyro(k) => (&mut self.gyro, x * k),
-            Field::Accel(i, k) => (&mut self.accel[i], x * k),
-            Field::Temp => (&mut self.temp, x),
-            Field::Mark | Field::Extra(_) => return true,
+    fn set(&mut self, f: Field, x: f64) -> Result<(), &'static str> {
+        use crate::io::limits::sample::*;
+        let (slot, si, ok, why) = match f {
+            Field::Time => (&mut self.t, x, x.abs() <= TIME_MAX_S, TIME_REFUSAL),
+            Field::Depth(k) => {
+                let si = x * k;
+                (&mut self.depth, si, si.abs() <= DEPTH_MAX_M, DEPTH_REFUSAL)
+            }
+            Field::Frame => {
+                let si = x.to_radians();
+                (&mut self.frame, si, si.abs() <= FRAME_MAX_RAD, FRAME_REFUSAL)
+            }
+            Field::Gyro(k) => {
+                let si = x * k;
+                (&mut self.gyro, si, si.abs() <= GYRO_MAX_RPS, GYRO_REFUSAL)
+            }
+            Field::Accel(i, k) => {
+                let si = x * k;
+                (&mut self.accel[i], si, si.abs() <= ACCEL_MAX_MPS2, ACCEL_REFUSAL)
+            }
+            Field::Temp => (&mut self.temp, x, (TEMP_MIN_C..=TEMP_MAX_C).contains(&x), TEMP_REFUSAL),
+            Field::Mark | Field::Extra(_) => return Ok(()),
         };
         *slot = Some(si);
-        si.is_finite()
+        // `abs() <= limit` is false for NaN, so a NaN never passes.
+        if ok {
+            Ok(())
+        } else {
+            Err(why)
+        }
     }
 }
 
@@ -748,13 +764,10 @@ impl Parser {
             // The common cell, a plain decimal number, is scanned and parsed in one pass.
             let fast = match f {
                 Some(Field::Mark | Field::Extra(_)) | None => None,
-                // Below 2^53 in magnitude (scan_decimal), so finite in SI too.
+                // A value out of its range takes the slow path, which names it.
                 Some(f) => number::scan_decimal(text, start)
                     .filter(|&(_, end)| matches!(text.get(end), None | Some(b',')))
-                    .map(|(x, end)| {
-                        v.set(f, x);
-                        end
-                    }),
+                    .and_then(|(x, end)| v.set(f, x).is_ok().then_some(end)),
             };
             let end = match fast {
                 Some(end) => end,
@@ -795,7 +808,7 @@ impl Parser {
         if cell.is_empty() {
             return Ok(());
         }
-        match parse_f64(cell).and_then(|x| if v.set(f, x) { Ok(()) } else { Err(BEYOND_SI) }) {
+        match parse_f64(cell).and_then(|x| v.set(f, x)) {
             Ok(()) => Ok(()),
             Err(why) => Err(DataError::value(
                 Location::cell(&self.file, line, c + 1, self.name(c)),
@@ -862,8 +875,10 @@ impl Parser {
             let why = match value {
                 serde_json::Value::Null => continue,
                 serde_json::Value::Number(n) => match n.as_f64() {
-                    Some(x) if x.is_finite() && v.set(f, x) => continue,
-                    Some(x) if x.is_finite() => BEYOND_SI,
+                    Some(x) if x.is_finite() => match v.set(f, x) {
+                        Ok(()) => continue,
+                        Err(why) => why,
+                    },
                     _ => "not a finite number",
                 },
                 _ => "not a number",

@@ -32,33 +32,36 @@ impl Metadata {
         }
     }
 
-    /// A numeric value, with an error that names the file and line it came from.
+    /// A numeric value, with an error that names the file and the key: where the value
+    /// is not a finite number, or lies outside the key's physical range when it has one
+    /// (`latitude_deg`, `gravity_mps2`, `tau_s`, `turn_time_s`, `sample_rate_hz`:
+    /// [`crate::io::limits::METADATA`], docs/LIMITS.md).
     pub fn get_f64(&self, key: &str, file: &str) -> Result<Option<f64>, DataError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(v) => match crate::io::number::parse_finite_f64(v.trim()) {
-                Ok(x) => Ok(Some(x)),
-                _ => Err(DataError::value(
-                    Location::file(file),
-                    v,
-                    format!("metadata `{key}` is not a finite number"),
-                )),
-            },
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let Ok(x) = crate::io::number::parse_finite_f64(v.trim()) else {
+            return Err(DataError::value(
+                Location::file(file),
+                v,
+                format!("metadata `{key}` is not a finite number"),
+            ));
+        };
+        match crate::io::limits::metadata(key) {
+            Some(limit) if !limit.contains(x) => Err(DataError::value(
+                Location::file(file),
+                format!("{key} = {v}"),
+                format!("metadata {}", limit.refusal()),
+            )),
+            _ => Ok(Some(x)),
         }
     }
 
     /// The site latitude `latitude_deg`, deg: None where absent; an error naming the key
     /// where it is not a finite number or lies outside [-90, 90] (the one rule every
-    /// reader of a site's latitude uses).
+    /// reader of a site's latitude uses; [`Metadata::get_f64`]).
     pub fn latitude_deg(&self, file: &str) -> Result<Option<f64>, DataError> {
-        match self.get_f64("latitude_deg", file)? {
-            Some(x) if !(-90.0..=90.0).contains(&x) => Err(DataError::value(
-                Location::file(file),
-                format!("latitude_deg = {x}"),
-                "metadata `latitude_deg` must lie within [-90, 90] deg",
-            )),
-            v => Ok(v),
-        }
+        self.get_f64("latitude_deg", file)
     }
 
     /// Writes the block as `# key = value` lines, `kind` first.
@@ -124,6 +127,36 @@ mod tests {
         let mut rest = String::new();
         std::io::Read::read_to_string(&mut r, &mut rest).unwrap();
         assert!(rest.starts_with("t_s,"));
+    }
+
+    #[test]
+    fn values_outside_their_physical_range_name_the_key() {
+        for (line, key) in [
+            ("gravity_mps2 = 0", "gravity_mps2"),
+            ("gravity_mps2 = -9.8", "gravity_mps2"),
+            ("gravity_mps2 = 1e308", "gravity_mps2"),
+            ("tau_s = -1", "tau_s"),
+            ("tau_s = 0", "tau_s"),
+            ("sample_rate_hz = 0", "sample_rate_hz"),
+            ("turn_time_s = 1e9", "turn_time_s"),
+            ("latitude_deg = 91", "latitude_deg"),
+        ] {
+            let text = format!("# {line}\n");
+            let (m, _) = read_metadata(&mut std::io::Cursor::new(text.as_bytes()), "x.csv").unwrap();
+            let e = m.get_f64(key, "x.csv").unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("`{key}`")) && e.contains("out of range"),
+                "{line}: {e}"
+            );
+        }
+        let (m, _) = read_metadata(
+            &mut std::io::Cursor::new(b"# gravity_mps2 = 9.81\n# elevation_m = -1e6\n".as_slice()),
+            "x",
+        )
+        .unwrap();
+        assert_eq!(m.get_f64("gravity_mps2", "x").unwrap(), Some(9.81));
+        // A key without a range is only required to be finite.
+        assert_eq!(m.get_f64("elevation_m", "x").unwrap(), Some(-1e6));
     }
 
     #[test]

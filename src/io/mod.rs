@@ -7,6 +7,7 @@ pub mod compare_plot;
 pub mod error_model;
 pub mod export;
 pub mod las;
+pub mod limits;
 pub mod log_reader;
 pub mod log_writer;
 pub mod meta;

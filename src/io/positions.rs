@@ -22,7 +22,8 @@ use crate::error::{DataError, Location};
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::number::Fixed;
 use crate::io::stations_file::{csv_error, parse_cell};
-use crate::units::{dph_to_rps, g_to_mps2_checked, mps2_to_g, rps_to_dph, FOOT_M};
+use crate::io::limits::sample::*;
+use crate::units::{dph_to_rps, g_to_mps2, mps2_to_g, rps_to_dph, FOOT_M};
 use nalgebra::Vector3;
 use std::io::{BufRead, Write};
 
@@ -71,7 +72,9 @@ pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPo
 ///
 /// Required columns `station`, `position`, `t_s`, `gyro_dph`, `ax_g`, `ay_g`, `az_g`;
 /// optional `md_m` or `md_ft` (0 when absent), `frame_deg`, `samples`, `duration_s`;
-/// other columns are ignored. Returns the metadata and the stations in file order, SI.
+/// other columns are ignored. Every number within its physical range
+/// ([`crate::io::limits::sample`], docs/LIMITS.md). Returns the metadata and the stations
+/// in file order, SI.
 pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec<StationPositions>), DataError> {
     let (meta, meta_lines) = read_metadata(&mut r, file)?;
     let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(r);
@@ -142,13 +145,22 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             }
             Ok(x as u64)
         };
+        // A number in SI within its physical range (docs/LIMITS.md), else an error naming
+        // the cell.
+        let within = |c: usize, si: f64, max: f64, why: &str| -> Result<f64, DataError> {
+            if si.abs() <= max {
+                Ok(si)
+            } else {
+                Err(bad(c, why))
+            }
+        };
         let accel = |c: usize| -> Result<f64, DataError> {
-            g_to_mps2_checked(num(c)?).ok_or_else(|| bad(c, "out of range: not a finite number in m/s^2"))
+            within(c, g_to_mps2(num(c)?), ACCEL_MAX_MPS2, ACCEL_REFUSAL)
         };
         let station = integer(station_col, 1.0, 1e9, "a station number is an integer >= 1")? as usize;
         let position = integer(position_col, 1.0, 5.0, "a position is 1, 2, 3, 4 or 5")? as u8;
         let md_m = match depth {
-            Some((c, k)) => num(c)? * k,
+            Some((c, k)) => within(c, num(c)? * k, DEPTH_MAX_M, DEPTH_REFUSAL)?,
             None => 0.0,
         };
         let samples = match samples_col {
@@ -156,14 +168,22 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             _ => None,
         };
         let duration_s = opt(duration_col)?;
-        if duration_s.is_some_and(|d| d < 0.0) {
-            return Err(bad(duration_col.unwrap_or(0), "a duration is >= 0"));
+        if let (Some(d), Some(c)) = (duration_s, duration_col) {
+            if !DURATION.contains(d) {
+                return Err(bad(c, &DURATION.refusal()));
+            }
         }
+        let frame_rad = match frame_col {
+            Some(c) => opt(Some(c))?
+                .map(|f| within(c, f.to_radians(), FRAME_MAX_RAD, FRAME_REFUSAL))
+                .transpose()?,
+            None => None,
+        };
         let mean = PositionMean {
             position,
-            t_s: num(t_col)?,
-            frame_rad: opt(frame_col)?.map(f64::to_radians),
-            gyro_rps: dph_to_rps(num(gyro_col)?),
+            t_s: within(t_col, num(t_col)?, TIME_MAX_S, TIME_REFUSAL)?,
+            frame_rad,
+            gyro_rps: within(gyro_col, dph_to_rps(num(gyro_col)?), GYRO_MAX_RPS, GYRO_REFUSAL)?,
             accel_mps2: Vector3::new(accel(a_cols[0])?, accel(a_cols[1])?, accel(a_cols[2])?),
             samples,
             duration_s,

@@ -78,59 +78,42 @@ impl SensorFile {
         Ok(f)
     }
 
+    /// Every value within its physical range (docs/LIMITS.md,
+    /// [`crate::io::limits::SENSOR`]): finite, the magnitudes >= 0 and far below an
+    /// overflow, the times and the rate > 0.
     fn validate(&self, file: &str) -> Result<(), DataError> {
-        let checks: [(&str, Option<f64>, bool); 17] = [
-            ("gyro_bias_dph", self.gyro_bias_dph, true),
-            ("gyro_drift_dph_per_h", self.gyro_drift_dph_per_h, true),
-            ("gyro_arw_dprh", self.gyro_arw_dprh, false),
-            ("gyro_bias_instability_dph", self.gyro_bias_instability_dph, false),
-            (
-                "gyro_g_sensitivity_residual_dph_per_g",
-                self.gyro_g_sensitivity_residual_dph_per_g,
-                false,
-            ),
-            ("accel_bias_g", self.accel_bias_g, false),
-            ("accel_scale", self.accel_scale, false),
-            ("accel_noise_g_rhz", self.accel_noise_g_rhz, false),
-            ("frame_position_error_deg", self.frame_position_error_deg, false),
-            ("gyro_misalignment_deg", self.gyro_misalignment_deg, false),
-            ("accel_misalignment_deg", self.accel_misalignment_deg, false),
-            ("gyro_scale", self.gyro_scale, false),
-            (
-                "frame_angle_reading_error_deg",
-                self.frame_angle_reading_error_deg,
-                false,
-            ),
-            ("tau_s", self.tau_s, false),
-            ("turn_time_s", self.turn_time_s, false),
-            ("sample_rate_hz", self.sample_rate_hz, false),
-            (
-                "gyro_g_sensitivity_dph_per_g",
-                self.gyro_g_sensitivity_dph_per_g.map(|v| v.iter().sum()),
-                true,
-            ),
-        ];
-        for (key, v, signed) in checks {
-            if let Some(x) = v {
-                if !x.is_finite() || (!signed && x < 0.0) {
-                    return Err(DataError::value(
-                        Location::file(file),
-                        format!("{key} = {x}"),
-                        if signed {
-                            "must be finite"
-                        } else {
-                            "must be a finite number >= 0"
-                        },
-                    ));
-                }
-            }
+        let mut values: Vec<(&str, f64)> = Vec::new();
+        let mut put = |key: &'static str, x: Option<f64>| values.extend(x.map(|x| (key, x)));
+        put("gyro_bias_dph", self.gyro_bias_dph);
+        put("gyro_drift_dph_per_h", self.gyro_drift_dph_per_h);
+        put("gyro_arw_dprh", self.gyro_arw_dprh);
+        put("gyro_bias_instability_dph", self.gyro_bias_instability_dph);
+        for x in self.gyro_g_sensitivity_dph_per_g.iter().flatten() {
+            put("gyro_g_sensitivity_dph_per_g", Some(*x));
         }
-        for (key, v) in [("tau_s", self.tau_s), ("sample_rate_hz", self.sample_rate_hz)] {
-            if v == Some(0.0) {
+        put(
+            "gyro_g_sensitivity_residual_dph_per_g",
+            self.gyro_g_sensitivity_residual_dph_per_g,
+        );
+        put("accel_bias_g", self.accel_bias_g);
+        put("accel_scale", self.accel_scale);
+        put("accel_noise_g_rhz", self.accel_noise_g_rhz);
+        put("frame_position_error_deg", self.frame_position_error_deg);
+        put("gyro_misalignment_deg", self.gyro_misalignment_deg);
+        put("accel_misalignment_deg", self.accel_misalignment_deg);
+        put("gyro_scale", self.gyro_scale);
+        put("frame_angle_reading_error_deg", self.frame_angle_reading_error_deg);
+        put("tau_s", self.tau_s);
+        put("turn_time_s", self.turn_time_s);
+        put("sample_rate_hz", self.sample_rate_hz);
+        for (key, x) in values {
+            let ok = crate::io::limits::sensor(key).map_or(x.is_finite(), |l| l.contains(x));
+            if !ok {
+                let why = crate::io::limits::sensor(key).map_or_else(|| "must be finite".to_string(), |l| l.refusal());
                 return Err(DataError::value(
                     Location::file(file),
-                    format!("{key} = 0"),
-                    "must be > 0",
+                    format!("{key} = {}", crate::io::limits::show(x)),
+                    why,
                 ));
             }
         }
@@ -255,5 +238,22 @@ mod tests {
     #[test]
     fn negative_noise_rejected() {
         assert!(SensorFile::parse(r#"{"gyro_arw_dprh": -1}"#, "s.json").is_err());
+    }
+
+    #[test]
+    fn values_beyond_their_physical_range_name_the_key() {
+        for (text, key) in [
+            (r#"{"gyro_bias_dph": 1e308}"#, "gyro_bias_dph"),
+            (
+                r#"{"gyro_g_sensitivity_dph_per_g": [0, 1e300, -1e300]}"#,
+                "gyro_g_sensitivity_dph_per_g",
+            ),
+            (r#"{"tau_s": 0}"#, "tau_s"),
+            (r#"{"sample_rate_hz": 1e9}"#, "sample_rate_hz"),
+            (r#"{"gyro_scale": 2}"#, "gyro_scale"),
+        ] {
+            let e = SensorFile::parse(text, "s.json").unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains("out of range"), "{text}: {e}");
+        }
     }
 }
