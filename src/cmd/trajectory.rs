@@ -250,6 +250,8 @@ pub fn run(args: Args) -> Result<()> {
     let tie = args.tie_in.map(|t| t.in_metres(unit));
     let vs_azimuth_rad = args.vs_azimuth.to_radians();
     let points = trajectory::compute(&stations, method, tie.as_ref(), vs_azimuth_rad).with_context(|| name.clone())?;
+    // A covariance that is not finite: printed undefined, and exit status 1 (below).
+    let mut undefined: Option<String> = None;
     let budget: Option<Vec<[f64; 6]>> = match &budget_model {
         Some((model, _)) => {
             use crate::io::error_model::{site, well_latitude};
@@ -257,12 +259,19 @@ pub fn run(args: Args) -> Result<()> {
             let site = site(latitude_deg, model);
             let cov = crate::core::budget::ipm::covariance_tied(&stations, tie.as_ref(), model, &site, false)
                 .with_context(|| name.clone())?;
+            if let Some((k, why)) = cov.first_undefined() {
+                let count = cov.undefined.iter().filter(|u| u.is_some()).count();
+                undefined = Some(format!(
+                    "--budget: {}",
+                    crate::io::error_model::undefined_error(why, cov.stations[k].md_m, count, unit)
+                ));
+            }
             if let Some(k) = crate::io::error_model::first_implausible(&cov.stations) {
                 super::note(
                     common.quiet,
                     format!(
-                        "--budget: from MD {} {u} on the covariance is not finite or larger than the hole is \
-                         long (a weighting of the model singular there): the sigmas mean nothing",
+                        "--budget: from MD {} {u} on the covariance is larger than the hole is long (a \
+                         weighting of the model singular there): the sigmas mean nothing",
                         cov.stations[k].md_m / unit.metres()
                     ),
                 );
@@ -362,6 +371,10 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(path) = &args.plot {
         crate::io::plot::plot_trajectory(path, &trajectory_plot(&report, &name))?;
     }
+    if let Some(why) = undefined {
+        // A requested output that cannot be computed: exit 1, whatever `-q` says.
+        bail!("{name}: {why}");
+    }
     Ok(())
 }
 
@@ -408,12 +421,17 @@ fn trajectory_plot(r: &Report, name: &str) -> crate::io::plot::TrajectoryPlot {
                 tvd: p.tvd_m * k,
                 vsec: p.vsec_m * k,
                 // The order of crate::io::error_model::sigma_names.
-                ellipse: r.budget.and_then(|b| b.get(i)).map(|b| PlotEllipse {
-                    sigma_tvd: b[0],
-                    semi_major: b[3],
-                    semi_minor: b[4],
-                    azimuth_major_rad: b[5].to_radians(),
-                }),
+                // An undefined ellipse is not drawn.
+                ellipse: r
+                    .budget
+                    .and_then(|b| b.get(i))
+                    .filter(|b| b.iter().all(|x| x.is_finite()))
+                    .map(|b| PlotEllipse {
+                        sigma_tvd: b[0],
+                        semi_major: b[3],
+                        semi_minor: b[4],
+                        azimuth_major_rad: b[5].to_radians(),
+                    }),
             })
             .collect(),
     }
@@ -731,7 +749,13 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
             let mut cells: Vec<String> = row.head.iter().map(|x| cell(*x)).collect();
             cells.extend((0..r.extra.names.len()).map(|c| (r.extra.cells)(i, c).to_string()));
             cells.extend(row.tail.iter().map(|x| cell(*x)));
-            cells.extend(r.budget_row(i).iter().map(|x| cell(*x)));
+            cells.extend(r.budget_row(i).iter().map(|x| {
+                if x.is_finite() {
+                    cell(*x)
+                } else {
+                    "undefined".to_string()
+                }
+            }));
             cells
         })
         .collect();

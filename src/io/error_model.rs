@@ -5,7 +5,7 @@
 //! serde_json finds them), and a formula that does not compile names the term, the formula
 //! and the character, and the line and column of that character in the file.
 
-use crate::core::budget::ipm::{CompiledModel, Ellipse, ModelError, StationCovariance};
+use crate::core::budget::ipm::{CompiledModel, Ellipse, ModelError, StationCovariance, Undefined, UndefinedCause};
 use crate::core::budget::model::ModelSpec;
 use crate::core::budget::probe_model;
 use crate::core::earth::{normal_gravity_mps2, Site};
@@ -193,17 +193,49 @@ pub fn site(latitude_deg: f64, model: &CompiledModel) -> Site {
     }
 }
 
-/// Whether a covariance at measured depth `md_m` cannot be a linear error propagation's:
-/// not finite, or a variance larger than the hole is long squared (a weighting singular
-/// there, such as `1 / cos I` at 90 deg).
+/// Whether a finite covariance at measured depth `md_m` cannot be a linear error
+/// propagation's: a variance larger than the hole is long squared (a weighting singular
+/// there, such as `1 / cos I` at 90 deg). A covariance that is not finite is undefined
+/// ([`crate::core::budget::ipm::Covariances::undefined`]), not implausible.
 pub fn implausible(cov_nev_m2: &nalgebra::Matrix3<f64>, md_m: f64) -> bool {
     let bound = md_m.abs().max(1.0).powi(2);
-    !cov_nev_m2.iter().all(|x| x.is_finite()) || cov_nev_m2.trace() > bound
+    cov_nev_m2.iter().all(|x| x.is_finite()) && cov_nev_m2.trace() > bound
 }
 
 /// The first station whose covariance is [`implausible`].
 pub fn first_implausible(stations: &[StationCovariance]) -> Option<usize> {
     stations.iter().position(|c| implausible(&c.cov_nev_m2, c.md_m))
+}
+
+/// Why a covariance is undefined, with depths in `unit`: the term, and its formula that is
+/// not a finite number (where) or its magnitude that overflows.
+pub fn undefined_reason(u: &Undefined, unit: LengthUnit) -> String {
+    match &u.cause {
+        UndefinedCause::Formula { field, md_m, value } => format!(
+            "term {}: its {field} is {value} at MD {} {}, not a finite number (1/0, Ln(0), Sqrt(-1), 10^400 ...)",
+            u.term,
+            md_m / unit.metres(),
+            unit.suffix()
+        ),
+        UndefinedCause::Overflow { value, units } => format!(
+            "term {}: its covariance overflows: the value {} {units} is an error too large to square",
+            u.term,
+            crate::io::limits::show(*value)
+        ),
+    }
+}
+
+/// The command's error for an undefined covariance from station `k` (MD `md_m`) on:
+/// where, why, and how the output shows it.
+pub fn undefined_error(u: &Undefined, md_m: f64, count: usize, unit: LengthUnit) -> String {
+    format!(
+        "the covariance is undefined from MD {} {} on ({count} station{}): {}; its sigmas and \
+         ellipses are printed empty (CSV), null (JSON), `undefined` (table)",
+        md_m / unit.metres(),
+        unit.suffix(),
+        if count == 1 { "" } else { "s" },
+        undefined_reason(u, unit)
+    )
 }
 
 /// The names of the covariance columns in `unit` (`_m`/`_ft`, `_m2`/`_ft2`), in the order of
@@ -231,12 +263,17 @@ pub fn sigma_names(unit: LengthUnit) -> Vec<String> {
 }
 
 /// The six NEV covariances and the sigma columns of `c` in `unit`, ellipse axes times
-/// `scale` (1 sigma: 1).
+/// `scale` (1 sigma: 1); all NaN where the covariance is undefined.
 ///
 /// # Units
 /// `unit` and its square; the ellipse azimuth in degrees, [0, 180).
 pub fn covariance_values(c: &StationCovariance, unit: LengthUnit, scale: f64) -> Vec<f64> {
-    let k2 = 1.0 / (unit.metres() * unit.metres());
+    // An undefined covariance (an element not finite) has no element to print: all NaN.
+    let k2 = if c.is_defined() {
+        1.0 / (unit.metres() * unit.metres())
+    } else {
+        f64::NAN
+    };
     let m = &c.cov_nev_m2;
     [m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 1)], m[(1, 2)], m[(2, 2)]]
         .iter()

@@ -5,7 +5,7 @@ use super::html::{esc, facts, figure, num, section, Table};
 use super::plots::{self, ELLIPSE_CONFIDENCE};
 use super::Result;
 use super::{checks, failed_checks, item_id, Ellipses, LogReport, Mode, Report, ITEMS};
-use crate::core::budget::ipm::confidence_scale_2d;
+use crate::core::budget::ipm::{confidence_scale_2d, sigma_of_variance};
 use crate::core::compass::{earth_rate_tolerance_rps, gravity_tolerance_mps2, StationSolution};
 use crate::core::qc::flag::{join as join_flags, Flag};
 use crate::core::trajectory;
@@ -47,7 +47,17 @@ const DEPTH_KEYS: [(&str, &str); 5] = [
 
 /// A number the tests (and other programs) can find: `<span data-key="KEY">x</span>`.
 fn value(key: &str, x: f64, digits: usize) -> String {
-    format!("<span data-key=\"{key}\">{x:.digits$}</span>")
+    format!("<span data-key=\"{key}\">{}</span>", fixed_or_undefined(x, digits))
+}
+
+/// `x` with `digits` decimals, or `undefined` where it is not a finite number (an
+/// undefined covariance has undefined sigmas, never 0 or `NaN`).
+fn fixed_or_undefined(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "undefined".into()
+    }
 }
 
 fn not_stated() -> String {
@@ -513,19 +523,25 @@ fn ellipses(r: &LogReport) -> String {
         let Some(c) = c else { continue };
         let e = c.ellipse(1.0);
         let m = &c.cov_nev_m2;
+        let (sn, se) = if c.is_defined() {
+            (sigma_of_variance(m[(0, 0)]), sigma_of_variance(m[(1, 1)]))
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        let f3 = |x: f64| fixed_or_undefined(x, 3);
         let cells = vec![
             s.station.to_string(),
             format!("{:.2}", c.md_m),
-            format!("{:.3}", m[(0, 0)].max(0.0).sqrt()),
-            format!("{:.3}", m[(1, 1)].max(0.0).sqrt()),
-            format!("{:.3}", c.sigma_tvd_m()),
-            format!("{:.3}", c.sigma_lateral_m()),
-            format!("{:.3}", c.sigma_highside_m()),
-            format!("{:.3}", e.semi_major_m),
-            format!("{:.3}", e.semi_minor_m),
-            format!("{:.1}", e.azimuth_major_rad.to_degrees()),
-            format!("{:.3}", k95 * e.semi_major_m),
-            format!("{:.3}", k95 * e.semi_minor_m),
+            f3(sn),
+            f3(se),
+            f3(c.sigma_tvd_m()),
+            f3(c.sigma_lateral_m()),
+            f3(c.sigma_highside_m()),
+            f3(e.semi_major_m),
+            f3(e.semi_minor_m),
+            fixed_or_undefined(e.azimuth_major_rad.to_degrees(), 1),
+            f3(k95 * e.semi_major_m),
+            f3(k95 * e.semi_minor_m),
         ];
         t.row_marked((Some(i) == last).then_some("td"), cells);
     }
@@ -533,15 +549,15 @@ fn ellipses(r: &LogReport) -> String {
         let e = c.ellipse(1.0);
         let _ = writeln!(
             body,
-            "<p><b>At TD</b> (MD {:.2} m): semi-major {} m, semi-minor {} m at 1 sigma ({:.3} m and \
-             {:.3} m at {:.0} %), major axis toward {:.1} deg; sigma TVD {} m.</p>",
+            "<p><b>At TD</b> (MD {:.2} m): semi-major {} m, semi-minor {} m at 1 sigma ({} m and \
+             {} m at {:.0} %), major axis toward {} deg; sigma TVD {} m.</p>",
             c.md_m,
             value("td-semi-major-m", e.semi_major_m, 3),
             value("td-semi-minor-m", e.semi_minor_m, 3),
-            k95 * e.semi_major_m,
-            k95 * e.semi_minor_m,
+            fixed_or_undefined(k95 * e.semi_major_m, 3),
+            fixed_or_undefined(k95 * e.semi_minor_m, 3),
             100.0 * ELLIPSE_CONFIDENCE,
-            e.azimuth_major_rad.to_degrees(),
+            fixed_or_undefined(e.azimuth_major_rad.to_degrees(), 1),
             value("td-sigma-tvd-m", c.sigma_tvd_m(), 3)
         );
     }

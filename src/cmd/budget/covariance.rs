@@ -5,10 +5,16 @@
 //! JSON (docs/CLI.md): `{"model", "latitude_deg", "gravity_mps2", "confidence", "ellipse_scale",
 //! "stations": [{"md_m", "inclination_deg", "azimuth_deg", "cov_nn_m2", "cov_ne_m2",
 //! "cov_nv_m2", "cov_ee_m2", "cov_ev_m2", "cov_vv_m2", "sigma_tvd_m", "sigma_lateral_m",
-//! "sigma_highside_m", "ellipse_major_m", "ellipse_minor_m", "ellipse_azimuth_deg"}],
+//! "sigma_highside_m", "ellipse_major_m", "ellipse_minor_m", "ellipse_azimuth_deg", "undefined"}],
 //! "terms_at_td": [{"name", "horizontal_m2", "vertical_m2", "share_horizontal"}]}` (`_ft`,
 //! `_ft2` for a feet stations file). Covariances and sigmas are 1 sigma; `--confidence P`
 //! scales the ellipse axes only, by `sqrt(-2 ln(1 - P))`.
+//!
+//! A station whose covariance is not finite (a formula that is not a number there, a
+//! magnitude that overflows) is undefined: every covariance, sigma and ellipse figure of it
+//! is null in JSON, empty in CSV, `undefined` in the table, its JSON row says why
+//! (`undefined`), and the command, once the output is written, fails (exit status 1) with
+//! the reason.
 
 use super::Args;
 use crate::cmd::Format;
@@ -17,7 +23,7 @@ use crate::core::budget::station::{linear_validity, BudgetOptions, LinearValidit
 use crate::core::trajectory::SurveyStation;
 use crate::io::error_model::{
     covariance_names, covariance_values, first_implausible, implausible, load_model, probe_spec, sigma_names,
-    sigma_values, site, well_latitude,
+    sigma_values, site, undefined_error, undefined_reason, well_latitude,
 };
 use crate::io::output::{emit, ensure_not_input, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
@@ -57,6 +63,12 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     let stations: Vec<SurveyStation> = table.rows.iter().map(SurveyStation::from).collect();
     let site = site(latitude_deg, &model);
     let cov = covariance_with_terms(&stations, &model, &site, true).with_context(|| name.clone())?;
+    // A covariance that is not finite is undefined: printed as such, said here, and the
+    // exit status 1 once the output is written (below).
+    let undefined = cov.first_undefined().map(|(k, u)| {
+        let count = cov.undefined.iter().filter(|u| u.is_some()).count();
+        undefined_error(u, cov.stations[k].md_m, count, table.unit)
+    });
     if let Some(k) = first_implausible(&cov.stations) {
         let md = cov.stations[k].md_m;
         let terms: Vec<&str> = model
@@ -68,8 +80,8 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
         super::super::note(
             common.quiet,
             format!(
-                "from MD {} {} on the covariance is not finite or larger than the hole is long: the \
-                 weighting of {} is singular there (the figures mean nothing)",
+                "from MD {} {} on the covariance is larger than the hole is long: the weighting of \
+                 {} is singular there (the figures mean nothing)",
                 md / table.unit.metres(),
                 table.unit.suffix(),
                 if terms.is_empty() {
@@ -158,6 +170,10 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
         Format::Csv => write_csv(w, &report),
         Format::Json => write_json(w, &report),
     })?;
+    if let Some(why) = undefined {
+        // A requested output that cannot be computed: exit 1, whatever `-q` says.
+        bail!("{name}: {why}");
+    }
     super::keep_answer(answer, |w| write_json(w, &report))
 }
 
@@ -305,6 +321,9 @@ fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
             if let Some(Some(v)) = r.validity.get(i) {
                 m.insert("linear_model".into(), json!(v.name()));
             }
+            if let Some(Some(u)) = r.cov.undefined.get(i) {
+                m.insert("undefined".into(), json!(undefined_reason(u, r.unit)));
+            }
             Value::Object(m)
         })
         .collect();
@@ -338,7 +357,13 @@ fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
 fn write_table(w: &mut dyn Write, r: &CovReport) -> Result<()> {
     let mut headers: Vec<String> = r.head_names().to_vec();
     headers.extend(sigma_names(r.unit));
-    let cell = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "-".into() };
+    let cell = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.2}")
+        } else {
+            "undefined".into()
+        }
+    };
     let rows: Vec<Vec<String>> = r
         .cov
         .stations
@@ -353,6 +378,15 @@ fn write_table(w: &mut dyn Write, r: &CovReport) -> Result<()> {
         .collect();
     let h: Vec<&str> = headers.iter().map(String::as_str).collect();
     w.write_all(render_table(&h, &rows).as_bytes())?;
+    if let Some((k, u)) = r.cov.first_undefined() {
+        writeln!(
+            w,
+            "undefined from MD {:.2} {}: {}",
+            r.cov.stations[k].md_m / r.unit.metres(),
+            r.unit.suffix(),
+            undefined_reason(u, r.unit)
+        )?;
+    }
     let what = match r.confidence {
         Some(p) => format!("ellipse axes at {:.1} % (x{:.3}); sigmas 1 sigma", 100.0 * p, r.scale),
         None => "1 sigma".to_string(),

@@ -14,7 +14,7 @@
 
 use super::Args;
 use crate::cmd::Format;
-use crate::core::budget::ipm::{covariance, CompiledModel, Ellipse};
+use crate::core::budget::ipm::{covariance, sigma_of_variance, CompiledModel, Ellipse};
 use crate::core::budget::monte_carlo::{
     sigma_relative_error, stats_by_station, survey_seed, Spread, StationError, StationStats,
 };
@@ -389,13 +389,17 @@ impl Serialize for Fields {
     }
 }
 
-/// The 1-sigma north, east and TVD of a covariance, and its horizontal ellipse's axes.
+/// The 1-sigma north, east and TVD of a covariance, and its horizontal ellipse's axes;
+/// all NaN (printed empty or null) where the covariance is not finite.
 fn sigmas(cov: &Matrix3<f64>) -> [f64; 5] {
+    if !cov.iter().all(|x| x.is_finite()) {
+        return [f64::NAN; 5];
+    }
     let e = Ellipse::from_cov(cov, 1.0);
     [
-        cov[(0, 0)].max(0.0).sqrt(),
-        cov[(1, 1)].max(0.0).sqrt(),
-        cov[(2, 2)].max(0.0).sqrt(),
+        sigma_of_variance(cov[(0, 0)]),
+        sigma_of_variance(cov[(1, 1)]),
+        sigma_of_variance(cov[(2, 2)]),
         e.semi_major_m,
         e.semi_minor_m,
     ]

@@ -196,6 +196,9 @@ enum Run {
 #[derive(Debug, Clone)]
 struct Term {
     name: String,
+    /// The magnitude and units as the model gives them (for messages).
+    value: f64,
+    units: String,
     propagation: Propagation,
     /// The magnitude in the radian-based units of the module documentation.
     sigma: f64,
@@ -269,11 +272,30 @@ impl Ellipse {
         if az >= std::f64::consts::PI {
             az -= std::f64::consts::PI;
         }
+        if ![nn, ne, ee].iter().all(|x| x.is_finite()) {
+            // An undefined block has no ellipse: every figure undefined, never 0.
+            return Ellipse {
+                semi_major_m: f64::NAN,
+                semi_minor_m: f64::NAN,
+                azimuth_major_rad: f64::NAN,
+            };
+        }
         Ellipse {
-            semi_major_m: scale * (mean + radius).max(0.0).sqrt(),
-            semi_minor_m: scale * (mean - radius).max(0.0).sqrt(),
+            semi_major_m: scale * sigma_of_variance(mean + radius),
+            semi_minor_m: scale * sigma_of_variance(mean - radius),
             azimuth_major_rad: az,
         }
+    }
+}
+
+/// The sigma of a variance: its square root, a rounding below 0 taken as 0, and NaN or
+/// infinity kept as they are (an undefined variance has an undefined sigma, never 0:
+/// `f64::max` would turn NaN into 0).
+pub fn sigma_of_variance(v: f64) -> f64 {
+    if v.is_nan() {
+        f64::NAN
+    } else {
+        v.max(0.0).sqrt()
     }
 }
 
@@ -284,9 +306,18 @@ pub fn confidence_scale_2d(p: f64) -> Option<f64> {
 }
 
 impl StationCovariance {
-    /// Sigma of the true vertical depth, m.
+    /// Whether every element of the covariance is a finite number. Where one is not, the
+    /// covariance is undefined and so is every sigma and ellipse of it (NaN).
+    pub fn is_defined(&self) -> bool {
+        self.cov_nev_m2.iter().all(|x| x.is_finite())
+    }
+
+    /// Sigma of the true vertical depth, m (NaN where the covariance is undefined).
     pub fn sigma_tvd_m(&self) -> f64 {
-        self.cov_nev_m2[(2, 2)].max(0.0).sqrt()
+        if !self.is_defined() {
+            return f64::NAN;
+        }
+        sigma_of_variance(self.cov_nev_m2[(2, 2)])
     }
 
     /// The horizontal ellipse, axes times `scale` (see [`Ellipse::from_cov`]).
@@ -317,8 +348,12 @@ impl StationCovariance {
     }
 }
 
+/// Sigma along the unit vector `u`; NaN where any element of `cov` is not finite.
 fn sigma_along(cov: &Matrix3<f64>, u: &Vector3<f64>) -> f64 {
-    u.dot(&(cov * u)).max(0.0).sqrt()
+    if !cov.iter().all(|x| x.is_finite()) {
+        return f64::NAN;
+    }
+    sigma_of_variance(u.dot(&(cov * u)))
 }
 
 /// The magnitude factor from a term's `units` to the radian-based units (module docs).
@@ -485,6 +520,8 @@ impl CompiledModel {
                 && !t.azimuth_formula.to_ascii_lowercase().contains("xyz_gyro_random_walk");
             terms.push(Term {
                 name: t.name.clone(),
+                value: t.value,
+                units: t.units.clone(),
                 propagation: t.propagation_mode,
                 sigma: t.value * scale,
                 depth,
@@ -545,6 +582,55 @@ pub struct Covariances {
     pub stations: Vec<StationCovariance>,
     /// `by_term[j][i]`: term `j`'s covariance at station `i` (m^2, NEV); empty unless asked.
     pub by_term: Vec<Vec<Matrix3<f64>>>,
+    /// Per input station, why its covariance is undefined (not a finite matrix); None
+    /// where it is defined.
+    pub undefined: Vec<Option<Undefined>>,
+}
+
+impl Covariances {
+    /// The first station whose covariance is undefined, and why.
+    pub fn first_undefined(&self) -> Option<(usize, &Undefined)> {
+        self.undefined
+            .iter()
+            .enumerate()
+            .find_map(|(i, u)| u.as_ref().map(|u| (i, u)))
+    }
+}
+
+/// Why a station's covariance is undefined: the first term (in the model's order) whose
+/// covariance is not finite there, and what made it so.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Undefined {
+    pub term: String,
+    pub cause: UndefinedCause,
+}
+
+/// What makes a term's covariance undefined.
+#[derive(Debug, Clone, PartialEq)]
+pub enum UndefinedCause {
+    /// One of its formulas is not a finite number (`1/0`, `Ln(0)`, `Sqrt(-1)`, `10^400`)
+    /// at the station at `md_m` (this one or one above it, whose error reaches it).
+    Formula { field: &'static str, md_m: f64, value: f64 },
+    /// Its formulas are finite, but its errors are too large to square in an f64: the
+    /// magnitude (`value` in `units`, as the model gives them) is beyond any error.
+    Overflow { value: f64, units: String },
+}
+
+impl fmt::Display for Undefined {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.cause {
+            UndefinedCause::Formula { field, md_m, value } => write!(
+                f,
+                "term {}: its {field} is {value} at MD {md_m} m, not a finite number",
+                self.term
+            ),
+            UndefinedCause::Overflow { value, units } => write!(
+                f,
+                "term {}: its covariance overflows (value {value} {units}: an error that large cannot be squared)",
+                self.term
+            ),
+        }
+    }
 }
 
 /// The per-station geometry the propagation needs (index 0 the tie-on).
@@ -619,19 +705,25 @@ pub fn covariance_tied(
     let points = trajectory::compute(stations, trajectory::Method::MinimumCurvature, tie_in, 0.0)?;
     let geo = geometry(&points, tie_in);
     let n = geo.md.len();
+    let skip = usize::from(geo.synthetic_tie_on);
     let mut total = vec![Matrix3::zeros(); n];
     let mut shares = Vec::new();
+    let mut undefined: Vec<Option<Undefined>> = vec![None; points.len()];
     let mut scratch = Scratch::new(n);
     for term in &model.terms {
         propagate(term, &geo, site.latitude_rad, gfield, &mut scratch);
         for (acc, c) in total.iter_mut().zip(&scratch.cov) {
             *acc += c;
         }
+        for (k, slot) in (skip..n).zip(undefined.iter_mut()) {
+            if slot.is_none() && !scratch.cov[k].iter().all(|x| x.is_finite()) {
+                *slot = Some(diagnose(term, &geo, k, site.latitude_rad, gfield, &scratch));
+            }
+        }
         if by_term {
-            shares.push(scratch.cov[usize::from(geo.synthetic_tie_on)..].to_vec());
+            shares.push(scratch.cov[skip..].to_vec());
         }
     }
-    let skip = usize::from(geo.synthetic_tie_on);
     let out = points
         .iter()
         .zip(total.iter().skip(skip))
@@ -648,7 +740,43 @@ pub fn covariance_tied(
     Ok(Covariances {
         stations: out,
         by_term: shares,
+        undefined,
     })
+}
+
+/// Why `term`'s covariance at station `k` is not finite: the first station at or above it
+/// where one of its formulas is not a finite number, else an overflow of its magnitude.
+fn diagnose(term: &Term, geo: &Geometry, k: usize, latitude_rad: f64, gfield: f64, scratch: &Scratch) -> Undefined {
+    let fields = ["depth_formula", "inclination_formula", "azimuth_formula"];
+    let has_sing = term.north_sing.is_some() || term.east_sing.is_some();
+    let formula = (1..=k).find_map(|j| {
+        let at = |field: &'static str, value: f64| UndefinedCause::Formula {
+            field,
+            md_m: geo.md[j],
+            value,
+        };
+        if has_sing && geo.inc[j] < VERTICAL_INC_LIMIT_RAD {
+            let s = slots_at(geo, j, latitude_rad, gfield);
+            return [
+                ("north_singularity", &term.north_sing),
+                ("east_singularity", &term.east_sing),
+            ]
+            .into_iter()
+            .find_map(|(field, e)| {
+                let v = e.as_ref().map_or(0.0, |e| e.eval(&s));
+                (!v.is_finite()).then(|| at(field, v))
+            });
+        }
+        let raw = scratch.raw[j];
+        (0..3).find(|&c| !raw[c].is_finite()).map(|c| at(fields[c], raw[c]))
+    });
+    Undefined {
+        term: term.name.clone(),
+        cause: formula.unwrap_or_else(|| UndefinedCause::Overflow {
+            value: term.value,
+            units: term.units.clone(),
+        }),
+    }
 }
 
 /// The stations with the tie-on first: the tie-in point (along the first station's
@@ -706,6 +834,8 @@ fn geometry(points: &[trajectory::TrajectoryPoint], tie_in: Option<&trajectory::
 struct Scratch {
     /// The weights (wD, wI, wA) times sigma at each station.
     w: Vec<Vector3<f64>>,
+    /// The weights as the formulas give them (before sigma), for [`diagnose`].
+    raw: Vec<Vector3<f64>>,
     /// The term's covariance at each station.
     cov: Vec<Matrix3<f64>>,
 }
@@ -714,8 +844,15 @@ impl Scratch {
     fn new(n: usize) -> Scratch {
         Scratch {
             w: vec![Vector3::zeros(); n],
+            raw: vec![Vector3::zeros(); n],
             cov: vec![Matrix3::zeros(); n],
         }
+    }
+
+    /// Station `k`'s weights: `raw` as the formulas give them, times the term's sigma.
+    fn set(&mut self, k: usize, raw: Vector3<f64>, sigma: f64) {
+        self.raw[k] = raw;
+        self.w[k] = raw * sigma;
     }
 }
 
@@ -793,11 +930,13 @@ fn slots_at_crossing(geo: &Geometry, k: usize, gate: f64, latitude_rad: f64, gfi
 
 /// The weights of `term` at every station into `scratch.w` (index 0, the tie-on: zero).
 fn weights(term: &Term, geo: &Geometry, latitude_rad: f64, gfield: f64, scratch: &mut Scratch) {
-    let w = &mut scratch.w;
-    w.iter_mut().for_each(|x| *x = Vector3::zeros());
+    let n = scratch.w.len();
+    for k in 0..n {
+        scratch.set(k, Vector3::zeros(), term.sigma);
+    }
     if let Some(run) = term.run {
         let mut state = 0.0;
-        for (k, wk) in w.iter_mut().enumerate().skip(1) {
+        for k in 1..n {
             let i = geo.inc[k];
             let (active, frozen) = match run {
                 Run::Gate(g) => (i > g, false),
@@ -810,22 +949,22 @@ fn weights(term: &Term, geo: &Geometry, latitude_rad: f64, gfield: f64, scratch:
             } else if !frozen {
                 state = 0.0;
             }
-            *wk = Vector3::new(0.0, 0.0, state * term.sigma);
+            scratch.set(k, Vector3::new(0.0, 0.0, state), term.sigma);
         }
         return;
     }
     match term.window {
         Window::Range { lo, hi } => {
-            for (k, wk) in w.iter_mut().enumerate().skip(1) {
+            for k in 1..n {
                 let i = geo.inc[k];
                 if lo <= i && i <= hi {
-                    *wk = eval3(term, &slots_at(geo, k, latitude_rad, gfield)) * term.sigma;
+                    scratch.set(k, eval3(term, &slots_at(geo, k, latitude_rad, gfield)), term.sigma);
                 }
             }
         }
         Window::CarryAbove { lo, hi } => {
             let mut carried: Option<Vector3<f64>> = None;
-            for (k, wk) in w.iter_mut().enumerate().skip(1) {
+            for k in 1..n {
                 let i = geo.inc[k];
                 if i > hi {
                     let c = match carried {
@@ -836,20 +975,20 @@ fn weights(term: &Term, geo: &Geometry, latitude_rad: f64, gfield: f64, scratch:
                             c
                         }
                     };
-                    *wk = c * term.sigma;
+                    scratch.set(k, c, term.sigma);
                 } else {
                     if term.per_section {
                         carried = None;
                     }
                     if i >= lo {
-                        *wk = eval3(term, &slots_at(geo, k, latitude_rad, gfield)) * term.sigma;
+                        scratch.set(k, eval3(term, &slots_at(geo, k, latitude_rad, gfield)), term.sigma);
                     }
                 }
             }
         }
         Window::CarryOnly { lo } => {
             let mut carried: Option<Vector3<f64>> = None;
-            for (k, wk) in w.iter_mut().enumerate().skip(1) {
+            for k in 1..n {
                 if geo.inc[k] > lo {
                     let c = match carried {
                         Some(c) => c,
@@ -859,7 +998,7 @@ fn weights(term: &Term, geo: &Geometry, latitude_rad: f64, gfield: f64, scratch:
                             c
                         }
                     };
-                    *wk = c * term.sigma;
+                    scratch.set(k, c, term.sigma);
                 } else if term.per_section {
                     carried = None;
                 }
@@ -978,6 +1117,73 @@ mod tests {
         latitude_rad: 1.0,
         gravity_mps2: 9.81,
     };
+
+    #[test]
+    fn an_undefined_covariance_has_undefined_sigmas_and_says_why() {
+        let s = straight(4, 30.0, 20.0, 45.0);
+        for (formula, value, want) in [
+            ("1/0", 0.1, f64::INFINITY),
+            ("Ln(0)", 0.1, f64::NEG_INFINITY),
+            ("Sqrt(-1)", 0.1, f64::NAN),
+            ("10^400", 0.1, f64::INFINITY),
+        ] {
+            let m = model(vec![
+                term("OK", 0.1, "deg", Propagation::Systematic, "0", "1", "0"),
+                term("BAD", value, "deg", Propagation::Systematic, "0", "0", formula),
+            ]);
+            let c = covariance_with_terms(&s, &m, &SITE, false).unwrap();
+            assert!(c.stations[0].is_defined(), "the tie-on carries no error");
+            assert_eq!(c.stations[0].sigma_tvd_m(), 0.0);
+            for st in &c.stations[1..] {
+                assert!(!st.is_defined());
+                let e = st.ellipse(1.0);
+                for x in [
+                    st.sigma_tvd_m(),
+                    st.sigma_lateral_m(),
+                    st.sigma_highside_m(),
+                    st.sigma_along_hole_m(),
+                ]
+                .into_iter()
+                .chain([e.semi_major_m, e.semi_minor_m, e.azimuth_major_rad])
+                {
+                    assert!(x.is_nan(), "{formula}: {x}");
+                }
+            }
+            let (k, u) = c.first_undefined().unwrap();
+            assert_eq!((k, u.term.as_str()), (1, "BAD"));
+            match u.cause {
+                UndefinedCause::Formula { field, md_m, value } => {
+                    assert_eq!((field, md_m), ("azimuth_formula", 30.0));
+                    assert!(value == want || (value.is_nan() && want.is_nan()), "{formula}: {value}");
+                }
+                ref other => panic!("{formula}: {other:?}"),
+            }
+        }
+        // A finite formula with a magnitude too large to square.
+        let m = model(vec![term("BIG", 1e308, "deg", Propagation::Random, "0", "0", "1")]);
+        let c = covariance_with_terms(&s, &m, &SITE, false).unwrap();
+        let (_, u) = c.first_undefined().unwrap();
+        assert_eq!(
+            u.cause,
+            UndefinedCause::Overflow {
+                value: 1e308,
+                units: "deg".into()
+            }
+        );
+        assert!(u.to_string().contains("term BIG: its covariance overflows"));
+        // A defined covariance has no reason.
+        let m = model(vec![term("OK", 0.1, "deg", Propagation::Systematic, "0", "1", "0")]);
+        let c = covariance_with_terms(&s, &m, &SITE, false).unwrap();
+        assert!(c.first_undefined().is_none() && c.stations.iter().all(StationCovariance::is_defined));
+    }
+
+    #[test]
+    fn sigma_of_variance_keeps_nan_and_rounds_negative_to_zero() {
+        assert!(sigma_of_variance(f64::NAN).is_nan());
+        assert_eq!(sigma_of_variance(f64::INFINITY), f64::INFINITY);
+        assert_eq!(sigma_of_variance(-1e-20), 0.0);
+        assert_eq!(sigma_of_variance(4.0), 2.0);
+    }
 
     #[test]
     fn vertical_well_systematic_depth_scale_is_md_squared() {
