@@ -24,6 +24,7 @@ fn station(site: &Site) -> StationPositions {
                 accel_mps2: m * Vector3::new(0.0, 0.0, site.gravity_mps2),
                 samples: Some(4000),
                 duration_s: Some(40.0),
+                rejected: None,
             }
         })
         .collect();

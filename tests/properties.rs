@@ -105,6 +105,7 @@ fn positions(t: &Truth, frame: &Frame, noise: &Noise) -> Vec<PositionMean> {
                 accel_mps2: m * Vector3::new(0.0, 0.0, site.gravity_mps2) + accel_noise_mps2,
                 samples: Some(4000),
                 duration_s: Some(TAU_S),
+                rejected: None,
             }
         })
         .collect()

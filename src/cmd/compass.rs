@@ -165,6 +165,9 @@ pub struct SolutionRow {
     pub misfit_p: Option<f64>,
     pub formula: Option<&'static str>,
     pub qc: Vec<&'static str>,
+    /// Samples left out of the position means as outliers (null where the input does
+    /// not say).
+    pub rejected_samples: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
 }
@@ -199,13 +202,14 @@ impl From<&StationSolution> for SolutionRow {
             misfit_p: s.misfit.map(|m| m.p_value),
             formula: s.formula.map(|f| f.name()),
             qc: s.qc.iter().map(|f| f.name()).collect(),
+            rejected_samples: s.rejected_samples,
             note: s.note.clone(),
         }
     }
 }
 
 /// The CSV columns of a [`SolutionRow`], in order.
-pub const SOLUTION_COLUMNS: [&str; 25] = [
+pub const SOLUTION_COLUMNS: [&str; 26] = [
     "station",
     "md_m",
     "inclination_deg",
@@ -231,6 +235,7 @@ pub const SOLUTION_COLUMNS: [&str; 25] = [
     "misfit_p",
     "formula",
     "qc",
+    "rejected_samples",
 ];
 
 impl SolutionRow {
@@ -264,6 +269,7 @@ impl SolutionRow {
             o(self.misfit_p),
             self.formula.unwrap_or("").to_string(),
             self.qc.join(";"),
+            self.rejected_samples.map(|n| n.to_string()).unwrap_or_default(),
         ]
     }
 
@@ -312,6 +318,28 @@ pub const TABLE_COLUMNS: [&str; 11] = [
     "bias_dph",
     "qc",
 ];
+
+/// The table's note on the samples the station finder left out as outliers, one line per
+/// station that left any out.
+pub fn write_outlier_notes(w: &mut dyn Write, rows: &[SolutionRow]) -> Result<()> {
+    for r in rows {
+        if let Some(n @ 1..) = r.rejected_samples {
+            let flagged = if r.qc.contains(&"outliers") {
+                "; more than 1 % of a position's: QC `outliers`"
+            } else {
+                ""
+            };
+            writeln!(
+                w,
+                "station {}: {n} sample{} left out of the position means as outliers (beyond {} robust sigmas of the position's median){flagged}",
+                r.station,
+                if n == 1 { "" } else { "s" },
+                crate::core::stations::OUTLIER_SIGMAS
+            )?;
+        }
+    }
+    Ok(())
+}
 
 /// Writes the stations of one compassing in `format`.
 pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Result<()> {
@@ -365,6 +393,7 @@ pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Resu
             for r in rows.iter().filter(|r| r.note.is_some()) {
                 writeln!(w, "station {}: {}", r.station, r.note.as_deref().unwrap_or(""))?;
             }
+            write_outlier_notes(w, &rows)?;
         }
     }
     Ok(())

@@ -362,5 +362,7 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
     for sol in c.solutions.iter().filter(|s| s.note.is_some()) {
         writeln!(w, "station {}: {}", sol.station, sol.note.as_deref().unwrap_or(""))?;
     }
+    let solutions: Vec<SolutionRow> = c.solutions.iter().map(SolutionRow::from).collect();
+    super::compass::write_outlier_notes(w, &solutions)?;
     Ok(())
 }

@@ -39,11 +39,32 @@ pub struct PositionMean {
     pub gyro_rps: f64,
     /// Mean specific force in F, m/s^2.
     pub accel_mps2: Vector3<f64>,
-    /// Number of samples averaged (None where a summary file does not say).
+    /// Number of samples averaged (None where a summary file does not say): the samples
+    /// kept, outliers not counted.
     pub samples: Option<usize>,
     /// Length of the averaging window, s (None where a summary file does not say).
     pub duration_s: Option<f64>,
+    /// Samples of the window left out of the mean as outliers (the station finder's
+    /// robust averaging, `core::stations`); None where a summary file does not say.
+    pub rejected: Option<usize>,
 }
+
+impl PositionMean {
+    /// Whether the position left out more than [`OUTLIER_FRACTION`] of its samples as
+    /// outliers (unknown counts: no).
+    pub fn many_outliers(&self) -> bool {
+        match (self.samples, self.rejected) {
+            (Some(kept), Some(r)) => r as f64 > OUTLIER_FRACTION * (kept + r) as f64,
+            _ => false,
+        }
+    }
+}
+
+/// A position that leaves out more than this fraction of its samples as outliers makes
+/// its station fail QC (`outliers`): on Gaussian noise the robust averaging leaves out
+/// about one sample in 1e8, so a position with more was disturbed (the probe knocked, a
+/// noisy sensor) beyond what its error model describes.
+pub const OUTLIER_FRACTION: f64 = 0.01;
 
 /// What is wrong with a station as found in the data (reported, never guessed around).
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +77,13 @@ pub enum StationProblem {
         duration_s: f64,
         wanted_s: f64,
     },
+    /// Frame position `position` left out more than [`OUTLIER_FRACTION`] of its samples
+    /// as outliers.
+    Outliers {
+        position: u8,
+        rejected: usize,
+        samples: usize,
+    },
 }
 
 impl StationProblem {
@@ -64,6 +92,7 @@ impl StationProblem {
         match self {
             StationProblem::MissingPosition { .. } => Flag::MissingPosition,
             StationProblem::ShortPosition { .. } => Flag::ShortPosition,
+            StationProblem::Outliers { .. } => Flag::Outliers,
         }
     }
 }
@@ -82,6 +111,15 @@ impl std::fmt::Display for StationProblem {
                     "position {position} held {duration_s:.1} s, less than {wanted_s:.1} s"
                 )
             }
+            StationProblem::Outliers {
+                position,
+                rejected,
+                samples,
+            } => write!(
+                f,
+                "position {position} left out {rejected} of {} samples as outliers",
+                rejected + samples
+            ),
         }
     }
 }
@@ -99,6 +137,25 @@ pub struct StationPositions {
 }
 
 impl StationPositions {
+    /// The samples its positions left out as outliers, where every position says (None
+    /// for a summary without the `rejected` column).
+    pub fn rejected(&self) -> Option<usize> {
+        self.positions.iter().map(|p| p.rejected).sum()
+    }
+
+    /// The [`StationProblem::Outliers`] of its positions.
+    pub fn outlier_problems(&self) -> Vec<StationProblem> {
+        self.positions
+            .iter()
+            .filter(|p| p.many_outliers())
+            .map(|p| StationProblem::Outliers {
+                position: p.position,
+                rejected: p.rejected.unwrap_or(0),
+                samples: p.samples.unwrap_or(0),
+            })
+            .collect()
+    }
+
     /// True when all five positions are there in order.
     pub fn is_complete(&self) -> bool {
         self.positions.len() == 5

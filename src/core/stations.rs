@@ -1,6 +1,7 @@
 //! The streaming point-station finder: from a stream of samples to point stations and
 //! the averages of their five frame positions (docs/FORMATS.md section 1, docs/METHOD.md section
-//! 4), in constant memory.
+//! 4), in bounded memory (a window of rates, and at most a position's samples for its
+//! robust mean).
 //!
 //! # What a station is
 //!
@@ -50,6 +51,14 @@
 //! - **Not a station.** A single rest (the frame never turned: a pause on the way in, the
 //!   probe waiting at the surface) is not reported as a station; it is counted in
 //!   [`FinderStats::lone_rests`].
+//! - **Robust means.** A sample further than [`OUTLIER_SIGMAS`] robust sigmas (1.4826
+//!   times the median absolute deviation, floored at [`ROBUST_SIGMA_FLOOR`]) from its
+//!   position's median on the gyro or on any accelerometer axis is an outlier: left out of
+//!   the position (its means, frame angle and window) and counted
+//!   ([`PositionMean::rejected`], [`FinderStats::rejected`]). More than
+//!   [`crate::core::sample::OUTLIER_FRACTION`] of a position's samples left out is a
+//!   [`StationProblem::Outliers`]. A position keeps at most 32 768 samples' values for
+//!   this (the first of them judge the rest of a longer one), so memory stays bounded.
 //!
 //! Without a depth column only the frame tells stations apart: a station ends when a rest
 //! fits no later position. A probe moved between stations with its frame left at 0 then
@@ -131,8 +140,11 @@ impl Default for FinderOptions {
 pub struct FinderStats {
     /// Samples pushed.
     pub samples: u64,
-    /// Samples averaged into the positions of the stations reported.
+    /// Samples averaged into the positions of the stations reported (outliers not
+    /// counted).
     pub averaged: u64,
+    /// Samples of those positions left out of their means as outliers.
+    pub rejected: u64,
     /// Samples without a frame angle (no frame sensor and the probe near the vertical).
     pub no_angle: u64,
     /// Rests not near a multiple of 90 deg from their station's first rest.
@@ -401,15 +413,20 @@ impl StationFinder {
                 }
             }
             depth.merge(&p.acc.depth);
-            self.stats.averaged += p.acc.n;
-            positions.push(p.acc.mean(position, self.dt));
+            let mean = p.acc.mean(position, self.dt);
+            self.stats.averaged += mean.samples.unwrap_or(0) as u64;
+            self.stats.rejected += mean.rejected.unwrap_or(0) as u64;
+            positions.push(mean);
         }
-        Some(StationPositions {
+        let mut st = StationPositions {
             station: self.reported,
             md_m: if depth.n > 0 { depth.mean() } else { 0.0 },
             positions,
             problems,
-        })
+        };
+        let outliers = st.outlier_problems();
+        st.problems.extend(outliers);
+        Some(st)
     }
 }
 
@@ -504,9 +521,19 @@ impl Dwell {
         a.gyro += s.gyro_rps;
         a.accel += s.accel_mps2;
         a.dangle += angle - a.angle0;
+        let mut frame_rel = f64::NAN;
         if let (Some(f0), Some(f)) = (a.frame0, frame) {
-            a.dframe.add(wrap_near(f - f0));
+            frame_rel = wrap_near(f - f0);
+            a.dframe.add(frame_rel);
         }
+        a.robust.push([
+            s.gyro_rps,
+            s.accel_mps2.x,
+            s.accel_mps2.y,
+            s.accel_mps2.z,
+            s.t_s,
+            frame_rel,
+        ]);
         if let Some(d) = depth {
             a.depth.add(d);
         }
@@ -528,6 +555,8 @@ struct Acc {
     frame0: Option<f64>,
     dframe: Mean,
     depth: Mean,
+    /// The averaged samples' values, for the robust mean.
+    robust: Robust,
 }
 
 impl Acc {
@@ -543,6 +572,7 @@ impl Acc {
             frame0: frame,
             dframe: Mean::default(),
             depth: Mean::default(),
+            robust: Robust::default(),
         }
     }
 
@@ -552,7 +582,9 @@ impl Acc {
 
     fn merge(&mut self, o: &Acc) {
         self.dangle += o.dangle + (o.angle0 - self.angle0) * o.n as f64;
+        let mut frame_offset = None;
         if let (Some(f0), Some(g0)) = (self.frame0, o.frame0) {
+            frame_offset = Some(wrap_pi(g0 - f0));
             self.dframe.n += o.dframe.n;
             self.dframe.sum += o.dframe.sum + wrap_pi(g0 - f0) * o.dframe.n as f64;
         }
@@ -562,28 +594,260 @@ impl Acc {
         self.gyro += o.gyro;
         self.accel += o.accel;
         self.depth.merge(&o.depth);
+        self.robust.merge(&o.robust, frame_offset);
     }
 
     /// The position average; `dt` is the sample interval (the window of one sample).
+    ///
+    /// The mean is robust ([`Robust`]): a sample further than [`OUTLIER_SIGMAS`] robust
+    /// sigmas from the position's median on any of its four rate channels (the gyro, each
+    /// accelerometer axis) is left out of the position and counted (`rejected`): out of the
+    /// gyro and accelerometer means, the frame angle's mean and the window (mid-time and
+    /// duration: the kept samples' span and one sample interval), so that everything the
+    /// solver reads of the position describes the same samples. The depth is the station's,
+    /// from every sample.
     fn mean(&self, position: u8, dt: f64) -> PositionMean {
         let n = self.n as f64;
-        let duration_s = if self.n > 1 {
-            (self.t_last - self.t_first) * n / (n - 1.0)
+        let frame = |sum: f64, count: u64| self.frame0.filter(|_| count > 0).map(|f0| f0 + sum / count as f64);
+        let Some(k) = self.robust.kept() else {
+            // Nothing left out: the running sums, to the last bit.
+            let duration_s = if self.n > 1 {
+                (self.t_last - self.t_first) * n / (n - 1.0)
+            } else {
+                dt
+            };
+            return PositionMean {
+                position,
+                t_s: 0.5 * (self.t_first + self.t_last),
+                frame_rad: frame(self.dframe.sum, self.dframe.n),
+                gyro_rps: self.gyro / n,
+                accel_mps2: self.accel / n,
+                samples: Some(self.n as usize),
+                duration_s: Some(duration_s),
+                rejected: Some(0),
+            };
+        };
+        let m = k.n as f64;
+        // One sample interval: the mean over the whole window.
+        let interval = if self.n > 1 {
+            (self.t_last - self.t_first) / (n - 1.0)
         } else {
             dt
         };
         PositionMean {
             position,
-            t_s: 0.5 * (self.t_first + self.t_last),
-            frame_rad: self
-                .frame0
-                .filter(|_| self.dframe.n > 0)
-                .map(|f0| f0 + self.dframe.mean()),
-            gyro_rps: self.gyro / n,
-            accel_mps2: self.accel / n,
-            samples: Some(self.n as usize),
-            duration_s: Some(duration_s),
+            t_s: 0.5 * (k.t_first + k.t_last),
+            frame_rad: frame(k.frame_sum, k.frame_n),
+            gyro_rps: k.sum[0] / m,
+            accel_mps2: Vector3::new(k.sum[1], k.sum[2], k.sum[3]) / m,
+            samples: Some(k.n as usize),
+            duration_s: Some(k.t_last - k.t_first + interval),
+            rejected: Some(k.rejected as usize),
         }
+    }
+}
+
+/// A sample is an outlier of its position when one of its rate channels (the gyro, each
+/// accelerometer axis) lies further than this many robust sigmas from the channel's
+/// median over the position. On Gaussian noise that leaves out 2e-9 of the samples of a
+/// channel; a sample kept just inside it moves a mean of n samples by at most
+/// `6 / sqrt(n)` of the mean's own sigma.
+pub const OUTLIER_SIGMAS: f64 = 6.0;
+
+/// The robust sigma of a channel is the median absolute deviation from its median times
+/// this (the MAD's ratio to the sigma of a normal distribution).
+pub const MAD_TO_SIGMA: f64 = 1.4826;
+
+/// The robust sigmas' floors, in SI: the gyro's 0.1 deg/h (rad/s), the accelerometers'
+/// 1e-5 g (m/s^2). A channel quantised coarser than its noise (a median absolute deviation
+/// of 0), or noise-free simulated data, must not see its last digit as an outlier; every
+/// probe's per-sample noise lies above them (ARW 0.001 deg/sqrt(h) at 1 Hz is 0.06 deg/h,
+/// where the floor makes the test one of 10 sigmas).
+pub const ROBUST_SIGMA_FLOOR: [f64; 4] = [
+    0.1 * crate::units::RPS_PER_DPH,
+    1e-5 * crate::units::STANDARD_GRAVITY_MPS2,
+    1e-5 * crate::units::STANDARD_GRAVITY_MPS2,
+    1e-5 * crate::units::STANDARD_GRAVITY_MPS2,
+];
+
+/// Fewer samples than this make no robust statistics: nothing is left out.
+const ROBUST_MIN_SAMPLES: usize = 10;
+
+/// The values a position keeps for its robust mean: at most this many (1.5 MiB); the
+/// median and sigma of the first this many judge the rest of a longer position, so memory
+/// stays bounded however long the frame rests (a position is 200 to 40 000 samples).
+const ROBUST_CAP: usize = 1 << 15;
+
+/// One averaged sample: gyro (rad/s), accelerometers x, y, z (m/s^2), time (s), frame
+/// angle relative to the rest's first reading (rad; NaN without a frame sensor). The first
+/// four are judged.
+type Values = [f64; 6];
+const JUDGED: usize = 4;
+
+/// The averaged samples of a position, for its robust mean.
+#[derive(Debug, Clone, Default)]
+struct Robust {
+    /// The values, in sample order, until [`ROBUST_CAP`].
+    buf: Vec<Values>,
+    /// Past the cap: the judgement fixed from the first values, and what it kept.
+    frozen: Option<Judged>,
+}
+
+/// Values judged against a median and a robust sigma per rate channel: the kept ones
+/// summed, their time span, the count left out.
+#[derive(Debug, Clone)]
+struct Judged {
+    median: [f64; JUDGED],
+    sigma: [f64; JUDGED],
+    n: u64,
+    sum: [f64; JUDGED],
+    t_first: f64,
+    t_last: f64,
+    frame_sum: f64,
+    frame_n: u64,
+    rejected: u64,
+}
+
+impl Judged {
+    /// A judgement by `median` and `sigma`, nothing judged yet.
+    fn by(median: [f64; JUDGED], sigma: [f64; JUDGED]) -> Judged {
+        Judged {
+            median,
+            sigma,
+            n: 0,
+            sum: [0.0; JUDGED],
+            t_first: f64::INFINITY,
+            t_last: f64::NEG_INFINITY,
+            frame_sum: 0.0,
+            frame_n: 0,
+            rejected: 0,
+        }
+    }
+
+    /// The judgement of `values` by their own median and robust sigma (none with fewer
+    /// than [`ROBUST_MIN_SAMPLES`]: an infinite sigma).
+    fn of(values: &[Values]) -> Judged {
+        let mut median = [0.0; JUDGED];
+        let mut sigma = [f64::INFINITY; JUDGED];
+        if values.len() >= ROBUST_MIN_SAMPLES {
+            let mut col = Vec::with_capacity(values.len());
+            for c in 0..JUDGED {
+                col.clear();
+                col.extend(values.iter().map(|v| v[c]));
+                let m = median_of(&mut col);
+                col.iter_mut().for_each(|x| *x = (*x - m).abs());
+                median[c] = m;
+                sigma[c] = (MAD_TO_SIGMA * median_of(&mut col)).max(ROBUST_SIGMA_FLOOR[c]);
+            }
+        }
+        Judged::by(median, sigma)
+    }
+
+    fn judge(&mut self, v: &Values) {
+        let outlier = (0..JUDGED).any(|c| (v[c] - self.median[c]).abs() > OUTLIER_SIGMAS * self.sigma[c]);
+        if outlier {
+            self.rejected += 1;
+            return;
+        }
+        self.n += 1;
+        for (s, x) in self.sum.iter_mut().zip(v) {
+            *s += x;
+        }
+        self.t_first = self.t_first.min(v[4]);
+        self.t_last = self.t_last.max(v[4]);
+        if !v[5].is_nan() {
+            self.frame_sum += v[5];
+            self.frame_n += 1;
+        }
+    }
+
+    /// Adds what `o` kept and left out; its frame angles shifted by `frame_offset` (None:
+    /// they are dropped, as the plain mean drops them).
+    fn add(&mut self, o: &Judged, frame_offset: Option<f64>) {
+        self.n += o.n;
+        self.rejected += o.rejected;
+        for (s, x) in self.sum.iter_mut().zip(&o.sum) {
+            *s += x;
+        }
+        self.t_first = self.t_first.min(o.t_first);
+        self.t_last = self.t_last.max(o.t_last);
+        if let Some(d) = frame_offset {
+            self.frame_sum += o.frame_sum + d * o.frame_n as f64;
+            self.frame_n += o.frame_n;
+        }
+    }
+}
+
+/// The median of `xs` (reordered): the middle value, the mean of the two middle ones for
+/// an even count.
+fn median_of(xs: &mut [f64]) -> f64 {
+    let n = xs.len();
+    let (_, hi, _) = xs.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let hi = *hi;
+    if n % 2 == 1 {
+        return hi;
+    }
+    let lo = xs[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (lo + hi)
+}
+
+impl Robust {
+    fn push(&mut self, v: Values) {
+        match &mut self.frozen {
+            Some(j) => j.judge(&v),
+            None => {
+                self.buf.push(v);
+                if self.buf.len() >= ROBUST_CAP {
+                    self.freeze(None);
+                }
+            }
+        }
+    }
+
+    /// Judges the values kept so far by `by`'s median and sigma (another judgement),
+    /// else by their own, and judges every later value as it comes.
+    fn freeze(&mut self, by: Option<&Judged>) {
+        let mut j = match by {
+            Some(b) => Judged::by(b.median, b.sigma),
+            None => Judged::of(&self.buf),
+        };
+        for v in &self.buf {
+            j.judge(v);
+        }
+        self.buf = Vec::new();
+        self.frozen = Some(j);
+    }
+
+    /// Another rest's values joined to this position's, its frame angles shifted by
+    /// `frame_offset` to this rest's reference (None: dropped).
+    fn merge(&mut self, o: &Robust, frame_offset: Option<f64>) {
+        if let (None, Some(of)) = (&self.frozen, &o.frozen) {
+            self.freeze(Some(of));
+        }
+        for v in &o.buf {
+            let mut v = *v;
+            v[5] = frame_offset.map_or(f64::NAN, |d| v[5] + d);
+            self.push(v);
+        }
+        if let (Some(j), Some(of)) = (&mut self.frozen, &o.frozen) {
+            j.add(of, frame_offset);
+        }
+    }
+
+    /// What the judgement kept and left out; None when nothing was left out (the
+    /// caller's running sums are then the mean).
+    fn kept(&self) -> Option<Judged> {
+        let j = match &self.frozen {
+            Some(j) => j.clone(),
+            None => {
+                let mut j = Judged::of(&self.buf);
+                for v in &self.buf {
+                    j.judge(v);
+                }
+                j
+            }
+        };
+        (j.rejected > 0 && j.n > 0).then_some(j)
     }
 }
 
@@ -1169,5 +1433,144 @@ mod tests {
         assert!(w.buf.len() <= 52);
         // The newer half's mean lags the newest sample by a quarter window.
         assert!((w.recent_mean().unwrap() - 0.3 * (99.99 - 0.125)).abs() < 0.01);
+    }
+
+    /// Gaussian values around `centre` with per-channel sigmas `sigma`, at 5 Hz, without a
+    /// frame angle.
+    fn gaussian(n: usize, centre: [f64; 4], sigma: [f64; 4], seed: u64) -> Vec<Values> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let z = Normal::new(0.0, 1.0).unwrap();
+        (0..n)
+            .map(|i| {
+                let mut v = [0.0, 0.0, 0.0, 0.0, 0.2 * i as f64, f64::NAN];
+                for c in 0..4 {
+                    v[c] = centre[c] + sigma[c] * z.sample(&mut rng);
+                }
+                v
+            })
+            .collect()
+    }
+
+    fn constant(n: usize) -> Vec<Values> {
+        (0..n)
+            .map(|i| [CENTRE[0], CENTRE[1], CENTRE[2], CENTRE[3], 0.2 * i as f64, 0.0])
+            .collect()
+    }
+
+    fn robust_of(values: &[Values]) -> Robust {
+        let mut r = Robust::default();
+        values.iter().for_each(|v| r.push(*v));
+        r
+    }
+
+    const CENTRE: [f64; 4] = [3e-5, 0.1, -0.2, 9.8];
+    /// A MEMS gyro at 5 Hz (1.3 deg/h a sample) and accelerometers at 4.5e-5 g a sample.
+    const SIGMA: [f64; 4] = [6.5e-6, 4.4e-4, 4.4e-4, 4.4e-4];
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median_of(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median_of(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median_of(&mut [7.0]), 7.0);
+    }
+
+    #[test]
+    fn gaussian_noise_leaves_nothing_out() {
+        // 2e6 channel values: at 6 robust sigmas about 0.004 would be left out by chance.
+        let mut left_out = 0;
+        for seed in 0..100 {
+            let v = gaussian(5000, CENTRE, SIGMA, seed);
+            left_out += robust_of(&v).kept().map_or(0, |k| k.rejected);
+        }
+        assert_eq!(left_out, 0);
+    }
+
+    #[test]
+    fn one_spike_is_left_out_and_the_mean_is_that_of_the_others() {
+        let mut v = gaussian(200, CENTRE, SIGMA, 7);
+        let clean: f64 = v.iter().skip(1).map(|x| x[0]).sum::<f64>() / 199.0;
+        // 1000 deg/h on the gyro of one sample.
+        v[0][0] = dph_to_rps(1000.0);
+        let k = robust_of(&v).kept().unwrap();
+        assert_eq!((k.n, k.rejected), (199, 1));
+        assert!((k.sum[0] / k.n as f64 - clean).abs() < 1e-18);
+        // The window is the kept samples': the first one is gone.
+        assert_eq!((k.t_first, k.t_last), (0.2, 0.2 * 199.0));
+        // A spike on one accelerometer axis leaves the whole sample out.
+        let mut v = gaussian(200, CENTRE, SIGMA, 8);
+        v[50][2] += 0.05;
+        assert_eq!(robust_of(&v).kept().map(|k| k.rejected), Some(1));
+    }
+
+    #[test]
+    fn quantised_or_noise_free_channels_are_not_outliers() {
+        // Every value the same but a few one step off: the median absolute deviation is 0,
+        // and the floor keeps the last digit from being an outlier.
+        let mut v = constant(400);
+        for x in v.iter_mut().step_by(7) {
+            x[0] += dph_to_rps(1e-4);
+            x[3] += 1e-7 * 9.80665;
+        }
+        assert!(robust_of(&v).kept().is_none());
+        // Too few samples for statistics: nothing is left out.
+        let mut few = constant(ROBUST_MIN_SAMPLES - 1);
+        few[0][0] = 1.0;
+        assert!(robust_of(&few).kept().is_none());
+    }
+
+    #[test]
+    fn a_long_position_is_judged_by_its_first_values_in_bounded_memory() {
+        let mut v = gaussian(ROBUST_CAP + 5000, CENTRE, SIGMA, 9);
+        v[ROBUST_CAP + 100][0] = dph_to_rps(-1000.0);
+        v[10][1] = 5.0;
+        let r = robust_of(&v);
+        assert!(r.buf.is_empty() && r.frozen.is_some());
+        let k = r.kept().unwrap();
+        assert_eq!((k.n as usize, k.rejected), (v.len() - 2, 2));
+    }
+
+    #[test]
+    fn merged_rests_are_judged_together() {
+        let a = gaussian(300, CENTRE, SIGMA, 10);
+        let mut b = gaussian(300, CENTRE, SIGMA, 11);
+        b[3][0] = dph_to_rps(500.0);
+        let mut r = robust_of(&a);
+        r.merge(&robust_of(&b), None);
+        let k = r.kept().unwrap();
+        assert_eq!((k.n, k.rejected), (599, 1));
+        // A frozen rest merged into a short one lends it its judgement.
+        let long = gaussian(ROBUST_CAP, CENTRE, SIGMA, 12);
+        let mut short = robust_of(&b);
+        short.merge(&robust_of(&long), None);
+        let k = short.kept().unwrap();
+        assert_eq!((k.n as usize, k.rejected), (ROBUST_CAP + 299, 1));
+    }
+
+    #[test]
+    fn the_finder_counts_and_flags_rejected_samples() {
+        let mut p = Probe::new(10.0);
+        p.noise = Some((0.01, 1e-4 * G));
+        p.station(45.0, -270.0);
+        // A spike in the middle of position 2, and 2 % of position 4's samples.
+        let mid = |out: &[Sample], k: usize| out.iter().position(|s| s.t_s >= 48.0 * k as f64 + 22.0).unwrap();
+        let (i2, i4) = (mid(&p.out, 1), mid(&p.out, 3));
+        p.out[i2].gyro_rps += dph_to_rps(1000.0);
+        for j in 0..10 {
+            p.out[i4 + 3 * j].gyro_rps -= dph_to_rps(800.0);
+        }
+        let (st, stats) = find(&p.out, tau(45.0));
+        assert_eq!(st.len(), 1, "{st:#?}");
+        assert_eq!(stats.rejected, 11);
+        let rejected: Vec<Option<usize>> = st[0].positions.iter().map(|m| m.rejected).collect();
+        assert_eq!(rejected, [Some(0), Some(1), Some(0), Some(10), Some(0)]);
+        assert_eq!(st[0].rejected(), Some(11));
+        assert_eq!(
+            st[0].problems,
+            [StationProblem::Outliers {
+                position: 4,
+                rejected: 10,
+                samples: st[0].positions[3].samples.unwrap()
+            }]
+        );
     }
 }

@@ -11,18 +11,19 @@
 //! ```
 //!
 //! `position` is 1..=5 in the order visited (0, 90, 180, 270, 0 deg); `t_s` the
-//! mid-time of the averaging window; `frame_deg`, `samples` and `duration_s` may be
-//! empty or absent, and the depth may be `md_ft`. A station's rows are consecutive with
+//! mid-time of the averaging window; `frame_deg`, `samples`, `duration_s` and `rejected`
+//! (the samples left out of the mean as outliers) may be empty or absent, and the depth
+//! may be `md_ft`. A station's rows are consecutive with
 //! positions increasing; a position that is not there is a
 //! [`StationProblem::MissingPosition`]. `calibrated = yes` says the averages are already
 //! calibrated (so a calibration is not applied twice).
 
 use crate::core::sample::{PositionMean, StationPositions, StationProblem};
 use crate::error::{DataError, Location};
+use crate::io::limits::sample::*;
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::number::Fixed;
 use crate::io::stations_file::{csv_error, parse_cell};
-use crate::io::limits::sample::*;
 use crate::units::{dph_to_rps, g_to_mps2, mps2_to_g, rps_to_dph, FOOT_M};
 use nalgebra::Vector3;
 use std::io::{BufRead, Write};
@@ -32,7 +33,8 @@ pub const POSITIONS_KIND: &str = "gyrosurvey-positions 1";
 
 /// Writes a position summary: the kind line, `meta` (its own kind line left out), then
 /// one row per position. Fixed decimals: `md_m`, `t_s`, `duration_s` 3; `frame_deg` 4;
-/// `gyro_dph` 6 (1e-6 deg/h); `a*_g` 8 (1e-8 g), far below a probe's noise.
+/// `gyro_dph` 6 (1e-6 deg/h); `a*_g` 8 (1e-8 g), far below a probe's noise. `samples`
+/// counts the samples averaged, `rejected` those left out as outliers.
 pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPositions]) -> std::io::Result<()> {
     writeln!(w, "# {POSITIONS_KIND}")?;
     for (k, v) in &meta.entries {
@@ -40,7 +42,7 @@ pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPo
     }
     writeln!(
         w,
-        "station,md_m,position,t_s,frame_deg,gyro_dph,ax_g,ay_g,az_g,samples,duration_s"
+        "station,md_m,position,t_s,frame_deg,gyro_dph,ax_g,ay_g,az_g,samples,duration_s,rejected"
     )?;
     for st in stations {
         for p in &st.positions {
@@ -51,9 +53,10 @@ pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPo
                 .unwrap_or_default();
             let samples = p.samples.map(|n| n.to_string()).unwrap_or_default();
             let duration = p.duration_s.map(|d| Fixed(d, 3).to_string()).unwrap_or_default();
+            let rejected = p.rejected.map(|n| n.to_string()).unwrap_or_default();
             writeln!(
                 w,
-                "{},{},{},{},{frame},{},{},{},{},{samples},{duration}",
+                "{},{},{},{},{frame},{},{},{},{},{samples},{duration},{rejected}",
                 st.station,
                 Fixed(st.md_m, 3),
                 p.position,
@@ -71,10 +74,11 @@ pub fn write_positions(w: &mut dyn Write, meta: &Metadata, stations: &[StationPo
 /// Reads a position summary; `file` names it in errors.
 ///
 /// Required columns `station`, `position`, `t_s`, `gyro_dph`, `ax_g`, `ay_g`, `az_g`;
-/// optional `md_m` or `md_ft` (0 when absent), `frame_deg`, `samples`, `duration_s`;
-/// other columns are ignored. Every number within its physical range
+/// optional `md_m` or `md_ft` (0 when absent), `frame_deg`, `samples`, `duration_s`,
+/// `rejected`; other columns are ignored. Every number within its physical range
 /// ([`crate::io::limits::sample`], docs/LIMITS.md). Returns the metadata and the stations
-/// in file order, SI.
+/// in file order, SI; a position that left out more than 1 % of its samples as outliers
+/// (`samples` and `rejected` given) is a [`StationProblem::Outliers`] of its station.
 pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec<StationPositions>), DataError> {
     let (meta, meta_lines) = read_metadata(&mut r, file)?;
     let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(r);
@@ -113,7 +117,8 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
         (None, Some(c)) => Some((c, FOOT_M)),
         (None, None) => None,
     };
-    let (frame_col, samples_col, duration_col) = (find("frame_deg"), find("samples"), find("duration_s"));
+    let (frame_col, samples_col, duration_col, rejected_col) =
+        (find("frame_deg"), find("samples"), find("duration_s"), find("rejected"));
 
     let mut stations: Vec<StationPositions> = Vec::new();
     let mut rec = csv::ByteRecord::new();
@@ -154,19 +159,22 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
                 Err(bad(c, why))
             }
         };
-        let accel = |c: usize| -> Result<f64, DataError> {
-            within(c, g_to_mps2(num(c)?), ACCEL_MAX_MPS2, ACCEL_REFUSAL)
-        };
+        let accel =
+            |c: usize| -> Result<f64, DataError> { within(c, g_to_mps2(num(c)?), ACCEL_MAX_MPS2, ACCEL_REFUSAL) };
         let station = integer(station_col, 1.0, 1e9, "a station number is an integer >= 1")? as usize;
         let position = integer(position_col, 1.0, 5.0, "a position is 1, 2, 3, 4 or 5")? as u8;
         let md_m = match depth {
             Some((c, k)) => within(c, num(c)? * k, DEPTH_MAX_M, DEPTH_REFUSAL)?,
             None => 0.0,
         };
-        let samples = match samples_col {
-            Some(c) if opt(Some(c))?.is_some() => Some(integer(c, 1.0, 1e15, "samples is a count >= 1")? as usize),
-            _ => None,
+        let count = |col: Option<usize>, lo: f64, why: &str| -> Result<Option<usize>, DataError> {
+            match col {
+                Some(c) if opt(Some(c))?.is_some() => Ok(Some(integer(c, lo, 1e15, why)? as usize)),
+                _ => Ok(None),
+            }
         };
+        let samples = count(samples_col, 1.0, "samples is a count >= 1")?;
+        let rejected = count(rejected_col, 0.0, "rejected is a count >= 0")?;
         let duration_s = opt(duration_col)?;
         if let (Some(d), Some(c)) = (duration_s, duration_col) {
             if !DURATION.contains(d) {
@@ -187,6 +195,7 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             accel_mps2: Vector3::new(accel(a_cols[0])?, accel(a_cols[1])?, accel(a_cols[2])?),
             samples,
             duration_s,
+            rejected,
         };
         match stations.last_mut() {
             Some(st) if st.station == station => {
@@ -226,6 +235,8 @@ pub fn read_positions<R: BufRead>(mut r: R, file: &str) -> Result<(Metadata, Vec
             .filter(|p| !st.positions.iter().any(|m| m.position == *p))
             .map(|position| StationProblem::MissingPosition { position })
             .collect();
+        let outliers = st.outlier_problems();
+        st.problems.extend(outliers);
     }
     Ok((meta, stations))
 }
@@ -246,6 +257,7 @@ mod tests {
                 accel_mps2: Vector3::new(0.1, -0.2, 9.7) * p as f64 / 3.0,
                 samples: Some(4000),
                 duration_s: Some(40.0),
+                rejected: Some(p as usize - 1),
             })
             .collect();
         StationPositions {
@@ -278,8 +290,8 @@ mod tests {
             assert_eq!(a.positions.len(), b.positions.len());
             for (p, q) in a.positions.iter().zip(&b.positions) {
                 assert_eq!(
-                    (p.position, p.samples, p.duration_s),
-                    (q.position, q.samples, q.duration_s)
+                    (p.position, p.samples, p.duration_s, p.rejected),
+                    (q.position, q.samples, q.duration_s, q.rejected)
                 );
                 assert!((p.t_s - q.t_s).abs() < 1e-9);
                 assert!((p.frame_rad.unwrap() - q.frame_rad.unwrap()).abs() < 1e-6);
@@ -299,7 +311,7 @@ mod tests {
         assert!(!st.is_empty() && st.iter().all(|s| s.is_complete() && s.problems.is_empty()));
         let p = &st[0].positions[1];
         assert!((rps_to_dph(p.gyro_rps) - 13.165).abs() < 1e-9);
-        assert_eq!((p.samples, p.duration_s), (None, None));
+        assert_eq!((p.samples, p.duration_s, p.rejected), (None, None, None));
         assert!((p.frame_rad.unwrap() - FRAC_PI_2).abs() < 1e-15);
     }
 
@@ -319,6 +331,22 @@ mod tests {
         assert!(e.contains("p.csv:4:1") && e.contains("together"), "{e}");
         let e = err("1,0,2,80,x,0,0,1\n");
         assert!(e.contains("p.csv:3:5 (column `gyro_dph`)") && e.contains("`x`"), "{e}");
+        // Physical ranges (docs/LIMITS.md) name the cell.
+        let e = err("1,0,2,80,1e300,0,0,1\n");
+        assert!(
+            e.contains("p.csv:3:5 (column `gyro_dph`)") && e.contains("out of range"),
+            "{e}"
+        );
+        let e = err("1,0,2,1e300,5,0,0,1\n");
+        assert!(
+            e.contains("p.csv:3:4 (column `t_s`)") && e.contains("out of range"),
+            "{e}"
+        );
+        let e = err("1,1e300,2,80,5,0,0,1\n");
+        assert!(
+            e.contains("p.csv:3:2 (column `md_m`)") && e.contains("out of range"),
+            "{e}"
+        );
         let e = read_positions("station,position\n".as_bytes(), "p.csv")
             .unwrap_err()
             .to_string();

@@ -674,7 +674,8 @@ fn qc(r: &LogReport) -> String {
          <li><b>gravity</b>: | |g| &minus; g<sub>expected</sub> | &le; {k} &sigma;<sub>g</sub> (floored at 1e-6 g); \
          tolerances used {};</li>\n\
          <li><b>repeatability</b>: stations within {:.2} m of depth agree within {} combined sigmas (below);</li>\n\
-         <li>the station finder's <code>missing_position</code>, <code>short_position</code>; <code>unsolved</code>; \
+         <li>the station finder's <code>missing_position</code>, <code>short_position</code>, <code>outliers</code> \
+         (more than 1 % of a position's samples left out of its robust mean); <code>unsolved</code>; \
          continuous runs' <code>near_vertical</code>, <code>frame_off_apsidal</code>, <code>depth_reversal</code>, \
          <code>gap</code> (<code>point_station</code> and <code>closure</code> mark rows and are not failures).</li>\n</ul>\n",
         range(er_range, "deg/h"),

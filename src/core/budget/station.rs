@@ -142,6 +142,7 @@ pub fn nominal_positions(
                 accel_mps2: m * up,
                 samples: None,
                 duration_s: Some(acq.tau_s),
+                rejected: None,
             }
         })
         .collect()

@@ -334,6 +334,7 @@ mod tests {
                     accel_mps2: m * Vector3::new(0.0, 0.0, site.gravity_mps2),
                     samples: Some(4000),
                     duration_s: Some(40.0),
+                    rejected: None,
                 }
             })
             .collect()

@@ -193,11 +193,15 @@ pub struct StationSolution {
     pub misfit: Option<Misfit>,
     /// Failed QC checks, in the order made (printed by [`Flag::name`]): `earth_rate`,
     /// `gravity`, `ambiguous`, `unbounded`, `nonlinear`, `misfit`, `missing_position`,
-    /// `short_position`, `unsolved`; a survey adds `repeatability`, a continuous run its
+    /// `short_position`, `outliers`, `unsolved`; a survey adds `repeatability`, a continuous run its
     /// own flags.
     pub qc: Vec<Flag>,
     /// Why a station was not solved, when it was not.
     pub note: Option<String>,
+    /// Samples its positions left out of their means as outliers (the station finder's
+    /// robust averaging); None where the input does not say (a summary without the
+    /// `rejected` column, a continuous run's depth station).
+    pub rejected_samples: Option<usize>,
 }
 
 impl StationSolution {
@@ -233,6 +237,7 @@ impl StationSolution {
             misfit: None,
             qc: Vec::new(),
             note: None,
+            rejected_samples: None,
         }
     }
 }
@@ -243,6 +248,7 @@ impl StationSolution {
 /// SI in, SI out; see [`StationSolution`] for ranges.
 pub fn solve_station(st: &StationPositions, site: &Site, opts: &CompassOptions) -> StationSolution {
     let mut sol = StationSolution::empty(st.station, st.md_m, opts.method, site);
+    sol.rejected_samples = st.rejected();
     sol.qc = st.problems.iter().map(|p| p.qc_flag()).collect();
     sol.qc.dedup();
     let est = match estimate(&st.positions, site, opts) {

@@ -82,6 +82,7 @@ fn positions(t: &Truth, spec: &SensorSpec, rng: Option<&mut ChaCha8Rng>) -> Vec<
                 accel_mps2: n,
                 samples: Some(4000),
                 duration_s: Some(tau),
+                rejected: None,
             }
         })
         .collect()
@@ -412,6 +413,7 @@ fn eq1_positions(az_deg: f64, inc_deg: f64, tf_deg: f64, lat_deg: f64) -> Vec<Po
                 accel_mps2: nalgebra::Vector3::new(g * st * sp, g * st * cp, g * ct),
                 samples: Some(4000),
                 duration_s: Some(40.0),
+                rejected: None,
             }
         })
         .collect()

@@ -27,6 +27,8 @@ pub enum Flag {
     MissingPosition,
     /// A frame position rested for less than the averaging time.
     ShortPosition,
+    /// A frame position left out more than 1 % of its samples as outliers.
+    Outliers,
     /// The station has no answer.
     Unsolved,
     /// The station disagrees with its repeat at one depth.
@@ -47,7 +49,7 @@ pub enum Flag {
 
 impl Flag {
     /// Every flag, in [`Ord`] order.
-    pub const ALL: [Flag; 16] = [
+    pub const ALL: [Flag; 17] = [
         Flag::EarthRate,
         Flag::Gravity,
         Flag::Ambiguous,
@@ -56,6 +58,7 @@ impl Flag {
         Flag::Misfit,
         Flag::MissingPosition,
         Flag::ShortPosition,
+        Flag::Outliers,
         Flag::Unsolved,
         Flag::Repeatability,
         Flag::NearVertical,
@@ -77,6 +80,7 @@ impl Flag {
             Flag::Misfit => "misfit",
             Flag::MissingPosition => "missing_position",
             Flag::ShortPosition => "short_position",
+            Flag::Outliers => "outliers",
             Flag::Unsolved => "unsolved",
             Flag::Repeatability => "repeatability",
             Flag::NearVertical => "near_vertical",
