@@ -46,8 +46,8 @@ pub struct SolveArgs {
     /// Below this inclination a station is vertical: no azimuth, the frame heading instead.
     #[arg(long, value_name = "DEG", default_value_t = 0.3)]
     pub vertical_deg: f64,
-    /// QC fails beyond this many predicted sigmas.
-    #[arg(long, value_name = "N", default_value_t = 3.0)]
+    /// QC fails beyond this many predicted sigmas (a finite number > 0).
+    #[arg(long, value_name = "N", default_value_t = 3.0, value_parser = super::values::positive)]
     pub qc_sigmas: f64,
     /// Skip (and count) rows that do not parse instead of stopping.
     #[arg(long)]

@@ -145,6 +145,13 @@ pub fn compass(
     sources: &Sources,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Compassed> {
+    // k sigmas of a check: NaN or infinity would pass everything, 0 or less fail it all.
+    if !(settings.qc_sigmas.is_finite() && settings.qc_sigmas > 0.0) {
+        return Err(Error::Refused(format!(
+            "--qc-sigmas {}: must be a finite number > 0",
+            settings.qc_sigmas
+        )));
+    }
     let loaded = load_stations(input, settings, sources, progress)?;
     let site = site_of(&loaded.metadata, sources.latitude_deg, &loaded.file)?;
     let tau = tau_of(settings, &loaded.metadata, &loaded.file)?;

@@ -25,7 +25,11 @@ pub fn continuous(
     sources: &Sources,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Compassed> {
-    for (what, v) in [("--step-m", run.step_m), ("--block-s", run.block_s)] {
+    for (what, v) in [
+        ("--step-m", run.step_m),
+        ("--block-s", run.block_s),
+        ("--qc-sigmas", settings.qc_sigmas),
+    ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(Error::Refused(format!("{what} {v}: must be a finite number > 0")));
         }

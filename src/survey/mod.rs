@@ -53,7 +53,7 @@ pub struct CompassSettings {
     pub tau_s: Option<f64>,
     /// Below this inclination a station is vertical: no azimuth, the frame heading instead.
     pub vertical_rad: f64,
-    /// QC fails beyond this many predicted sigmas.
+    /// QC fails beyond this many predicted sigmas: a finite number > 0 (else refused).
     pub qc_sigmas: f64,
     /// Skip (and count) rows that do not parse instead of stopping.
     pub skip_bad_rows: bool,
