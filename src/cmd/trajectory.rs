@@ -238,7 +238,7 @@ pub fn run(args: Args) -> Result<()> {
             "--tie-in: MD {} {u} is below the first station of {name} (MD {first_md} {u}); a tie-in is at or above it",
             t.md
         ),
-        None if first_md != 0.0 => super::note(
+        None if first_md > 0.0 => super::note(
             common.quiet,
             format!(
                 "no --tie-in: the hole is taken as vertical from MD 0 at the origin to the first station (MD {first_md} {u})"

@@ -25,7 +25,9 @@
 //! the first station's MD gives it exactly those coordinates). Without one the hole is taken
 //! to start vertical at the origin: a vertical tie-on station at MD 0 (N = E = TVD = 0) is
 //! joined to the first station by the method's own course, so a survey that starts at MD 0
-//! starts at the origin.
+//! starts at the origin. A first station above MD 0 (a negative depth) then has no known
+//! position and is refused: it needs a tie-in at or above it, which lists it at the tie-in's
+//! TVD plus the straight line between them.
 
 use crate::units::{wrap_2pi, wrap_pi};
 use nalgebra::Vector3;
@@ -121,6 +123,11 @@ pub enum TrajectoryError {
     ZeroLengthDogleg { index: usize, md_m: f64, dogleg_rad: f64 },
     #[error("the tie-in (MD {tie_md_m} m) is below the first station (MD {first_md_m} m); it must be at or above it")]
     TieInBelowFirstStation { tie_md_m: f64, first_md_m: f64 },
+    #[error(
+        "the first station (MD {first_md_m} m) is above MD 0, where the hole starts without a tie-in \
+         (vertical from the origin); give a tie-in (MD, north, east, TVD) at or above it"
+    )]
+    AboveOrigin { first_md_m: f64 },
     #[error("{quantity} is {value}; expected a finite number")]
     NotFinite { quantity: &'static str, value: f64 },
 }
@@ -310,7 +317,8 @@ fn azimuth_change(a1: f64, a2: f64) -> f64 {
 /// section on `vs_azimuth_rad`.
 ///
 /// Checks every station (finite depth not decreasing, inclination in [0, pi], finite azimuth)
-/// and refuses two stations at one depth that point different ways.
+/// and refuses two stations at one depth that point different ways, and, without a tie-in,
+/// a first station above MD 0 (a negative depth: the origin would lie below it).
 ///
 /// # Units
 /// SI in and out (metres, radians); `vs_azimuth_rad` clockwise from north.
@@ -337,6 +345,9 @@ pub fn compute(
             }
             *t
         }
+        // Without a tie-in the hole starts at MD 0: a station above it has no known
+        // position (the implicit tie-in would lie below the first station).
+        None if first.md_m < 0.0 => return Err(TrajectoryError::AboveOrigin { first_md_m: first.md_m }),
         None => TieIn::ORIGIN,
     };
     let (vs_sin, vs_cos) = vs_azimuth_rad.sin_cos();
@@ -364,7 +375,7 @@ pub fn compute(
                 azimuth_rad: first.azimuth_rad,
             };
             let t_top = tangent(0.0, first.azimuth_rad);
-            let length_m = first.md_m.max(0.0);
+            let length_m = first.md_m;
             let beta = dogleg_rad(&t_top, &t_prev);
             displacement(method, &top, &t_top, first, &t_prev, length_m, beta)
         }
@@ -640,6 +651,34 @@ mod tests {
             compute(&s, Method::MinimumCurvature, Some(&below), 0.0),
             Err(TrajectoryError::TieInBelowFirstStation { .. })
         ));
+    }
+
+    #[test]
+    fn a_first_station_above_md_0_needs_a_tie_in() {
+        let s = [st(-100.0, 0.0, 0.0), st(0.0, 0.0, 0.0), st(100.0, 10.0, 45.0)];
+        for method in [
+            Method::MinimumCurvature,
+            Method::BalancedTangential,
+            Method::RadiusOfCurvature,
+        ] {
+            assert_eq!(
+                compute(&s, method, None, 0.0).unwrap_err(),
+                TrajectoryError::AboveOrigin { first_md_m: -100.0 }
+            );
+        }
+        // A tie-in at it starts the listing there, with the tie-in's TVD.
+        let tie = TieIn {
+            md_m: -100.0,
+            north_m: 0.0,
+            east_m: 0.0,
+            tvd_m: -100.0,
+        };
+        let p = compute(&s, Method::MinimumCurvature, Some(&tie), 0.0).unwrap();
+        assert_eq!((p[0].md_m, p[0].tvd_m), (-100.0, -100.0));
+        assert_eq!((p[1].md_m, p[1].tvd_m), (0.0, 0.0));
+        // MD 0 itself is the origin.
+        let p = compute(&s[1..], Method::MinimumCurvature, None, 0.0).unwrap();
+        assert_eq!(p[0].tvd_m, 0.0);
     }
 
     #[test]
