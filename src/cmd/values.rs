@@ -1,5 +1,5 @@
 //! The command line's value parsers, one place for each rule: a number that must be
-//! finite, positive, a level strictly between 0 and 1, or within a stated
+//! finite, positive, a gravity within its physical range, a level strictly between 0 and 1, or within a stated
 //! range ([`within`], [`above`]: every numeric flag has one, docs/CLI.md "Numeric
 //! arguments"). Each refuses with the value as typed; clap turns the refusal into a usage
 //! error (exit 2) naming the flag. Shared value parsers of structured arguments
@@ -27,6 +27,15 @@ pub fn positive(s: &str) -> Result<f64, String> {
             Err(format!("`{}` must be > 0", typed(s)))
         }
     })
+}
+
+/// A local gravity, m/s^2, within its physical range (docs/LIMITS.md: [9.7, 9.9]).
+pub fn gravity_mps2(s: &str) -> Result<f64, String> {
+    let x = finite(s)?;
+    match crate::io::limits::metadata("gravity_mps2") {
+        Some(l) if !l.contains(x) => Err(format!("`{s}` is not a gravity within {}", l.range_text())),
+        _ => Ok(x),
+    }
 }
 
 /// A level (a probability) strictly between 0 and 1.
@@ -116,5 +125,7 @@ mod tests {
         let a = above(0.0, 3600.0, "s");
         assert!(a("0").is_err() && a("1e20").is_err() && a("inf").is_err());
         assert_eq!(a("3600"), Ok(3600.0));
+        assert_eq!(gravity_mps2("9.81"), Ok(9.81));
+        assert!(gravity_mps2("0").is_err() && gravity_mps2("1e308").is_err() && gravity_mps2("-9.8").is_err());
     }
 }
