@@ -548,12 +548,21 @@ fn an_error_message_quoting_1e308_is_short() {
     write(dir.path(), "s.sensor.json", r#"{"gyro_arw_dprh": -1e308}"#);
     let r = run_in(dir.path(), &["compass", "log.csv", "--sensor", "s.sensor.json"]);
     assert_refused(&r, "gyro_arw_dprh = -1e308");
-    // A time that goes backwards, huge.
+    // A huge time (beyond its physical range, docs/LIMITS.md), and one that goes
+    // backwards: both messages print the numbers short.
     let h = "t_s,gyro_dph,ax_g,ay_g,az_g\n";
     write(dir.path(), "t.csv", format!("{h}1e300,1,0,0,1\n-1e300,1,0,0,1\n"));
     let r = run_in(dir.path(), &["ingest", "t.csv"]);
+    assert_refused(&r, "out of range: a time must be a finite number within +-1e10 s");
+    assert!(
+        r.stderr.contains("`1e300`") && !r.stderr.contains("0000000000"),
+        "{}",
+        r.stderr
+    );
+    write(dir.path(), "b.csv", format!("{h}1e9,1,0,0,1\n-1e9,1,0,0,1\n"));
+    let r = run_in(dir.path(), &["ingest", "b.csv"]);
     assert_refused(
         &r,
-        "time does not increase (the previous row has t_s = 1e300): `-1e300`",
+        "time does not increase (the previous row has t_s = 1000000000): `-1000000000`",
     );
 }
