@@ -143,7 +143,12 @@ pub const METADATA: [Limit; 5] = [
 
 /// The range of a numeric metadata key, if it has one.
 pub fn metadata(key: &str) -> Option<&'static Limit> {
-    METADATA.iter().find(|l| l.name == key)
+    find(&METADATA, key)
+}
+
+/// The limit named `key` in `table`.
+fn find(table: &'static [Limit], key: &str) -> Option<&'static Limit> {
+    table.iter().find(|l| l.name == key)
 }
 
 /// Calibration keys (docs/FORMATS.md section 4), in the file's units; each element of a
@@ -165,7 +170,7 @@ pub const CALIBRATION: [Limit; 8] = [
 
 /// The range of a calibration key.
 pub fn calibration(key: &str) -> Option<&'static Limit> {
-    CALIBRATION.iter().find(|l| l.name == key)
+    find(&CALIBRATION, key)
 }
 
 /// Sensor-specification keys (docs/FORMATS.md section 6), in the file's units; each
@@ -193,7 +198,7 @@ pub const SENSOR: [Limit; 17] = [
 
 /// The range of a sensor-specification key.
 pub fn sensor(key: &str) -> Option<&'static Limit> {
-    SENSOR.iter().find(|l| l.name == key)
+    find(&SENSOR, key)
 }
 
 #[cfg(test)]
