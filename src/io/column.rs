@@ -3,14 +3,25 @@
 //! read as in a raw log (docs/FORMATS.md section 1). An empty cell or `NaN` is a missing
 //! sample (kept as NaN for the caller to report); anything else that is not a finite
 //! number is an error naming file, line, column and value. JSON Lines logs (by name, or
-//! sniffed as [`LogFormat::sniff`] does) carry the same keys per object; a `null` or
-//! absent value is a missing sample.
+//! sniffed as [`LogFormat::sniff`] does) carry the same keys per object, after an optional
+//! first `{"meta": {...}}` object (as `simulate --jsonl` writes); a `null` or absent value is
+//! a missing sample.
+//!
+//! Lines end with `\n` (a `\r` before it is dropped) and are at most [`MAX_LINE`] bytes: a
+//! longer one (binary data, a file without line ends such as `/dev/zero`) is refused with
+//! its line number before more of it is held. A CSV field may be quoted (`"a, b"`, `""` for
+//! a quote) but a quoted field does not span lines, as in a raw log: a quote left open is
+//! refused on its own line instead of taking in the rest of the file.
 
 use crate::error::{DataError, Location};
-use crate::io::log_reader::LogFormat;
+use crate::io::log_reader::{split_csv_line, LogFormat};
 use crate::io::meta::{read_metadata, Metadata};
-use crate::io::stations_file::{csv_error, parse_cell, parse_number};
+use crate::io::stations_file::parse_number;
+use std::borrow::Cow;
 use std::io::{BufRead, Read};
+
+/// The longest line read, in bytes without its line end (1 MiB).
+pub const MAX_LINE: usize = 1 << 20;
 
 /// A column as read: values in the file's unit, NaN where a sample is missing.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,30 +40,47 @@ pub struct Column {
 
 /// Reads `column` (and `t_s`) from a CSV or JSON Lines log, its form decided by
 /// [`LogFormat::from_path`], else by sniffing the first bytes.
+///
+/// # Errors
+/// As [`read_column`] and [`read_column_jsonl`]; a line longer than [`MAX_LINE`].
 pub fn read_column_from<R: BufRead>(
-    mut reader: R,
+    reader: R,
     path: &std::path::Path,
     file: &str,
     column: &str,
 ) -> Result<Column, DataError> {
-    let form = match LogFormat::from_path(path) {
-        Some(f) => f,
-        None => LogFormat::sniff(reader.fill_buf().map_err(|e| DataError::io(Location::file(file), e))?),
-    };
-    match form {
-        LogFormat::Csv => read_column(reader, file, column),
-        LogFormat::JsonLines => read_column_jsonl(reader, file, column),
-    }
+    bounded(reader, file, MAX_LINE, |r| {
+        let form = match LogFormat::from_path(path) {
+            Some(f) => f,
+            None => LogFormat::sniff(r.fill_buf().map_err(|e| DataError::io(Location::file(file), e))?),
+        };
+        match form {
+            LogFormat::Csv => csv_column(r, file, column, BLOCK),
+            LogFormat::JsonLines => jsonl_column(r, file, column),
+        }
+    })
 }
 
-/// [`read_column`] for JSON Lines: one object a line, the column and `t_s` by key.
-pub fn read_column_jsonl<R: BufRead>(mut reader: R, file: &str, column: &str) -> Result<Column, DataError> {
-    let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
+/// [`read_column`] for JSON Lines: one object a line, the column and `t_s` by key. Blank
+/// lines and `#` lines are comments; a first object `{"meta": {...}}` is metadata (its values
+/// kept as text, `kind` as the log's kind line), as in a raw log.
+///
+/// # Errors
+/// A line that is not a JSON object, a value that is not a finite number or null, a `t_s`
+/// that does not increase or is in some objects only, no sample objects, a line longer than
+/// [`MAX_LINE`].
+pub fn read_column_jsonl<R: BufRead>(reader: R, file: &str, column: &str) -> Result<Column, DataError> {
+    bounded(reader, file, MAX_LINE, |r| jsonl_column(r, file, column))
+}
+
+fn jsonl_column<R: Read>(reader: &mut Bounded<R>, file: &str, column: &str) -> Result<Column, DataError> {
+    let (mut metadata, meta_lines) = read_metadata(reader, file)?;
     let (mut values, mut times) = (Vec::new(), Vec::new());
     let mut line = meta_lines;
     let mut first_line = None;
     let mut buf = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
+    let mut seen_meta = false;
     loop {
         buf.clear();
         if reader
@@ -63,12 +91,35 @@ pub fn read_column_jsonl<R: BufRead>(mut reader: R, file: &str, column: &str) ->
             break;
         }
         line += 1;
-        if buf.trim_ascii().is_empty() {
+        let text = buf.trim_ascii();
+        if text.is_empty() || text.starts_with(b"#") {
             continue;
         }
-        let text = String::from_utf8_lossy(buf.trim_ascii()).into_owned();
-        let obj: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
-            .map_err(|e| DataError::value(Location::line(file, line), &text, format!("not a JSON object: {e}")))?;
+        let obj: serde_json::Map<String, serde_json::Value> = serde_json::from_slice(text).map_err(|e| {
+            DataError::value(
+                Location::line(file, line),
+                String::from_utf8_lossy(text),
+                format!("not a JSON object: {e}"),
+            )
+        })?;
+        if first_line.is_none() && !seen_meta && obj.len() == 1 {
+            if let Some(serde_json::Value::Object(meta)) = obj.get("meta") {
+                for (k, v) in meta {
+                    let text = match v {
+                        serde_json::Value::String(s) => s.clone(),
+                        other => other.to_string(),
+                    };
+                    // The CSV's `# gyrosurvey-log 1` line, as `io::log_writer` writes it.
+                    if k == "kind" {
+                        metadata.kind = Some(text);
+                    } else {
+                        metadata.entries.push((k.clone(), text));
+                    }
+                }
+                seen_meta = true;
+                continue;
+            }
+        }
         first_line.get_or_insert(line);
         let at = || Location::line(file, line);
         let not_finite = |key: &str| format!("`{key}` is not a finite number");
@@ -97,7 +148,12 @@ pub fn read_column_jsonl<R: BufRead>(mut reader: R, file: &str, column: &str) ->
         }
     }
     if values.is_empty() {
-        return Err(DataError::format(Location::file(file), "no data rows"));
+        let msg = if seen_meta {
+            "no data rows: the log has metadata but no sample objects"
+        } else {
+            "no data rows"
+        };
+        return Err(DataError::format(Location::file(file), msg));
     }
     if !times.is_empty() && times.len() != values.len() {
         return Err(DataError::format(
@@ -116,36 +172,40 @@ pub fn read_column_jsonl<R: BufRead>(mut reader: R, file: &str, column: &str) ->
 
 /// Streams `column` (and `t_s`) out of a CSV with a header line.
 ///
-/// Plain CSV (no `"`, no lone `\r`) is read in blocks of 4 MiB, cut at line ends and
-/// parsed in parallel, a few blocks at a time: on 10^7 rows that is most of `allan`'s
-/// time otherwise. From the first block holding a quote or a lone `\r` on (quoted fields
-/// may hold commas and line ends), and for a header that is quoted, blank or starts with a byte-order
-/// mark, the rest goes through the `csv` crate ([`read_column_csv`]). Both give the same
-/// values and the same errors (a test compares them on arbitrary text), except the line an
-/// error names: the block reader counts the file's lines, the `csv` crate's count leaves out
-/// blank lines and lags one on `\r\n` line ends.
+/// Plain CSV (no `"`) is read in blocks of 4 MiB, cut at line ends and parsed in parallel, a
+/// few blocks at a time: on 10^7 rows that is most of `allan`'s time otherwise. From the
+/// first block holding a quote on, and for a header that is quoted, blank or starts with a
+/// byte-order mark, the rest is read a line at a time with the raw log's field splitter
+/// (quoted fields within a line; [`read_column_lines`]). Both give the same values and the
+/// same errors, lines counted as the file's lines (a test compares them on arbitrary text).
 ///
 /// # Errors
 /// The column missing from the header, a cell that is neither a number nor empty/NaN, a
-/// `t_s` that is missing, not finite or not strictly increasing, a ragged row.
+/// `t_s` that is missing, not finite or not strictly increasing, a ragged row, a quoted field
+/// not closed on its line, a header whose lines end in a lone `\r`, a line longer than
+/// [`MAX_LINE`].
 pub fn read_column<R: BufRead>(reader: R, file: &str, column: &str) -> Result<Column, DataError> {
-    read_column_in_blocks(reader, file, column, BLOCK)
+    bounded(reader, file, MAX_LINE, |r| csv_column(r, file, column, BLOCK))
+}
+
+/// [`read_column`] entirely a line at a time: the reference the block reader is tested
+/// against.
+pub fn read_column_lines<R: BufRead>(reader: R, file: &str, column: &str) -> Result<Column, DataError> {
+    bounded(reader, file, MAX_LINE, |r| {
+        let (metadata, meta_lines) = read_metadata(r, file)?;
+        lines_column(r, file, column, metadata, meta_lines)
+    })
 }
 
 /// [`read_column`] with blocks of `block` bytes (the tests cut small ones).
-fn read_column_in_blocks<R: BufRead>(
-    mut reader: R,
-    file: &str,
-    column: &str,
-    block: usize,
-) -> Result<Column, DataError> {
-    let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
+fn csv_column<R: Read>(reader: &mut Bounded<R>, file: &str, column: &str, block: usize) -> Result<Column, DataError> {
+    let (metadata, meta_lines) = read_metadata(reader, file)?;
     let io_err = |line: u64| move |e: std::io::Error| DataError::io(Location::line(file, line), e);
     let mut header = Vec::new();
     reader.read_until(b'\n', &mut header).map_err(io_err(meta_lines + 1))?;
     let plain = plain_csv(&header) && !header.starts_with(b"\xEF\xBB\xBF") && !header.trim_ascii().is_empty();
     if !plain {
-        return read_column_csv(
+        return lines_column(
             std::io::Cursor::new(header).chain(reader),
             file,
             column,
@@ -156,6 +216,7 @@ fn read_column_in_blocks<R: BufRead>(
     let header_line = meta_lines + 1;
     let text = header.strip_suffix(b"\n").unwrap_or(&header);
     let text = text.strip_suffix(b"\r").unwrap_or(text);
+    lone_carriage_return(text, file, header_line)?;
     let names: Vec<String> = text
         .split(|&b| b == b',')
         .map(|h| String::from_utf8_lossy(h.trim_ascii()).into_owned())
@@ -168,7 +229,7 @@ fn read_column_in_blocks<R: BufRead>(
         let mut quoted = None;
         while blocks.len() < batch {
             let mut bytes = Vec::with_capacity(block + 256);
-            let got = (&mut reader)
+            let got = (&mut *reader)
                 .take(block as u64)
                 .read_to_end(&mut bytes)
                 .map_err(io_err(acc.line + 1))?;
@@ -191,9 +252,9 @@ fn read_column_in_blocks<R: BufRead>(
             acc.append(block, &cols, names.len(), file, column)?;
         }
         if let Some(block) = quoted {
-            // The rest, from this block's first line on, the slow and general way.
+            // The rest, from this block's first line on, a line at a time.
             let rest = std::io::Cursor::new(block).chain(reader);
-            return acc.finish_with_csv(rest, &cols, names.len(), file, column, metadata);
+            return acc.finish_with_lines(rest, &cols, names.len(), file, column, metadata);
         }
         if done {
             return acc.into_column(column, metadata, file);
@@ -201,10 +262,154 @@ fn read_column_in_blocks<R: BufRead>(
     }
 }
 
-/// No quote and no carriage return but before a line feed: lines are `\n`-terminated and
-/// fields are cut at every comma. (The `csv` crate also ends a record at a lone `\r`.)
+/// No quote: fields are cut at every comma.
 fn plain_csv(bytes: &[u8]) -> bool {
-    memchr::memchr(b'"', bytes).is_none() && memchr::memchr_iter(b'\r', bytes).all(|i| bytes.get(i + 1) == Some(&b'\n'))
+    memchr::memchr(b'"', bytes).is_none()
+}
+
+/// A header with a `\r` that is not before its line end: the file's lines end in lone
+/// carriage returns (the old Mac form), which is not read as line ends.
+fn lone_carriage_return(header: &[u8], file: &str, line: u64) -> Result<(), DataError> {
+    match memchr::memchr(b'\r', header) {
+        Some(_) => Err(DataError::format(
+            Location::line(file, line),
+            "the header holds a carriage return: lines must end with LF or CR LF, not CR alone",
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The header's names for a message: at most 12, each at most 40 characters, escaped.
+fn names_excerpt(names: &[String]) -> String {
+    const SHOWN: usize = 12;
+    let mut out: Vec<String> = names
+        .iter()
+        .take(SHOWN)
+        .map(|n| {
+            let mut s: String = n.chars().take(40).collect();
+            if n.chars().count() > 40 {
+                s.push_str("...");
+            }
+            s.escape_debug().to_string()
+        })
+        .collect();
+    if names.len() > SHOWN {
+        out.push(format!("... {} names in all", names.len()));
+    }
+    out.join(", ")
+}
+
+/// Runs `read` on `reader` with its lines bounded to `max_line` bytes; an error that came
+/// of a longer line becomes the error that says so, with its line.
+fn bounded<R: Read, T>(
+    reader: R,
+    file: &str,
+    max_line: usize,
+    read: impl FnOnce(&mut Bounded<R>) -> Result<T, DataError>,
+) -> Result<T, DataError> {
+    let mut r = Bounded::new(reader, max_line);
+    let out = read(&mut r);
+    match (out, r.too_long) {
+        (Err(_), Some(line)) => Err(DataError::format(
+            Location::line(file, line),
+            format!(
+                "line longer than {max_line} bytes{} without a line end: not a CSV or JSON Lines text (binary data?)",
+                if max_line % (1 << 20) == 0 {
+                    format!(" ({} MiB)", max_line >> 20)
+                } else {
+                    String::new()
+                }
+            ),
+        )),
+        (out, _) => out,
+    }
+}
+
+/// A reader that hands out no line longer than `max` bytes (without its `\n`): past that it
+/// fails, and records the line (1-based), so nothing above it holds more of a line than that.
+struct Bounded<R> {
+    inner: R,
+    /// Its own buffer, at most `max` bytes, so every line wholly inside it is short enough.
+    buf: Box<[u8]>,
+    pos: usize,
+    end: usize,
+    /// Line ends handed out and consumed.
+    lines: u64,
+    /// Bytes consumed since the last line end.
+    run: usize,
+    max: usize,
+    too_long: Option<u64>,
+}
+
+impl<R: Read> Bounded<R> {
+    fn new(inner: R, max: usize) -> Self {
+        Bounded {
+            inner,
+            buf: vec![0; max.clamp(1, 1 << 20)].into_boxed_slice(),
+            pos: 0,
+            end: 0,
+            lines: 0,
+            run: 0,
+            max,
+            too_long: None,
+        }
+    }
+}
+
+impl<R: Read> Read for Bounded<R> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let avail = self.fill_buf()?;
+        let n = avail.len().min(out.len());
+        out[..n].copy_from_slice(&avail[..n]);
+        self.consume(n);
+        Ok(n)
+    }
+}
+
+impl<R: Read> BufRead for Bounded<R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        if self.run > self.max {
+            let line = self.lines + 1;
+            self.too_long = Some(line);
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("line {line} is longer than {} bytes", self.max),
+            ));
+        }
+        if self.pos == self.end {
+            self.pos = 0;
+            self.end = loop {
+                match self.inner.read(&mut self.buf) {
+                    Ok(n) => break n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => return Err(e),
+                }
+            };
+        }
+        let avail = &self.buf[self.pos..self.end];
+        // The current line may take `room` more bytes before it is one too long; a line that
+        // starts inside the buffer is no longer than the buffer, which is at most `max`.
+        let room = self.max + 1 - self.run;
+        let head = &avail[..avail.len().min(room)];
+        let n = if memchr::memchr(b'\n', head).is_some() {
+            avail.len()
+        } else {
+            head.len()
+        };
+        Ok(&avail[..n])
+    }
+
+    fn consume(&mut self, n: usize) {
+        let done = &self.buf[self.pos..self.pos + n];
+        match memchr::memrchr(b'\n', done) {
+            Some(last) => {
+                self.lines += memchr::memchr_iter(b'\n', done).count() as u64;
+                self.run = n - last - 1;
+            }
+            None => self.run += n,
+        }
+        self.pos += n;
+    }
 }
 
 /// Bytes a block of plain CSV holds before it is cut at the next line end.
@@ -223,7 +428,7 @@ impl Columns {
         let v = names.iter().position(|h| h == column).ok_or_else(|| {
             DataError::format(
                 Location::line(file, header_line),
-                format!("no column `{column}` (the header has: {})", names.join(", ")),
+                format!("no column `{column}` (the header has: {})", names_excerpt(names)),
             )
         })?;
         Ok(Columns {
@@ -278,7 +483,7 @@ impl Block {
             b.lines += 1;
             let line = line.strip_suffix(b"\r").unwrap_or(line);
             if line.is_empty() {
-                continue; // as the csv crate: a blank line is no record
+                continue; // a blank line is no record
             }
             let (mut v_cell, mut t_cell, mut n): (&[u8], &[u8], usize) = (b"", b"", 0);
             let mut from = 0;
@@ -395,57 +600,63 @@ impl Accumulated {
         Ok(())
     }
 
-    /// Reads the rest with the `csv` crate, continuing the line count and the time check.
-    fn finish_with_csv<R: std::io::Read>(
+    /// Reads the rest a line at a time, continuing the line count and the time check.
+    fn finish_with_lines<R: BufRead>(
         mut self,
-        rest: R,
+        mut rest: R,
         cols: &Columns,
         width: usize,
         file: &str,
         column: &str,
         metadata: Metadata,
     ) -> Result<Column, DataError> {
-        let mut csv = csv::ReaderBuilder::new().has_headers(false).from_reader(rest);
-        let mut rec = csv::ByteRecord::new();
-        let start = self.line;
+        let mut buf = Vec::new();
         loop {
-            match csv.read_byte_record(&mut rec) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => return Err(csv_error(e, file, start)),
+            buf.clear();
+            let line = self.line + 1;
+            if rest
+                .read_until(b'\n', &mut buf)
+                .map_err(|e| DataError::io(Location::line(file, line), e))?
+                == 0
+            {
+                break;
             }
-            let line = start + rec.position().map_or(1, |p| p.line());
-            if rec.len() != width {
-                return Err(ragged_error(file, line, rec.len(), width));
+            self.line = line;
+            let text = buf.strip_suffix(b"\n").unwrap_or(&buf);
+            let text = text.strip_suffix(b"\r").unwrap_or(text);
+            if text.is_empty() {
+                continue; // a blank line is no record
             }
-            self.push_record(&rec, line, cols, column, file)?;
+            let cells = split_csv_line(text)
+                .map_err(|msg| DataError::value(Location::line(file, line), String::from_utf8_lossy(text), msg))?;
+            if cells.len() != width {
+                return Err(ragged_error(file, line, cells.len(), width));
+            }
+            self.push_record(&cells, line, cols, column, file)?;
         }
         self.into_column(column, metadata, file)
     }
 
     fn push_record(
         &mut self,
-        rec: &csv::ByteRecord,
+        cells: &[Cow<'_, [u8]>],
         line: u64,
         cols: &Columns,
         column: &str,
         file: &str,
     ) -> Result<(), DataError> {
-        let raw = rec.get(cols.v).unwrap_or(b"").trim_ascii();
+        let cell = &cells[cols.v];
+        let raw = cell.trim_ascii();
         let v = if raw.is_empty() || raw.eq_ignore_ascii_case(b"nan") {
             f64::NAN
         } else {
-            parse_cell(rec, cols.v, column, file, line)?
+            parse_number(cell, cols.v, column, file, line)?
         };
         if let (Some(tc), Some(ts)) = (cols.t, self.times.as_mut()) {
-            let t = parse_cell(rec, tc, "t_s", file, line)?;
+            let t = parse_number(&cells[tc], tc, "t_s", file, line)?;
             let last = ts.last().copied().unwrap_or(f64::NEG_INFINITY);
             if t <= last {
-                return Err(DataError::value(
-                    Location::cell(file, line, tc + 1, "t_s"),
-                    String::from_utf8_lossy(rec.get(tc).unwrap_or(b"")),
-                    format!("time must increase (previous row: {last})"),
-                ));
+                return Err(time_error(file, line, tc, &cells[tc], last));
             }
             ts.push(t);
         }
@@ -467,35 +678,43 @@ impl Accumulated {
     }
 }
 
-/// [`read_column`] entirely through the `csv` crate (quoted fields, a quoted header): also
-/// the reference the block reader is tested against. `reader` is positioned at the header.
-pub fn read_column_csv<R: std::io::Read>(
-    reader: R,
+/// The CSV from its header on, a line at a time (quoted fields within a line, blank lines
+/// skipped). `reader` is positioned at the header; `meta_lines` lines came before it.
+fn lines_column<R: BufRead>(
+    mut reader: R,
     file: &str,
     column: &str,
     metadata: Metadata,
     meta_lines: u64,
 ) -> Result<Column, DataError> {
-    // No `csv::Trim`: trimming rebuilds every record (two allocations a row); the header
-    // names and the two cells read are trimmed here instead.
-    let mut csv = csv::ReaderBuilder::new().has_headers(true).from_reader(reader);
-    let headers = csv.byte_headers().map_err(|e| csv_error(e, file, meta_lines))?.clone();
-    let names: Vec<String> = headers
-        .iter()
-        .map(|h| String::from_utf8_lossy(h.trim_ascii()).into_owned())
-        .collect();
-    let header_line = meta_lines + 1;
-    let cols = Columns::find(&names, column, file, header_line)?;
-    let mut acc = Accumulated::new(cols.t.is_some(), header_line);
-    let mut rec = csv::ByteRecord::new();
-    while csv
-        .read_byte_record(&mut rec)
-        .map_err(|e| csv_error(e, file, meta_lines))?
-    {
-        let line = meta_lines + rec.position().map_or(1, |p| p.line());
-        acc.push_record(&rec, line, &cols, column, file)?;
-    }
-    acc.into_column(column, metadata, file)
+    let mut buf = Vec::new();
+    let mut line = meta_lines;
+    let names = loop {
+        buf.clear();
+        if reader
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| DataError::io(Location::line(file, line + 1), e))?
+            == 0
+        {
+            return Err(DataError::format(Location::file(file), "no header line"));
+        }
+        line += 1;
+        let text = buf.strip_suffix(b"\n").unwrap_or(&buf);
+        let text = text.strip_suffix(b"\r").unwrap_or(text);
+        let text = text.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(text);
+        if text.is_empty() {
+            continue;
+        }
+        lone_carriage_return(text, file, line)?;
+        let cells = split_csv_line(text)
+            .map_err(|msg| DataError::value(Location::line(file, line), String::from_utf8_lossy(text), msg))?;
+        break cells
+            .iter()
+            .map(|h| String::from_utf8_lossy(h.trim_ascii()).into_owned())
+            .collect::<Vec<String>>();
+    };
+    let cols = Columns::find(&names, column, file, line)?;
+    Accumulated::new(cols.t.is_some(), line).finish_with_lines(reader, &cols, names.len(), file, column, metadata)
 }
 
 #[cfg(test)]
@@ -528,30 +747,23 @@ mod tests {
         assert!(read("t_s,y\n", "y").is_err());
     }
 
-    /// The block reader against the `csv` crate on the same text: equal columns, or equal errors.
-    fn same_as_csv(text: &str, col: &str, block: usize) -> Result<(), String> {
+    fn read_column_in_blocks<R: BufRead>(r: R, file: &str, col: &str, block: usize) -> Result<Column, DataError> {
+        bounded(r, file, MAX_LINE, |b| csv_column(b, file, col, block))
+    }
+
+    /// The block reader against the line reader on the same text: equal columns, or equal
+    /// errors (lines counted alike).
+    fn same_as_lines(text: &str, col: &str, block: usize) -> Result<(), String> {
         let fast = read_column_in_blocks(std::io::Cursor::new(text.as_bytes()), "x.csv", col, block);
-        let mut r = std::io::Cursor::new(text.as_bytes());
-        let reference =
-            read_metadata(&mut r, "x.csv").and_then(|(meta, lines)| read_column_csv(r, "x.csv", col, meta, lines));
+        let reference = read_column_lines(std::io::Cursor::new(text.as_bytes()), "x.csv", col);
         let bits = |c: &Column| {
             let v: Vec<u64> = c.values.iter().map(|x| x.to_bits()).collect();
             (v, c.t_s.clone(), c.first_line, c.metadata.clone())
         };
-        // The csv crate's line count leaves out blank lines and lags on `\r\n`; the block
-        // reader counts the file's lines. Compare line numbers only where both are exact.
-        let blank = text.contains("\n\n") || text.contains('\r') || text.starts_with('\n');
-        let shown = |e: &DataError| {
-            let s = e.to_string();
-            match (blank, s.strip_prefix("x.csv:")) {
-                (true, Some(rest)) => rest.trim_start_matches(|c: char| c.is_ascii_digit()).to_string(),
-                _ => s,
-            }
-        };
         match (fast, reference) {
             (Ok(a), Ok(b)) if bits(&a) == bits(&b) => Ok(()),
-            (Err(a), Err(b)) if shown(&a) == shown(&b) => Ok(()),
-            (a, b) => Err(format!("block {block}: {a:?}\n  csv: {b:?}")),
+            (Err(a), Err(b)) if a.to_string() == b.to_string() => Ok(()),
+            (a, b) => Err(format!("block {block}: {a:?}\n  lines: {b:?}")),
         }
     }
 
@@ -573,7 +785,7 @@ mod tests {
     }
 
     #[test]
-    fn blocks_read_what_the_csv_crate_reads() {
+    fn blocks_read_what_the_line_reader_reads() {
         let cases = [
             "t_s,y\n0,1\n1,2\n2,3\n",
             "t_s,y\r\n0,1\r\n\r\n1, 2 \r\n2,3",
@@ -591,14 +803,14 @@ mod tests {
         ];
         for text in cases {
             for block in [1, 2, 3, 5, 8, 13, 64, 1 << 20] {
-                same_as_csv(text, "y", block).unwrap();
+                same_as_lines(text, "y", block).unwrap();
             }
         }
     }
 
     proptest::proptest! {
         #[test]
-        fn blocks_agree_with_the_csv_crate_on_any_text(
+        fn blocks_agree_with_the_line_reader_on_any_text(
             body in proptest::collection::vec(proptest::sample::select(vec![
                 "0", "1", "2", "7", ".", "-", "e", ",", ",", "\n", "\n", "\r", " ", "\"", "x", "nan", "",
             ]), 0..80),
@@ -607,11 +819,11 @@ mod tests {
         ) {
             // Arbitrary text, and mostly well-formed rows with rising times.
             let text = format!("t_s,y\n{}", body.concat());
-            same_as_csv(&text, "y", block).map_err(proptest::test_runner::TestCaseError::fail)?;
+            same_as_lines(&text, "y", block).map_err(proptest::test_runner::TestCaseError::fail)?;
             let mut t = 0u32;
             let rows: String = rising.iter().map(|&d| { t += u32::from(d); format!("{t},{d}\n") }).collect();
             let text = format!("# k = v\nt_s,y\n{rows}");
-            same_as_csv(&text, "y", block).map_err(proptest::test_runner::TestCaseError::fail)?;
+            same_as_lines(&text, "y", block).map_err(proptest::test_runner::TestCaseError::fail)?;
         }
     }
 
@@ -639,5 +851,86 @@ mod tests {
             e.contains("b.jsonl:1") && e.contains("`gyro_dph` is not a finite number"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_line_longer_than_the_bound_is_refused_with_its_line() {
+        for text in [
+            "t_s,y\n0,1\n1,22222222222\n2,3\n",
+            "t_s,y\n0,1\n1,2222222222222222222222",
+            "# meta = 12345678901234567\n",
+        ] {
+            let e = bounded(std::io::Cursor::new(text.as_bytes()), "x.csv", 12, |b| {
+                csv_column(b, "x.csv", "y", 4)
+            })
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("line longer than 12 bytes"), "{text:?}: {e}");
+            let line = if text.starts_with('#') { 1 } else { 3 };
+            assert!(e.starts_with(&format!("x.csv:{line}: ")), "{text:?}: {e}");
+        }
+        // A line of exactly the bound is read.
+        let c = bounded(
+            std::io::Cursor::new(&b"t_s,y\n0,1\n1,2.00000000\n"[..]),
+            "x.csv",
+            12,
+            |b| csv_column(b, "x.csv", "y", 4),
+        )
+        .unwrap();
+        assert_eq!(c.values, vec![1.0, 2.0]);
+        let e = bounded(
+            std::io::Cursor::new(&b"{\"y\": 1}\n{\"y\": 2222222222222}\n"[..]),
+            "x.jsonl",
+            12,
+            |b| jsonl_column(b, "x.jsonl", "y"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("x.jsonl:2: line longer than 12 bytes"), "{e}");
+    }
+
+    #[test]
+    fn an_unclosed_quote_is_refused_on_its_line() {
+        let text = "t_s,y,mark\n0,1,a\n1,2,\"oops\n2,3,b\n3,4,c\"\n4,5,d\n";
+        for block in [1, 4, 1 << 20] {
+            let e = read_column_in_blocks(std::io::Cursor::new(text.as_bytes()), "x.csv", "y", block)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("x.csv:3: a quoted field is not closed on its line"),
+                "{e}"
+            );
+        }
+        let c = read("t_s,y,mark\n0,1,\"a, b\"\n1,\"2\",\"say \"\"hi\"\"\"\n", "y").unwrap();
+        assert_eq!(c.values, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn a_header_of_many_names_is_shown_in_part() {
+        let header: Vec<String> = (0..500).map(|k| format!("c{k}{}", "x".repeat(100))).collect();
+        let text = format!("{}\n1\n", header.join(","));
+        let e = read(&text, "y").unwrap_err().to_string();
+        assert!(e.len() < 1000 && e.contains("... 500 names in all"), "{e}");
+        let e = read("t_s,y\r0,1\r1,2\r", "y").unwrap_err().to_string();
+        assert!(e.contains("not CR alone"), "{e}");
+    }
+
+    #[test]
+    fn a_json_lines_meta_object_is_metadata() {
+        let text = "{\"meta\": {\"kind\": \"gyrosurvey-log 1\", \"sample_rate_hz\": \"100\", \"seed\": 3}}\n\
+                    {\"t_s\": 0, \"gyro_dph\": 1.5}\n# a comment\n\n{\"t_s\": 0.01, \"gyro_dph\": 2.5}\n";
+        let c = read_column_jsonl(std::io::Cursor::new(text.as_bytes()), "a.jsonl", "gyro_dph").unwrap();
+        assert_eq!(c.values, vec![1.5, 2.5]);
+        assert_eq!(c.first_line, 2);
+        assert_eq!(c.metadata.kind.as_deref(), Some("gyrosurvey-log 1"));
+        assert_eq!(c.metadata.get("sample_rate_hz"), Some("100"));
+        assert_eq!(c.metadata.get("seed"), Some("3"));
+        // Only a first object is metadata; a later one is a sample without the column.
+        let late = "{\"t_s\": 0, \"gyro_dph\": 1.5}\n{\"meta\": {}}\n";
+        let e = read_column_jsonl(std::io::Cursor::new(late.as_bytes()), "a.jsonl", "gyro_dph").unwrap_err();
+        assert!(e.to_string().contains("`t_s` is in some objects"), "{e}");
+        let only = "{\"meta\": {\"a\": 1}}\n";
+        let e = read_column_jsonl(std::io::Cursor::new(only.as_bytes()), "a.jsonl", "gyro_dph").unwrap_err();
+        assert!(e.to_string().contains("no sample objects"), "{e}");
     }
 }

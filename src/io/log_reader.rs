@@ -938,7 +938,7 @@ fn trim(mut s: &[u8]) -> &[u8] {
 
 /// Splits one CSV line with quoting (RFC 4180 within a line): `"a, b"` is one field and
 /// `""` inside quotes is a quote.
-fn split_csv_line(line: &[u8]) -> Result<Vec<std::borrow::Cow<'_, [u8]>>, &'static str> {
+pub(crate) fn split_csv_line(line: &[u8]) -> Result<Vec<std::borrow::Cow<'_, [u8]>>, &'static str> {
     use std::borrow::Cow;
     let mut out = Vec::new();
     let mut i = 0;
