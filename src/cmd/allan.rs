@@ -365,6 +365,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let n = series.phase.len();
     let ms = averaging_factors(&args.taus, kind, n, tau0_s).map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
+    allan::check_cost(kind, n, &ms, series.gaps.is_some()).map_err(|e| super::values::usage(format!("--taus: {e}")))?;
     let ci = CiOptions {
         level: args.confidence,
         alpha: args.alpha,
@@ -601,6 +602,43 @@ fn write_csv(w: &mut dyn Write, a: &Analysis) -> Result<()> {
     Ok(())
 }
 
+/// The rows as [`render_table`] renders them, written a row at a time: `rows` is walked
+/// twice (the widths, then the text), so a curve of every tau is never held as text.
+fn stream_table<'a>(
+    w: &mut dyn Write,
+    headers: &[&str],
+    rows: &dyn Fn() -> Box<dyn Iterator<Item = Vec<String>> + 'a>,
+) -> std::io::Result<()> {
+    let mut widths: Vec<usize> = headers.iter().map(|h| h.len()).collect();
+    for r in rows() {
+        for (wi, c) in widths.iter_mut().zip(&r) {
+            *wi = (*wi).max(c.chars().count());
+        }
+    }
+    let line = |w: &mut dyn Write, cells: &mut dyn Iterator<Item = &str>| -> std::io::Result<()> {
+        let mut s = String::new();
+        for (i, c) in cells.enumerate() {
+            if i > 0 {
+                s.push_str("  ");
+            }
+            let wd = widths.get(i).copied().unwrap_or(0);
+            if c.parse::<f64>().is_ok() || c == "-" {
+                s.push_str(&format!("{c:>wd$}"));
+            } else {
+                s.push_str(&format!("{c:<wd$}"));
+            }
+        }
+        writeln!(w, "{}", s.trim_end_matches(' '))
+    };
+    line(w, &mut headers.iter().copied())?;
+    let total: usize = widths.iter().sum::<usize>() + 2 * widths.len().saturating_sub(1);
+    writeln!(w, "{}", "-".repeat(total))?;
+    for r in rows() {
+        line(w, &mut r.iter().map(String::as_str))?;
+    }
+    Ok(())
+}
+
 fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
     let unit = unit_of(&a.column);
     let shown = if unit.is_empty() {
@@ -609,8 +647,7 @@ fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
         format!(" ({unit})")
     };
     writeln!(w, "{} of {}{shown}, tau0 = {} s", a.kind.name(), a.column, a.tau0_s)?;
-    let rows: Vec<Vec<String>> = a.points.iter().map(point_row).collect();
-    write!(w, "{}", render_table(&POINT_HEADERS, &rows))?;
+    stream_table(w, &POINT_HEADERS, &|| Box::new(a.points.iter().map(point_row)))?;
     writeln!(w)?;
     writeln!(w, "noise terms (IEEE 952) from the overlapping Allan deviation")?;
     let mut rows = Vec::new();
@@ -644,4 +681,21 @@ fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_streamed_table_is_the_rendered_one() {
+        let rows = vec![
+            vec!["0.01".to_string(), "5.9e0".into(), "".into(), "x y".into()],
+            vec!["100".to_string(), "-".into(), "7".into(), "long text here".into()],
+        ];
+        let headers = ["tau_s", "dev", "n", "note"];
+        let mut out = Vec::new();
+        stream_table(&mut out, &headers, &|| Box::new(rows.iter().cloned())).unwrap();
+        assert_eq!(String::from_utf8(out).unwrap(), render_table(&headers, &rows));
+    }
 }

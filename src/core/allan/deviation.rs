@@ -282,17 +282,19 @@ fn third_differences(x: &[f64], gaps: Option<&Gaps>, m: usize, stride: usize) ->
 }
 
 /// Sum over j of `(sum_{i=j}^{j+m-1} d2(i))^2` (modified Allan, SP 1065 eq. 14). The inner
-/// sum slides by one term a step and is recomputed exactly every 1024 steps so rounding
-/// cannot accumulate along a long record.
+/// sum slides by one term a step and is recomputed exactly every `max(1024, m)` steps so
+/// rounding cannot accumulate along a long record (a recomputation costs m terms, so at most
+/// one more term a step: `O(N)` per factor at every m).
 fn modified_sums(x: &[f64], gaps: Option<&Gaps>, m: usize) -> (f64, usize) {
     let d2 = |i: usize| x[i + 2 * m] - 2.0 * x[i + m] + x[i];
     let fresh = |j: usize| (j..j + m).map(d2).sum::<f64>();
     let terms = x.len() + 1 - 3 * m;
+    let every = m.max(1024);
     let (mut s, mut n) = (0.0, 0usize);
     let mut inner = fresh(0);
     for j in 0..terms {
         if j > 0 {
-            inner = if j % 1024 == 0 {
+            inner = if j % every == 0 {
                 fresh(j)
             } else {
                 inner + d2(j + m - 1) - d2(j - 1)

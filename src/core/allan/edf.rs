@@ -46,8 +46,21 @@ fn sz(t: f64, f: f64, alpha: i32, d: u32) -> f64 {
 }
 
 /// Eq. (10): the basic sum.
+///
+/// White PM unaveraged over the stride (alpha = 2, `f = s`, the overlapping unmodified case
+/// at large m, where j reaches (d + 1) m): `sx(t)` is a tent of half-width `1/f`, so
+/// `sz(k/s)` vanishes unless k is a multiple of s, and only those terms are added (at most
+/// d + 1 of them instead of j).
 fn basic_sum(j: f64, m: f64, s: f64, f: f64, alpha: i32, d: u32) -> f64 {
     let mut sum = sz(0.0, f, alpha, d).powi(2) + (1.0 - j / m) * sz(j / s, f, alpha, d).powi(2);
+    if alpha == 2 && s == f && s > 1.0 && s.fract() == 0.0 {
+        let mut k = s;
+        while k < j {
+            sum += 2.0 * (1.0 - k / m) * sz(k / s, f, alpha, d).powi(2);
+            k += s;
+        }
+        return sum;
+    }
     let mut k = 1.0;
     while k < j {
         sum += 2.0 * (1.0 - k / m) * sz(k / s, f, alpha, d).powi(2);
@@ -474,6 +487,32 @@ fn quadratic_fit(x: &[f64], m: usize, n: usize) -> Option<impl Fn(usize) -> f64>
 
 #[cfg(test)]
 mod tests {
+    /// The white-PM basic sum over the multiples of the stride only equals the sum over every
+    /// k (the other terms vanish: `sx` is a tent of half-width 1/f), for Allan and Hadamard.
+    #[test]
+    fn the_sparse_white_pm_sum_equals_the_full_one() {
+        let full = |j: f64, m: f64, s: f64, f: f64, d: u32| {
+            let mut sum = sz(0.0, f, 2, d).powi(2) + (1.0 - j / m) * sz(j / s, f, 2, d).powi(2);
+            let mut k = 1.0;
+            while k < j {
+                sum += 2.0 * (1.0 - k / m) * sz(k / s, f, 2, d).powi(2);
+                k += 1.0;
+            }
+            sum
+        };
+        for d in [2u32, 3] {
+            for m in [2usize, 3, 7, 64, 250, 1000] {
+                for n in [4 * m, 5 * m + 3, 7 * m] {
+                    let mf = m as f64;
+                    let big_m = 1.0 + (mf * (n as f64 - mf * f64::from(d)) / mf).floor();
+                    let j = big_m.min((f64::from(d) + 1.0) * mf);
+                    let (a, b) = (basic_sum(j, big_m, mf, mf, 2, d), full(j, big_m, mf, mf, d));
+                    assert!((a - b).abs() <= 1e-9 * b.abs(), "d={d} m={m} n={n}: {a} vs {b}");
+                }
+            }
+        }
+    }
+
     use super::*;
 
     #[test]

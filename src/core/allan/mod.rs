@@ -162,6 +162,67 @@ pub fn averaging_factors(spec: &TauSpec, kind: Kind, n: usize, tau0_s: f64) -> R
     Ok(ms)
 }
 
+/// The most the sums of one curve may cost ([`sum_cost`], about a nanosecond a unit on one
+/// core); a request past it is refused ([`check_cost`]) rather than left to run for hours.
+/// About a minute on two cores (docs/ALLAN.md).
+pub const MAX_SUM_COST: f64 = 5e10;
+
+/// What the sums of `kind` at the factors `ms` on `n` phase points cost, in units of one
+/// vectorised squared term (measured: docs/ALLAN.md): `N - 3m` a factor for the overlapping
+/// Hadamard sum, 1.5 (N - 2m) for the overlapping Allan sum with gaps, 2.5 (N - 3m + 1) for
+/// the modified (a slide and a square a term), 1.5 (N - 2) for the total, `N/m` for the
+/// non-overlapping kinds; a gap-free OADEV counts the cheaper of its blocked direct sums and
+/// its FFT route (`fast::cost`, 0.4 of a unit a term). So every factor (`--taus all`) costs about `N^2/6` (ohdev),
+/// `0.42 N^2` (mdev, tdev), `0.75 N^2` (totdev), `0.37 N^2` (oadev with gaps), `N ln N` (adev,
+/// hdev) and `6 N log2(N)^2` (gap-free oadev).
+pub fn sum_cost(kind: Kind, n: usize, ms: &[usize], gapped: bool) -> f64 {
+    if kind == Kind::Oadev && !gapped {
+        // `fast`'s unit is one term of the blocked AVX2 kernel, 0.4 of this one.
+        return 0.4 * fast::cost(n, ms);
+    }
+    let max = max_factor(kind, n);
+    let nf = n as f64;
+    let per = |m: usize| -> f64 {
+        if m == 0 || m > max {
+            return 0.0;
+        }
+        let m = m as f64;
+        match kind {
+            Kind::Adev => (nf - 2.0 * m) / m,
+            Kind::Hdev => (nf - 3.0 * m) / m,
+            Kind::Oadev => 1.5 * (nf - 2.0 * m),
+            Kind::Ohdev => nf - 3.0 * m,
+            Kind::Mdev | Kind::Tdev => 2.5 * (nf - 3.0 * m + 1.0),
+            Kind::Totdev => 1.5 * (nf - 2.0),
+        }
+    };
+    ms.iter().map(|&m| per(m)).sum()
+}
+
+/// Refuses a curve whose sums would cost more than [`MAX_SUM_COST`], saying why and what to
+/// ask for instead. A gap-free OADEV is never refused: every tau costs it `O(N log^2 N)`
+/// (its FFT route), not `O(N^2)`.
+///
+/// # Errors
+/// The message, for the caller to report as a usage error.
+pub fn check_cost(kind: Kind, n: usize, ms: &[usize], gapped: bool) -> Result<(), String> {
+    let cost = sum_cost(kind, n, ms, gapped);
+    if cost <= MAX_SUM_COST || (kind == Kind::Oadev && !gapped) {
+        return Ok(());
+    }
+    let route = if kind == Kind::Oadev {
+        " with gaps (gap-free oadev has an O(N log^2 N) route for every tau)"
+    } else {
+        " (only gap-free oadev has an O(N log^2 N) route for every tau)"
+    };
+    Err(format!(
+        "{} at {} averaging factors on {n} phase points would cost about {cost:.1e} terms, more than the {MAX_SUM_COST:.0e} allowed: \
+         its cost grows with the square of the record{route}. Use --taus octave, decade or N-per-decade (e.g. 10-per-decade), or a shorter record",
+        kind.name(),
+        ms.len(),
+    ))
+}
+
 /// One point of a deviation curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
@@ -284,5 +345,54 @@ mod tests {
         );
         assert!(averaging_factors(&TauSpec::List(vec![0.7]), Kind::Oadev, 1001, 0.5).is_err());
         assert!(averaging_factors(&TauSpec::List(vec![600.0]), Kind::Oadev, 1001, 1.0).is_err());
+    }
+
+    #[test]
+    fn every_tau_of_a_quadratic_kind_is_refused_past_the_cost() {
+        let all = |kind: Kind, n: usize| averaging_factors(&TauSpec::All, kind, n, 1.0).unwrap();
+        let octave = |kind: Kind, n: usize| averaging_factors(&TauSpec::Octave, kind, n, 1.0).unwrap();
+        for kind in [Kind::Mdev, Kind::Tdev, Kind::Ohdev, Kind::Totdev] {
+            assert!(
+                check_cost(kind, 100_001, &all(kind, 100_001), false).is_ok(),
+                "{kind:?}"
+            );
+            let e = check_cost(kind, 1_000_001, &all(kind, 1_000_001), false).unwrap_err();
+            assert!(e.contains("square of the record") && e.contains("--taus octave"), "{e}");
+            assert!(
+                check_cost(kind, 15_000_001, &octave(kind, 15_000_001), false).is_ok(),
+                "{kind:?}"
+            );
+        }
+        // Gap-free OADEV has its FFT route; with gaps it is quadratic too. The non-overlapping
+        // kinds cost N ln N.
+        assert!(check_cost(Kind::Oadev, 15_000_001, &all(Kind::Oadev, 15_000_001), false).is_ok());
+        assert!(check_cost(Kind::Oadev, 1_000_001, &all(Kind::Oadev, 1_000_001), true).is_err());
+        for kind in [Kind::Adev, Kind::Hdev] {
+            assert!(
+                check_cost(kind, 15_000_001, &all(kind, 15_000_001), false).is_ok(),
+                "{kind:?}"
+            );
+        }
+        // The limit in N for every tau (docs/ALLAN.md): mdev 346 000, ohdev 548 000, totdev 258 000.
+        let limit = |kind: Kind| {
+            let (mut lo, mut hi) = (1000usize, 10_000_000usize);
+            while hi - lo > 1000 {
+                let mid = (lo + hi) / 2;
+                if check_cost(kind, mid, &all(kind, mid), false).is_ok() {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        for (kind, want) in [
+            (Kind::Mdev, 346_000.0),
+            (Kind::Ohdev, 548_000.0),
+            (Kind::Totdev, 258_000.0),
+        ] {
+            let got = limit(kind) as f64;
+            assert!((got - want).abs() <= 0.01 * want, "{kind:?}: {got}");
+        }
     }
 }
