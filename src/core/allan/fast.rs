@@ -59,15 +59,28 @@ const COST_PER_N_LOG2_SQ: f64 = 6.0;
 /// [`DIRECT_UP_TO`]. Octave and decade lists (at most `log2 n` factors) never qualify:
 /// their direct cost is below `n log2 n`.
 pub fn worthwhile(n: usize, ms: &[usize]) -> bool {
+    let (direct, fft) = costs(n, ms);
+    fft < direct
+}
+
+/// What the sums at `ms` cost, in direct terms: the cheaper of the direct sums and the FFT
+/// route (as [`worthwhile`] chooses).
+pub fn cost(n: usize, ms: &[usize]) -> f64 {
+    let (direct, fft) = costs(n, ms);
+    direct.min(fft)
+}
+
+/// The direct cost and the FFT route's (infinite where the route is not taken at all).
+fn costs(n: usize, ms: &[usize]) -> (f64, f64) {
     let max = n.saturating_sub(1) / 2;
-    if n < 4 * DIRECT_UP_TO || ms.len() <= 64 {
-        return false;
-    }
     let terms = |m: usize| if m >= 1 && m <= max { (n - 2 * m) as f64 } else { 0.0 };
     let direct: f64 = ms.iter().map(|&m| terms(m)).sum();
+    if n < 4 * DIRECT_UP_TO || ms.len() <= 64 {
+        return (direct, f64::INFINITY);
+    }
     let kept: f64 = ms.iter().filter(|&&m| m <= DIRECT_UP_TO).map(|&m| terms(m)).sum();
     let lg = (n as f64).log2();
-    COST_PER_N_LOG2_SQ * n as f64 * lg * lg + kept < direct
+    (direct, COST_PER_N_LOG2_SQ * n as f64 * lg * lg + kept)
 }
 
 /// `S(m) = sum_{i<N-2m} (x[i+2m] - 2 x[i+m] + x[i])^2` at each factor of `ms` (0 where m is
@@ -168,6 +181,11 @@ fn detrended(x: &[f64]) -> Vec<f64> {
 fn expansion(x: &[f64], top: usize) -> Expansion {
     let x = detrended(x);
     let n = x.len();
+    // One transform at a time (the autocorrelation, then the heads): the peak memory is the
+    // larger of the two, not their sum.
+    let lags = 2 * top;
+    let r = autocorrelation(&x, lags, half_size(n + lags));
+    let (h, t) = heads(&x, top);
     let mut hi = Vec::with_capacity(n + 1);
     let mut lo = Vec::with_capacity(n + 1);
     let (mut s, mut c) = (0.0f64, 0.0f64);
@@ -183,62 +201,119 @@ fn expansion(x: &[f64], top: usize) -> Expansion {
         lo.push(c);
     }
     let energy = s + c;
-    let nfft = (n + 2 * top).next_power_of_two();
-    let rev: Vec<f64> = x.iter().rev().copied().collect();
-    let (r, (h, t)) = rayon::join(|| autocorrelation(&x, 2 * top, nfft), || heads(&x, &rev, top));
+    let nfft = 2 * half_size(n + lags);
     let bound = ERROR_BOUND * f64::EPSILON * (nfft as f64).log2() * energy;
     Expansion { hi, lo, r, h, t, bound }
 }
 
-/// The process-wide FFT planner: plans (twiddles) are made once per size and reused.
+/// Transforms of at most this length keep their plans (twiddles) for the process; a longer
+/// one is planned for the one use, so its tables go with it.
+const KEEP_PLANS_UP_TO: usize = 1 << 20;
+
+/// An FFT plan: from the process-wide planner (made once per size and reused) up to
+/// [`KEEP_PLANS_UP_TO`], a planner of its own above.
 fn plan(len: usize, inverse: bool) -> Arc<dyn Fft<f64>> {
     static PLANNER: OnceLock<Mutex<FftPlanner<f64>>> = OnceLock::new();
+    let make = |planner: &mut FftPlanner<f64>| {
+        if inverse {
+            planner.plan_fft_inverse(len)
+        } else {
+            planner.plan_fft_forward(len)
+        }
+    };
+    if len > KEEP_PLANS_UP_TO {
+        return make(&mut FftPlanner::new());
+    }
     let planner = PLANNER.get_or_init(|| Mutex::new(FftPlanner::new()));
     // A poisoned lock only means another thread panicked while planning; the planner's
     // cache is still consistent (plans are inserted whole).
     let mut planner = planner.lock().unwrap_or_else(|p| p.into_inner());
-    if inverse {
-        planner.plan_fft_inverse(len)
-    } else {
-        planner.plan_fft_forward(len)
-    }
+    make(&mut planner)
 }
 
-/// `R(k)` for k = 0 ..= `lags` by one forward and one inverse FFT of size `nfft`
-/// (`nfft >= n + lags`, so the circular correlation does not wrap).
-fn autocorrelation(x: &[f64], lags: usize, nfft: usize) -> Vec<f64> {
-    let mut buf = vec![Complex64::new(0.0, 0.0); nfft];
-    for (b, &v) in buf.iter_mut().zip(x) {
-        b.re = v;
+/// The transform length for `len` points: the next power of two up to 2^16; above, the
+/// smallest length `>= len` of the form `k 2^e`, k in 4..=7: the FFT is about as fast as at
+/// a power of two and wastes at most a quarter of the memory, where the next power of two
+/// may waste half.
+fn nice_size(len: usize) -> usize {
+    if len <= 1 << 16 {
+        return len.max(1).next_power_of_two();
     }
-    plan(nfft, false).process(&mut buf);
-    for b in buf.iter_mut() {
-        *b = Complex64::new(b.norm_sqr(), 0.0);
+    let mut e = 1usize;
+    while 8 * e < len {
+        e *= 2;
     }
-    plan(nfft, true).process(&mut buf);
+    (4..=8).map(|k| k * e).find(|&v| v >= len).unwrap_or(8 * e)
+}
+
+/// Half the length of the real transform for a linear correlation of `len` points: the
+/// complex transform of that size does it ([`autocorrelation`]).
+fn half_size(len: usize) -> usize {
+    nice_size(len.div_ceil(2))
+}
+
+/// `R(k)` for k = 0 ..= `lags` by one forward and one inverse complex FFT of size `half`,
+/// which is a real transform of `2 half >= n + lags` points (so the circular correlation does
+/// not wrap): `z[k] = x[2k] + i x[2k+1]`, the spectrum `X` of x unpacked from `Z`, `|X|^2`,
+/// and the inverse packed the same way (`r[2k]` and `r[2k+1]` as real and imaginary parts).
+fn autocorrelation(x: &[f64], lags: usize, half: usize) -> Vec<f64> {
+    let n = x.len();
+    let mut z = vec![Complex64::new(0.0, 0.0); half];
+    for (k, zk) in z.iter_mut().enumerate().take(n.div_ceil(2)) {
+        zk.re = x[2 * k];
+        zk.im = x.get(2 * k + 1).copied().unwrap_or(0.0);
+    }
+    plan(half, false).process(&mut z);
+    let nfft = 2 * half;
+    // k = 0 (and half): X[0] = Re Z0 + Im Z0, X[half] = Re Z0 - Im Z0.
+    let (p0, ph) = ((z[0].re + z[0].im).powi(2), (z[0].re - z[0].im).powi(2));
+    z[0] = Complex64::new(p0 + ph, p0 - ph);
+    // The pairs k, j = half - k: with E = (Z[k] + conj Z[j]) / 2, O = (Z[k] - conj Z[j]) / 2i
+    // and w = exp(-2 pi i k / nfft), X[k] = E + w O and X[j] = conj(E - w O); then
+    // Y[k] = (P[k] + P[j]) + i (P[k] - P[j]) conj(w), Y[j] = (P[k] + P[j]) + i (P[k] - P[j]) w.
+    for k in 1..=half / 2 {
+        let j = half - k;
+        let (zk, zj) = (z[k], z[j]);
+        let e = (zk + zj.conj()) * 0.5;
+        let o = (zk - zj.conj()) * Complex64::new(0.0, -0.5);
+        let (sin, cos) = (-2.0 * std::f64::consts::PI * k as f64 / nfft as f64).sin_cos();
+        let w = Complex64::new(cos, sin);
+        let (pk, pj) = ((e + w * o).norm_sqr(), (e - w * o).norm_sqr());
+        let i_diff = Complex64::new(0.0, pk - pj);
+        z[k] = Complex64::new(pk + pj, 0.0) + i_diff * w.conj();
+        z[j] = Complex64::new(pk + pj, 0.0) + i_diff * w;
+    }
+    plan(half, true).process(&mut z);
     let scale = 1.0 / nfft as f64;
-    buf[..=lags].iter().map(|b| b.re * scale).collect()
+    (0..=lags)
+        .map(|l| {
+            let c = z[l / 2];
+            scale * if l % 2 == 0 { c.re } else { c.im }
+        })
+        .collect()
 }
 
-/// The heads `H(m) = sum_{j<m} x[j] x[j+m]` of `x` and of `rev` (the tails of x), for
+/// The heads `H(m) = sum_{j<m} x[j] x[j+m]` of `x` and of its reverse (the tails of x), for
 /// m = 0 ..= `top` (needs `2 top <= x.len()`).
-fn heads(x: &[f64], rev: &[f64], top: usize) -> (Vec<f64>, Vec<f64>) {
+fn heads(x: &[f64], top: usize) -> (Vec<f64>, Vec<f64>) {
     let mut h = vec![0.0; top + 1];
     let mut t = vec![0.0; top + 1];
-    solve(x, rev, 0, top + 1, &mut h, &mut t);
+    solve(x, 0, top + 1, &mut h, &mut t);
     (h, t)
 }
 
-/// Adds to `h[m - lo]` (and `t`, for `rev`) the pairs `x[j] x[j+m]` with `lo <= j < m`,
-/// for every m in `lo..hi`: the two halves recursively (in parallel; they write disjoint
-/// parts), then the rectangle j in `lo..mid` by m in `mid..hi` as one cross-correlation.
-fn solve(x: &[f64], rev: &[f64], lo: usize, hi: usize, h: &mut [f64], t: &mut [f64]) {
+/// Adds to `h[m - lo]` (and `t`, for the reversed record) the pairs `x[j] x[j+m]` with
+/// `lo <= j < m`, for every m in `lo..hi`: the two halves recursively (in parallel; they
+/// write disjoint parts), then the rectangle j in `lo..mid` by m in `mid..hi` as one
+/// cross-correlation.
+fn solve(x: &[f64], lo: usize, hi: usize, h: &mut [f64], t: &mut [f64]) {
+    let last = x.len() - 1;
     if hi - lo <= LEAF {
         for m in lo..hi {
             let (mut a, mut b) = (0.0, 0.0);
             for j in lo..m {
                 a += x[j] * x[j + m];
-                b += rev[j] * rev[j + m];
+                b += x[last - j] * x[last - j - m];
             }
             h[m - lo] += a;
             t[m - lo] += b;
@@ -249,9 +324,9 @@ fn solve(x: &[f64], rev: &[f64], lo: usize, hi: usize, h: &mut [f64], t: &mut [f
     {
         let (h0, h1) = h.split_at_mut(mid - lo);
         let (t0, t1) = t.split_at_mut(mid - lo);
-        rayon::join(|| solve(x, rev, lo, mid, h0, t0), || solve(x, rev, mid, hi, h1, t1));
+        rayon::join(|| solve(x, lo, mid, h0, t0), || solve(x, mid, hi, h1, t1));
     }
-    let (ch, ct) = rectangle(x, rev, lo, mid, hi);
+    let (ch, ct) = rectangle(x, lo, mid, hi);
     for (d, (a, b)) in ch.into_iter().zip(ct).enumerate() {
         h[mid - lo + d] += a;
         t[mid - lo + d] += b;
@@ -259,20 +334,21 @@ fn solve(x: &[f64], rev: &[f64], lo: usize, hi: usize, h: &mut [f64], t: &mut [f
 }
 
 /// `c[d] = sum_{j=lo}^{mid-1} x[j] x[j + mid + d]` for d in `0..hi-mid`, for `x` and for
-/// `rev`. With `u[k] = x[lo+k]` (k < mid-lo) and `v[k] = x[lo+mid+k]` this is the
+/// its reverse. With `u[k] = x[lo+k]` (k < mid-lo) and `v[k] = x[lo+mid+k]` this is the
 /// correlation `sum_k u[k] v[k+d]`: one FFT of `u + i v` gives both spectra (u and v are
 /// real), `conj(U) V` is the correlation's, and the two records' correlations (both real)
 /// share one inverse FFT as real and imaginary parts.
-fn rectangle(x: &[f64], rev: &[f64], lo: usize, mid: usize, hi: usize) -> (Vec<f64>, Vec<f64>) {
+fn rectangle(x: &[f64], lo: usize, mid: usize, hi: usize) -> (Vec<f64>, Vec<f64>) {
     let (a, b) = (mid - lo, hi - mid);
-    let nfft = (a + b).next_power_of_two();
+    let nfft = nice_size(a + b);
     let fwd = plan(nfft, false);
-    let spectrum = |rec: &[f64]| {
+    let last = x.len() - 1;
+    let spectrum = |at: &dyn Fn(usize) -> f64| {
         let mut z = vec![Complex64::new(0.0, 0.0); nfft];
         for (k, zk) in z.iter_mut().enumerate().take(a + b - 1) {
-            zk.im = rec[lo + mid + k];
+            zk.im = at(lo + mid + k);
             if k < a {
-                zk.re = rec[lo + k];
+                zk.re = at(lo + k);
             }
         }
         fwd.process(&mut z);
@@ -292,10 +368,13 @@ fn rectangle(x: &[f64], rev: &[f64], lo: usize, mid: usize, hi: usize) -> (Vec<f
         }
         z
     };
-    let mut w = spectrum(x);
+    let mut w = spectrum(&|i| x[i]);
     let i = Complex64::new(0.0, 1.0);
-    for (p, q) in w.iter_mut().zip(spectrum(rev)) {
-        *p += i * q;
+    {
+        let rev = spectrum(&|i| x[last - i]);
+        for (p, q) in w.iter_mut().zip(rev) {
+            *p += i * q;
+        }
     }
     plan(nfft, true).process(&mut w);
     let scale = 1.0 / nfft as f64;
@@ -390,9 +469,8 @@ mod tests {
         let mut r = rng(3);
         for n in [3usize, 4, 9, 300, 1001, 2 * LEAF + 7] {
             let x: Vec<f64> = (0..n).map(|_| r.gen_range(-1.0..1.0)).collect();
-            let rev: Vec<f64> = x.iter().rev().copied().collect();
             let top = (n - 1) / 2;
-            let (h, t) = heads(&x, &rev, top);
+            let (h, t) = heads(&x, top);
             for m in 0..=top {
                 let want_h: f64 = (0..m).map(|j| x[j] * x[j + m]).sum();
                 let want_t: f64 = (n - 2 * m..n - m).map(|i| x[i] * x[i + m]).sum();
@@ -411,13 +489,34 @@ mod tests {
     }
 
     #[test]
+    fn nice_sizes() {
+        for len in (1..5000usize).chain((1 << 16) - 100..(1 << 16) + 5000) {
+            let s = nice_size(len);
+            assert!(s >= len, "{len} -> {s}");
+            if len <= 1 << 16 {
+                assert!(s.is_power_of_two() && s < 2 * len, "{len} -> {s}");
+            } else {
+                assert!(4 * s <= 5 * len + 20, "{len} -> {s}");
+            }
+        }
+        assert_eq!(nice_size(1 << 20), 1 << 20);
+        assert_eq!(nice_size((1 << 20) + 1), 5 << 18);
+    }
+
+    #[test]
     fn autocorrelation_equals_the_direct_sum() {
         let mut r = rng(4);
         let x: Vec<f64> = (0..777).map(|_| r.gen_range(-1.0..1.0)).collect();
-        let got = autocorrelation(&x, 776, (777 + 776usize).next_power_of_two());
-        for (k, g) in got.iter().enumerate() {
-            let want: f64 = (0..777 - k).map(|i| x[i] * x[i + k]).sum();
-            assert!((g - want).abs() <= 1e-12, "k={k}: {g} vs {want}");
+        for (n, lags) in [(777usize, 776usize), (776, 775), (10, 9), (1, 0), (2, 1), (1000, 400)] {
+            let x: Vec<f64> = x.iter().copied().cycle().take(n).collect();
+            for half in [half_size(n + lags), (n + lags).div_ceil(2).next_power_of_two()] {
+                let got = autocorrelation(&x, lags, half);
+                assert_eq!(got.len(), lags + 1);
+                for (k, g) in got.iter().enumerate() {
+                    let want: f64 = (0..n - k).map(|i| x[i] * x[i + k]).sum();
+                    assert!((g - want).abs() <= 1e-12, "n={n} half={half} k={k}: {g} vs {want}");
+                }
+            }
         }
     }
 
