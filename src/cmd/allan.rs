@@ -14,14 +14,17 @@ use std::io::Write;
 use std::path::PathBuf;
 
 const AFTER_HELP: &str = "\
-Input: a raw log or any CSV with a header; --column names a numeric column (default gyro_dph),
-its unit is the suffix of its name and every deviation is in that unit. The sample interval
-tau0 comes from t_s (the median step), else --rate, else the log's sample_rate_hz.
+Input: a raw log (CSV or JSON Lines) or any CSV with a header, lines of at most 1 MiB;
+--column names a numeric column (default gyro_dph), its unit is the suffix of its name and
+every deviation is in that unit. The sample interval tau0 comes from t_s (the median step),
+else --rate, else the log's sample_rate_hz.
 
 Rate input (the default) is integrated to phase as Stable32 does: x[0] = 0,
 x[k] = tau0 (y[0] + ... + y[k-1]), so N samples give N + 1 phase points.
 
 --taus: octave (m = 1, 2, 4, ...), decade, all (every m), N-per-decade, or seconds 1,10,100.
+Every m of mdev, tdev, ohdev, totdev (and oadev with gaps) costs O(N^2): past 5e10 terms
+(about 3 x 10^5 samples) it is refused; gap-free oadev does every m in O(N log^2 N).
 Confidence: 68.3 % by default (--confidence), chi-square bounds on Greenhall's EDF with the
 noise type identified at each tau (lag-1 autocorrelation) unless --alpha fixes it.
 
