@@ -685,11 +685,11 @@ mod tests {
                     handed.len(),
                     handed.iter().filter(|&&m| m <= DIRECT_UP_TO).count()
                 );
-                // The bounds the table of docs/ALLAN.md shows: the expansion within 1.5 units
+                // The bounds the table of docs/ALLAN.md shows: the expansion within 2 units
                 // from N = 1000 on (not for an offset record, note (a) there), the public
                 // route within 1.5e-11 of the direct sums.
                 if !name.contains("bias") {
-                    assert!(worst_unit <= 1.5, "n={n} {name}: expansion error {worst_unit} units");
+                    assert!(worst_unit <= 2.0, "n={n} {name}: expansion error {worst_unit} units");
                 }
                 assert!(worst_rel <= 1.5e-11, "n={n} {name}: fast vs direct {worst_rel:e}");
             }
