@@ -188,12 +188,8 @@ fn text(cell: &[u8]) -> String {
     String::from_utf8_lossy(cell).into_owned()
 }
 
-/// Parses one numeric cell: finite numbers only, the error names line, column and value.
-pub(crate) fn parse_cell(rec: &csv::ByteRecord, c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
-    parse_number(rec.get(c).unwrap_or(b""), c, name, file, line)
-}
-
-/// [`parse_cell`] on the cell's bytes: `raw` is column `c` (0-based) of `line`.
+/// Parses one numeric cell: `raw` is column `c` (0-based) of `line`; finite numbers only, the
+/// error names line, column and value.
 pub(crate) fn parse_number(raw: &[u8], c: usize, name: &str, file: &str, line: u64) -> Result<f64, DataError> {
     // Blanks other than ASCII ones are trimmed as `str::trim` does (the fast path sees none).
     let text = match raw.first().zip(raw.last()) {
@@ -207,24 +203,6 @@ pub(crate) fn parse_number(raw: &[u8], c: usize, name: &str, file: &str, line: u
             e.message(),
         )
     })
-}
-
-/// Turns a csv-crate error into a located [`DataError`].
-pub(crate) fn csv_error(e: csv::Error, file: &str, meta_lines: u64) -> DataError {
-    let line = e.position().map(|p| p.line() + meta_lines);
-    let at = match line {
-        Some(l) => Location::line(file, l),
-        None => Location::file(file),
-    };
-    match e.into_kind() {
-        csv::ErrorKind::Io(io) => DataError::io(at, io),
-        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => DataError::format(
-            at,
-            format!("row has {len} fields, the header has {expected_len} (wrong delimiter or a truncated line?)"),
-        ),
-        csv::ErrorKind::Utf8 { .. } => DataError::format(at, "the text is not UTF-8 (binary data?)"),
-        other => DataError::format(at, format!("{other:?}")),
-    }
 }
 
 #[cfg(test)]
