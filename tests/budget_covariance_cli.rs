@@ -396,15 +396,15 @@ fn the_probe_budget_marks_the_stations_beyond_its_linear_model() {
 }
 
 #[test]
-fn a_declared_frame_reading_error_the_model_lacks_is_named() {
-    // The probe's ISCWSA-form model has no frame-reading term: a sensor that declares one
-    // gets a covariance that says what it left out (JSON `left_out`, a note on stderr);
-    // one that does not declares nothing left out.
+fn a_declared_frame_reading_error_enters_the_probe_covariance() {
+    // The probe's ISCWSA-form model carries the frame sensor's reading error as `FRD`
+    // (docs/BUDGET.md section 5): declared, it is a term at TD with a share of the
+    // horizontal variance and the TD ellipse grows; undeclared, its share is 0.
     let dir = tempfile::tempdir().unwrap();
     let sensor = dir.path().join("read.sensor.json");
-    std::fs::write(&sensor, r#"{"frame_angle_reading_error_deg": 0.3}"#).unwrap();
+    std::fs::write(&sensor, r#"{"frame_angle_reading_error_deg": 2.0}"#).unwrap();
     let stations = common::root().join("data/vystrinskoye-30.stations.csv");
-    let args = |s: Option<&std::path::Path>| {
+    let run = |s: Option<&std::path::Path>| -> Value {
         let mut a = vec![
             "budget".to_string(),
             "--stations".into(),
@@ -414,22 +414,27 @@ fn a_declared_frame_reading_error_the_model_lacks_is_named() {
         if let Some(s) = s {
             a.extend(["--sensor".into(), s.display().to_string()]);
         }
-        a
+        let out = common::bin().args(a).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("frame_angle_reading"));
+        serde_json::from_slice(&out.stdout).unwrap()
     };
-    let out = common::bin().args(args(Some(&sensor))).output().unwrap();
-    assert!(out.status.success());
-    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let left = doc["left_out"].as_array().unwrap();
-    assert_eq!(left.len(), 1, "{left:?}");
-    assert_eq!(left[0]["key"], "frame_angle_reading_error_deg");
-    assert!((num(&left[0], "value") - 0.3).abs() < 1e-12);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("frame_angle_reading_error_deg") && err.contains("leaves it out"),
-        "{err}"
-    );
-    let out = common::bin().args(args(None)).output().unwrap();
-    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(doc["left_out"].as_array().unwrap().len(), 0);
-    assert!(!String::from_utf8_lossy(&out.stderr).contains("frame_angle_reading"));
+    let share = |doc: &Value| {
+        doc["terms_at_td"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["name"] == "FRD")
+            .map_or(0.0, |t| num(t, "horizontal_m2"))
+    };
+    let major = |doc: &Value| num(doc["stations"].as_array().unwrap().last().unwrap(), "ellipse_major_m");
+    let (with, without) = (run(Some(&sensor)), run(None));
+    assert!(doc_has_no_left_out(&with) && doc_has_no_left_out(&without));
+    assert!(share(&with) > 0.0, "FRD has no share at TD");
+    assert_eq!(share(&without), 0.0);
+    assert!(major(&with) > major(&without), "{} {}", major(&with), major(&without));
+}
+
+fn doc_has_no_left_out(doc: &Value) -> bool {
+    doc.get("left_out").is_none()
 }

@@ -94,27 +94,8 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     }
     // The probe's own model is first-order: where point compassing is not (near the
     // horizontal), say so per station and from which depth.
-    let mut left_out = Vec::new();
     let validity: Vec<Option<LinearValidity>> = if model_arg == "probe" {
         let (spec, acquisition) = probe_spec(args.sensor.as_deref(), args.tau)?;
-        // The ISCWSA-form model has no term for the frame sensor's reading error: a
-        // covariance without it must say so (docs/BUDGET.md section 5).
-        if spec.frame_angle_reading_error_rad > 0.0 {
-            let deg = spec.frame_angle_reading_error_rad.to_degrees();
-            left_out.push(serde_json::json!({
-                "key": "frame_angle_reading_error_deg",
-                "value": deg,
-                "why": "the ISCWSA-form probe model has no term for it; the per-station budget (`budget LOG` or `budget --sweep`) carries it",
-            }));
-            super::super::note(
-                common.quiet,
-                format!(
-                    "the sensor's frame_angle_reading_error_deg ({deg}) has no term in the probe's \
-                     ISCWSA-form model: this covariance leaves it out (`left_out`); the per-station \
-                     budget carries it"
-                ),
-            );
-        }
         let opts = BudgetOptions {
             spec,
             acquisition,
@@ -155,7 +136,6 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
         );
     }
     let report = CovReport {
-        left_out: &left_out,
         validity: &validity,
         model: &model,
         unit: table.unit,
@@ -178,8 +158,6 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
 }
 
 struct CovReport<'a> {
-    /// Declared sensor errors the model has no term for (key, value, why).
-    left_out: &'a [serde_json::Value],
     /// Per station, whether the probe's linearised model holds there (`--model probe`).
     validity: &'a [Option<LinearValidity>],
     model: &'a CompiledModel,
@@ -347,7 +325,6 @@ fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
         "ellipse_scale": json_number(r.scale, 6),
         "stations": stations,
         "terms_at_td": terms,
-        "left_out": r.left_out,
     });
     serde_json::to_writer(&mut *w, &doc)?;
     writeln!(w)?;

@@ -53,10 +53,29 @@ pub const DEPTH_TERMS: [&str; 4] = ["DRE", "DSR", "DSC", "DST"];
 /// drift at the positions' times: its two eigenvalues, larger first (dimensionless, per
 /// reading of unit variance).
 pub fn lsq_information(acq: &Acquisition) -> (f64, f64) {
+    let (rp, rq) = lsq_pattern(acq);
+    let (a, b, c) = (dot5(&rp, &rp), dot5(&rq, &rq), dot5(&rp, &rq));
+    let mid = 0.5 * (a + b);
+    let half = (0.25 * (a - b).powi(2) + c * c).sqrt();
+    (mid + half, mid - half)
+}
+
+/// The x and y of the gyro axis at the five positions (0, 90, 180, 270, 0 deg).
+const AXIS_X: [f64; 5] = [1.0, 0.0, -1.0, 0.0, 1.0];
+const AXIS_Y: [f64; 5] = [0.0, 1.0, 0.0, -1.0, 0.0];
+
+/// The weights of the five positions in the accelerometers' mean (the four directions
+/// equally: `core::compass`'s `gravity_in_f1`).
+const ACCEL_WEIGHTS: [f64; 5] = [0.125, 0.25, 0.25, 0.25, 0.125];
+
+fn dot5(a: &[f64; 5], b: &[f64; 5]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The gyro axis' x and y at the five positions after regression on the bias and the
+/// linear drift at the positions' times (what least squares keeps of them).
+fn lsq_pattern(acq: &Acquisition) -> ([f64; 5], [f64; 5]) {
     let t = position_times_s(acq);
-    let p = [1.0, 0.0, -1.0, 0.0, 1.0];
-    let q = [0.0, 1.0, 0.0, -1.0, 0.0];
-    // Residuals of p and q after regression on (1, t).
     let n = t.len() as f64;
     let tm = t.iter().sum::<f64>() / n;
     let stt: f64 = t.iter().map(|x| (x - tm).powi(2)).sum();
@@ -69,12 +88,39 @@ pub fn lsq_information(acq: &Acquisition) -> (f64, f64) {
         };
         std::array::from_fn(|k| y[k] - ym - slope * (t[k] - tm))
     };
-    let (rp, rq) = (resid(&p), resid(&q));
-    let dot = |a: &[f64; 5], b: &[f64; 5]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let (a, b, c) = (dot(&rp, &rp), dot(&rq, &rq), dot(&rp, &rq));
-    let mid = 0.5 * (a + b);
-    let half = (0.25 * (a - b).powi(2) + c * c).sqrt();
-    (mid + half, mid - half)
+    (resid(&AXIS_X), resid(&AXIS_Y))
+}
+
+/// The frame-angle reading error's weighting in the five-position pattern (docs/BUDGET.md
+/// section 5): `(F0, Fc, Fs)` with `F(gamma) = F0 + Fc cos(2 gamma) + Fs sin(2 gamma)` the
+/// toolface mean of `|g - w sum(g)|^2`, where `g_k = (j . r_k) (v . s_k) / (j' W j)` is
+/// reading `k`'s effect on the heading per unit error (`j`: the unit direction in which a
+/// heading change moves the cross-section earth rate, `v` the unit rate turned a right
+/// angle, `gamma` the angle from `j` to `v`, `r_k` the regressed axis, `s_k` the axis,
+/// `w` the accelerometer weights). A reading error common to all five stops is a toolface
+/// and moves nothing, hence `g - w sum(g)`. The mean is over 720 toolfaces: the integrand
+/// is a smooth periodic function, so the sum is exact to rounding.
+pub fn frame_reading_moments(acq: &Acquisition) -> (f64, f64, f64) {
+    const N: usize = 720;
+    let (rp, rq) = lsq_pattern(acq);
+    let (a, b, c) = (dot5(&rp, &rp), dot5(&rq, &rq), dot5(&rp, &rq));
+    let f = |gamma: f64| {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let psi = std::f64::consts::TAU * i as f64 / N as f64;
+            let (j0, j1) = (psi.cos(), psi.sin());
+            let (v0, v1) = ((psi + gamma).cos(), (psi + gamma).sin());
+            let den = a * j0 * j0 + 2.0 * c * j0 * j1 + b * j1 * j1;
+            let g: [f64; 5] =
+                std::array::from_fn(|k| (rp[k] * j0 + rq[k] * j1) * (AXIS_X[k] * v0 + AXIS_Y[k] * v1) / den);
+            let total: f64 = g.iter().sum();
+            sum += (0..5).map(|k| (g[k] - ACCEL_WEIGHTS[k] * total).powi(2)).sum::<f64>();
+        }
+        sum / N as f64
+    };
+    let (f0, f90, f45) = (f(0.0), f(std::f64::consts::FRAC_PI_2), f(std::f64::consts::FRAC_PI_4));
+    let mean = 0.5 * (f0 + f90);
+    (mean, 0.5 * (f0 - f90), f45 - mean)
 }
 
 /// `c` of the module doc: the RMS of the toolface-varying part of a least-squares
@@ -96,6 +142,14 @@ pub fn lsq_wx_sigma(s: f64, acq: &Acquisition) -> f64 {
 const R2: &str = "(1 - Sin(AzT) ^ 2 * Sin(Inc) ^ 2)";
 const WZ: &str = "(Tan(Latitude) * Cos(Inc) - Sin(Inc) * Cos(AzT))";
 const H: &str = "(EarthRate * Cos(Latitude))";
+/// `|w_cs|^2 / Omega^2`: the earth rate's part across the probe axis, squared, relative to
+/// the whole (NED, the axis `(stheta cA, stheta sA, ctheta)`, the rate `Omega (cphi, 0, -sphi)`).
+const WCS2: &str = "(1 - (Sin(Inc) * Cos(AzT) * Cos(Latitude) - Cos(Inc) * Sin(Latitude)) ^ 2)";
+/// `J . w / (h Omega)` up to sign: `J` the change of the cross-section earth rate with the
+/// azimuth (magnitude `h R`), `w` the cross-section rate; `S^2 + K^2 = |w_cs|^2 R^2 / Omega^2`.
+const S: &str = "(Sin(Inc) * Sin(AzT) * (Sin(Inc) * Cos(AzT) * Cos(Latitude) - Cos(Inc) * Sin(Latitude)))";
+/// `J x w / (h Omega)` (along the probe axis) up to sign.
+const K: &str = "(Cos(Latitude) * Cos(Inc) + Sin(Latitude) * Sin(Inc) * Cos(AzT))";
 
 /// Toolface-mean sensitivity of the azimuth to `dtheta`.
 fn theta_mean() -> String {
@@ -131,6 +185,7 @@ fn angles(name: &str, value: f64, units: &str, mode: Propagation, inc: &str, azi
 pub fn point_model(spec: &SensorSpec, acq: &Acquisition) -> ModelSpec {
     use Propagation::{Random, Systematic};
     let (l1, l2) = lsq_information(acq);
+    let frd = frame_reading_moments(acq);
     let s_dph = rps_to_dph(spec.gyro_position_sigma_rps(acq.tau_s));
     // The accelerometers of the five positions are averaged with weights 1/2, 1, 1, 1, 1/2
     // (the four directions count equally): each axis' noise becomes sqrt(3.5)/4 of one
@@ -288,6 +343,21 @@ pub fn point_model(spec: &SensorSpec, acq: &Acquisition) -> ModelSpec {
             "0",
             &format!("tf_spread * {g_ratio} * Sin(Inc) * Sin(AzT) * Cos(Inc) / ({H} * {R2})"),
         ),
+        // The frame-angle sensor's reading error of each stop, independent per position
+        // (docs/BUDGET.md section 5): it acts through the gyro as a false rate of `e` times
+        // the cross-section earth rate at right angles to the gyro axis, less its
+        // accelerometer-weighted mean (a common error is a toolface), with the weights of
+        // [`frame_reading_moments`].
+        angles(
+            "FRD",
+            mis_deg(spec.frame_angle_reading_error_rad),
+            "deg",
+            Random,
+            "0",
+            &format!(
+                "Sqr(frd_mean * {WCS2} * {R2} + frd_cos * ({K} ^ 2 - {S} ^ 2) + 2 * frd_sin * {S} * {K}) / (Cos(Latitude) * {R2})"
+            ),
+        ),
         TermSpec::new("DRE", 0.5, "m", Random, "1", "0", "0"),
         TermSpec::new("DSR", 0.5, "m", Systematic, "1", "0", "0"),
         TermSpec::new("DSC", 0.001, "-", Propagation::Well, "MD", "0", "0"),
@@ -312,6 +382,7 @@ pub fn point_model(spec: &SensorSpec, acq: &Acquisition) -> ModelSpec {
         serde_json::json!([
             "NAME-TF terms: the toolface-varying part of an error constant over the survey (random housing toolface at every station): Random",
             "no terms: x/y accelerometer bias, triad tilt misalignment, gyro tilt toward z, z g-sensitivity (cancelled by the carousel); gyro bias and linear drift (fitted); frame stopping error (read by the frame-angle sensor)",
+            "FRD: the frame-angle sensor's reading error of each stop (frd_* parameters: its weighting in the five-position pattern)",
             "GRN value: the per-position gyro sigma at tau times (l1 l2)^(-1/4), the least-squares information of the five positions",
             "GGS values: the residual g-sensitivity's rate error at 1 g",
         ]),
@@ -323,6 +394,9 @@ pub fn point_model(spec: &SensorSpec, acq: &Acquisition) -> ModelSpec {
         ("lsq_information_major".to_string(), l1),
         ("lsq_information_minor".to_string(), l2),
         ("tau_s".to_string(), acq.tau_s),
+        ("frd_mean".to_string(), frd.0),
+        ("frd_cos".to_string(), frd.1),
+        ("frd_sin".to_string(), frd.2),
     ]);
     ModelSpec {
         metadata,
@@ -725,6 +799,36 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn frame_reading_term_matches_the_solver() {
+        let m = model();
+        let frd = term(&m, "FRD");
+        assert_eq!(frd.propagation_mode, Propagation::Random);
+        assert_eq!(frd.inclination_formula, "0");
+        let parts: Vec<Box<Perturb<'static>>> = (0..5)
+            .map(|k| {
+                Box::new(move |ps: &mut [PositionMean], e, _: &Vector3<f64>| ps[k].frame_rad = Some(NOMINAL[k] + e))
+                    as Box<_>
+            })
+            .collect();
+        let refs: Vec<&Perturb<'_>> = parts.iter().map(|b| b.as_ref()).collect();
+        for (inc, az, site) in grid() {
+            let (aa, ii, _) = random_moments(inc, az, &site, 1e-6, &refs);
+            let w = eval(&m, &frd.azimuth_formula, inc, az, &site);
+            let at = format!(
+                "inc {:.0} az {:.0} lat {:.0}",
+                inc.to_degrees(),
+                az.to_degrees(),
+                site.latitude_rad.to_degrees()
+            );
+            close(&at, aa.sqrt(), w, w);
+            assert!(
+                ii.sqrt() < 1e-6 * aa.sqrt().max(1e-3),
+                "{at}: the reading error moves the inclination"
+            );
         }
     }
 
