@@ -187,4 +187,20 @@ put("frame_decoder", "samples-with-noise.bin",
     + b"\x05garbage\x00" + frame(0x87, 9, struct.pack("<QHI", 1, 1, 1))[:-3] + b"\x00" + b"\xff" * 300 + b"\x00" + frame(0x02, 0xFFFF, b""))
 put("frame_decoder", "long-payload.bin", b"\x00\x01" + frame(0x90, 1, bytes(range(1, 251))) + frame(0x91, 2, bytes(250)))
 put("frame_decoder", "raw-sample-payload.bin", bytes([0x86]) + msgs[10][1])
+# --- one column of a log or a plain CSV (allan's reader); the first byte chooses the form
+# (bit 0: JSON Lines) and the column (bits 1-2: gyro_dph, rate, ax_g, x) ---
+put("column", "demo-gyro.csv", b"\x00" + cut(src("data/demo-point.csv")))
+put("column", "demo-ax.jsonl", b"\x05" + cut(src("fuzz/seeds/log_jsonl/demo-point.jsonl")))
+put("column", "rate-gaps.csv", b"\x02" + b"# note = gaps\nt_s,rate\n0,1.5\n1,\n2,NaN\n3,\"2.5\"\n4, -1e-3 \r\n")
+put("column", "rate-no-time.csv", b"\x02" + b"rate\n" + b"".join(b"%.6e\n" % (1e-3 * (i % 7 - 3)) for i in range(200)))
+put("column", "meta-first.jsonl", b"\x03" + b'{"meta": {"kind": "gyrosurvey-log 1", "rate_hz": "100"}}\n{"t_s": 0, "rate": 1}\n{"t_s": 0.01, "rate": null}\n{"t_s": 0.02}\n')
+put("column", "open-quote.csv", b"\x06" + b"t_s,x,note\n0,1,\"a\n1,2,b\"\n")
+
+# --- numbers as typed on a command line or written in a cell ---
+for i, t in enumerate(["0", "-0", "1.5", " 2.5\t", "+1", ".5", "5.", "-12.345", "1e308", "1.7976931348623157e308",
+                       "5e-324", "2.2250738585072014e-308", "1e400", "-1e-400", "nan", "inf", "-Infinity",
+                       "9007199254740993", "0.1234567890123456789012", "1234567890123456789", "0.000015",
+                       "0.0049999999999999999", "2.675", "1e16", "x", "", "1,5", "0x10"]):
+    put("number", f"n{i:02}.txt", t)
+
 print("seeds written under", OUT)

@@ -619,8 +619,130 @@ fn message(kind: u8, payload: &[u8]) {
     assert_eq!(again, out, "re-encoding is not stable: {m:?}");
 }
 
+/// The column names the `column` harness asks for, chosen by the input's first byte.
+const COLUMN_NAMES: [&str; 4] = ["gyro_dph", "rate", "ax_g", "x"];
+
+/// A column of a CSV or JSON Lines log (`io::column`, what `allan` reads). The first byte
+/// chooses the form (bit 0) and the column asked for (bits 1-2); the rest is the file. The
+/// block reader must agree with its line-at-a-time reference, small reads and a byte-order
+/// mark change nothing, and an accepted column has one value a row, each finite or NaN (a
+/// gap), and a `t_s` (when there is one) finite and strictly increasing.
+pub fn column(data: &[u8]) {
+    use crate::io::column::{read_column, read_column_jsonl, read_column_lines};
+    let Some((&choice, file)) = data.split_first() else {
+        return;
+    };
+    let name = COLUMN_NAMES[usize::from(choice >> 1) % COLUMN_NAMES.len()];
+    let jsonl = choice & 1 == 1;
+    let read = |r: &mut dyn BufRead| {
+        if jsonl {
+            read_column_jsonl(r, FILE, name)
+        } else {
+            read_column(r, FILE, name)
+        }
+    };
+    let got = read_both_ways(file, read);
+    if !jsonl {
+        let reference = read_column_lines(&mut &file[..], FILE, name);
+        assert_eq!(
+            format!("{:?}", got.as_ref().ok_or(())),
+            format!("{:?}", reference.as_ref().map_err(|_| ())),
+            "the block reader and the line reader disagree"
+        );
+    }
+    let Some(c) = got else {
+        return;
+    };
+    assert_eq!(c.name, name);
+    check_metadata(&c.metadata);
+    assert!(
+        c.values.iter().all(|x| x.is_finite() || x.is_nan()),
+        "an infinite value accepted"
+    );
+    if let Some(t) = &c.t_s {
+        assert_eq!(t.len(), c.values.len(), "one t_s a row");
+        assert!(all_finite(t), "t_s not finite");
+        assert!(t.windows(2).all(|w| w[0] < w[1]), "t_s not strictly increasing");
+    }
+}
+
+/// The one number parser under every numeric flag and every cell (`io::number`), and its
+/// writers. The input is the text. [`crate::io::number::parse_bytes`] must give exactly
+/// what `str::parse::<f64>` gives after trimming ASCII blanks (bit for bit: its fast path
+/// is claimed exact), the finite rule must follow from it, and an accepted finite value
+/// must survive every writer: the shortest text and the short form of error messages read
+/// back to it; `write_fixed` writes what `format!("{x:.N}")` writes (without a negative
+/// zero), and `round_fixed` and `round_half_away_fixed` are what their written texts read
+/// back to.
+pub fn number(data: &[u8]) {
+    use crate::io::number::{
+        fixed, parse_bytes, parse_f64, parse_finite_bytes, plain, round_fixed, round_half_away_fixed, scan_decimal,
+        write_fixed_half_away,
+    };
+    let same = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(x), Some(y)) => x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+        (None, None) => true,
+        _ => false,
+    };
+    let std_parse = |raw: &[u8]| {
+        std::str::from_utf8(raw.trim_ascii())
+            .ok()
+            .and_then(|t| t.parse::<f64>().ok())
+    };
+    let got = parse_bytes(data);
+    assert!(
+        same(got, std_parse(data)),
+        "parse_bytes {got:?} differs from str::parse"
+    );
+    match (parse_finite_bytes(data), got) {
+        (Ok(x), Some(y)) => assert!(x.to_bits() == y.to_bits() && x.is_finite()),
+        (Err(crate::io::number::NumberError::NotFinite), Some(y)) => assert!(!y.is_finite()),
+        (Err(crate::io::number::NumberError::NotANumber), None) => {}
+        (r, g) => panic!("parse_finite_bytes {r:?} against parse_bytes {g:?}"),
+    }
+    if let Some((x, end)) = scan_decimal(data, 0) {
+        assert!(end <= data.len() && x.is_finite());
+        assert!(same(Some(x), std_parse(&data[..end])), "scan_decimal {x} is not exact");
+    }
+    let Some(x) = got.filter(|x| x.is_finite()) else {
+        return;
+    };
+    let back = |t: &str| parse_f64(t).unwrap_or_else(|| panic!("`{t}` written for {x:e} does not read back"));
+    assert!(back(&plain(x)) == x, "plain({x:e}) does not read back");
+    let short = crate::error::Short(x).to_string();
+    assert!(
+        short.len() <= 24,
+        "a short number of {} characters: {short}",
+        short.len()
+    );
+    assert!(
+        back(&short).to_bits() == x.to_bits(),
+        "Short({x:e}) = {short} does not read back"
+    );
+    for d in 0..=9 {
+        let written = fixed(x, d);
+        let mut wanted = format!("{x:.d$}");
+        if wanted.starts_with('-') && wanted[1..].bytes().all(|b| b == b'0' || b == b'.') {
+            wanted.remove(0);
+        }
+        assert_eq!(written, wanted, "fixed({x:e}, {d})");
+        assert!(round_fixed(x, d) == back(&written), "round_fixed({x:e}, {d})");
+        let mut half = Vec::new();
+        write_fixed_half_away(&mut half, x, d);
+        let half = String::from_utf8(half).expect("ASCII");
+        assert!(
+            !half.starts_with("-0") || half[1..].bytes().any(|b| (b'1'..=b'9').contains(&b)),
+            "{half}"
+        );
+        assert!(
+            round_half_away_fixed(x, d) == back(&half),
+            "round_half_away_fixed({x:e}, {d}) against {half}"
+        );
+    }
+}
+
 /// The byte-level fuzz targets by name, for the smoke test and `fuzz/run.sh`'s listing.
-pub const TARGETS: [&str; 8] = [
+pub const TARGETS: [&str; 10] = [
     "log_csv",
     "log_jsonl",
     "positions",
@@ -629,6 +751,8 @@ pub const TARGETS: [&str; 8] = [
     "sensor_file",
     "error_model",
     "frame_decoder",
+    "column",
+    "number",
 ];
 
 /// Runs the harness of target `name` on `data` (false for an unknown name).
@@ -642,6 +766,8 @@ pub fn run(name: &str, data: &[u8]) -> bool {
         "sensor_file" => sensor_file(data),
         "error_model" => error_model(data),
         "frame_decoder" => frame_decoder(data),
+        "column" => column(data),
+        "number" => number(data),
         _ => return false,
     }
     true

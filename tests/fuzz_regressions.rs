@@ -121,3 +121,24 @@ fn positions_crash_accel_1e308_g_is_infinite_in_si() {
     assert_eq!(e.location().column, Some((9, "az_g".to_string())), "{e}");
     assert!(e.to_string().contains("1.0e308"), "{e}");
 }
+
+/// number, the proptest smoke of the new target on 2026-12-22: `round_half_away_fixed`
+/// (the Monte Carlo's as-logged value) of a value the writer writes through `format!`
+/// (beyond 9e15 units of the last place) was not what the written text reads back to:
+/// 1e308 at 1 decimal gave infinity (the product overflows), 9.007199254740994e27 at 2
+/// decimals a neighbour of the value.
+#[test]
+fn number_crash_round_half_away_fixed_beyond_the_integer_range() {
+    use gyrosurvey::io::number::{parse_f64, round_half_away_fixed, write_fixed_half_away};
+    for (x, d) in [(1e308, 1), (9.007199254740994e27, 2), (-3.5e20, 3), (1.25, 30)] {
+        fuzzing::number(x.to_string().as_bytes());
+        let mut text = Vec::new();
+        write_fixed_half_away(&mut text, x, d);
+        let back = parse_f64(std::str::from_utf8(&text).unwrap()).unwrap();
+        assert_eq!(round_half_away_fixed(x, d), back, "{x:e} at {d}");
+    }
+    // Within the integer range the digits are unchanged: 2.675 at 2 is 2.68 (half away
+    // from zero on the product as computed), -0.0004 at 3 is 0.
+    assert_eq!(round_half_away_fixed(2.675, 2), 2.68);
+    assert_eq!(round_half_away_fixed(-0.0004, 3).to_bits(), 0.0f64.to_bits());
+}

@@ -125,5 +125,7 @@ smoke!(
     calibration,
     sensor_file,
     error_model,
-    frame_decoder
+    frame_decoder,
+    column,
+    number
 );

@@ -257,14 +257,24 @@ pub fn write_fixed_half_away(out: &mut Vec<u8>, x: f64, decimals: usize) {
 /// `x` as [`write_fixed_half_away`] writes it, read back (the digits over a power of ten,
 /// the one correctly rounded division; a negative zero reads as zero).
 pub fn round_half_away_fixed(x: f64, decimals: usize) -> f64 {
-    let Some(scale) = POW10.get(decimals).copied() else {
-        return x;
-    };
-    let n = round_half_away(x * scale);
-    if n == 0.0 {
-        0.0
-    } else {
-        n / scale
+    match half_away_digits(x, decimals) {
+        // The digits over an exact power of ten: the one correctly rounded division.
+        Some((negative, k)) => {
+            let v = k as f64 / POW10[decimals];
+            if negative {
+                -v
+            } else {
+                v
+            }
+        }
+        // Where the writer falls back to `format!` (absurd magnitudes, more than 22
+        // decimals), what it wrote, read back.
+        None if x.is_finite() => {
+            let mut text = Vec::with_capacity(32);
+            write_by_format(&mut text, x, decimals, decimals);
+            parse_bytes(&text).unwrap_or(x)
+        }
+        None => x,
     }
 }
 
