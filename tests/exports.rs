@@ -575,7 +575,9 @@ fn witsml_in_feet_starts_at_its_tie_in_point() {
     assert_eq!(t.child("mdMn").unwrap().attr("uom"), Some("ft"));
     assert_eq!(t.number("mdMn"), Some(950.0));
     let stations: Vec<&Element> = t.children.iter().filter(|c| c.name == "trajectoryStation").collect();
-    assert_eq!(stations.len(), csv["md_ft"].len() + 1);
+    // The CSV lists the tie-in first too: one row each.
+    assert_eq!(stations.len(), csv["md_ft"].len());
+    assert_eq!(csv["md_ft"][0], 950.0);
     let tie_in = stations[0];
     assert_eq!(tie_in.child("typeTrajStation").unwrap().text, "tie in point");
     assert_sequence(tie_in, &STATION_SEQUENCE, &STATION_REQUIRED, &[]);
@@ -586,14 +588,15 @@ fn witsml_in_feet_starts_at_its_tie_in_point() {
     // Joined to the first station along its direction: the same angles.
     assert_printed(
         tie_in.number("incl").unwrap(),
-        csv["inclination_deg"][0],
+        csv["inclination_deg"][1],
         6,
         "tie-in inclination",
     );
+    assert_eq!(csv["inclination_deg"][0], csv["inclination_deg"][1]);
     let first = stations[1];
     assert_eq!(first.child("calcAlgorithm").unwrap().text, "radius of curvature");
     assert_eq!(first.child("dls").unwrap().attr("uom"), Some("dega/100ft"));
-    assert_printed(first.number("tvd").unwrap(), csv["tvd_ft"][0], 4, "tvd");
+    assert_printed(first.number("tvd").unwrap(), csv["tvd_ft"][1], 4, "tvd");
     // The well's name is required: without one, the stations file's.
     assert_eq!(t.child("nameWell").unwrap().text, "deep.stations");
 }

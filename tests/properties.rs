@@ -521,7 +521,7 @@ proptest! {
         let whole = minimum_curvature(&well, None)?;
         let upper = minimum_curvature(&well[..=k], None)?;
         let last = upper.last().ok_or_else(|| TestCaseError::fail("no stations"))?;
-        let tie = TieIn { md_m: last.md_m, north_m: last.north_m, east_m: last.east_m, tvd_m: last.tvd_m };
+        let tie = TieIn { md_m: last.md_m, north_m: last.north_m, east_m: last.east_m, tvd_m: last.tvd_m, direction_rad: None };
         let lower = minimum_curvature(&well[k..], Some(&tie))?;
         let top = well[0].md_m;
         for (w, g) in whole.iter().zip(upper.iter().chain(lower.iter().skip(1))) {

@@ -266,3 +266,44 @@ fn compass_csv_feeds_trajectory() {
         }
     }
 }
+
+/// `survey --tie-in` lists the tie-in as the first row of every form, marked, with the
+/// stations after it as without a tie-in at the origin; the six-number form carries its own
+/// direction, the four-number form takes the first solved station's.
+#[test]
+fn survey_lists_the_tie_in_first() {
+    let demo = root().join("data/demo-point.csv");
+    let demo = demo.to_str().unwrap();
+    let free = json(&["survey", demo, "--format", "json", "-q"]);
+    let tied = json(&["survey", demo, "--format", "json", "-q", "--tie-in", "0,0,0,0,0,0"]);
+    let (f, t) = (
+        free["surveys"][0]["stations"].as_array().unwrap(),
+        tied["surveys"][0]["stations"].as_array().unwrap(),
+    );
+    assert_eq!(t.len(), f.len() + 1);
+    assert_eq!(t[0]["tie_in"], true);
+    for k in ["md_m", "inclination_deg", "north_m", "east_m", "tvd_m", "dls_deg_30m"] {
+        assert_eq!(t[0][k].as_f64(), Some(0.0), "{k}: {}", t[0]);
+    }
+    assert!(t[0].get("station").is_none(), "the tie-in is not a station: {}", t[0]);
+    // A vertical tie-on at MD 0 at the origin is what the tool assumes without one.
+    for (a, b) in f.iter().zip(&t[1..]) {
+        for k in ["north_m", "east_m", "tvd_m"] {
+            assert!((a[k].as_f64().unwrap() - b[k].as_f64().unwrap()).abs() < 1e-9, "{k}");
+        }
+    }
+    let four = json(&["survey", demo, "--format", "json", "-q", "--tie-in", "0,0,0,0"]);
+    let row = &four["surveys"][0]["stations"][0];
+    assert_eq!(row["tie_in"], true);
+    assert_eq!(row["inclination_deg"], f[0]["inclination_deg"]);
+    let csv = common::stdout(&["survey", demo, "--format", "csv", "-q", "--tie-in", "0,0,0,0,0,0"]);
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().ends_with(",tie_in"));
+    assert!(lines.next().unwrap().ends_with(",true"));
+    assert!(lines.all(|l| l.ends_with(",false")));
+    let table = common::stdout(&["survey", demo, "-q", "--tie-in", "0,0,0,0,0,0"]);
+    assert!(
+        table.lines().nth(3).unwrap().trim_start().starts_with("tie-in"),
+        "{table}"
+    );
+}

@@ -256,10 +256,14 @@ fn tie_in_places_the_path() {
     // At the first station: it gets the tie-in's coordinates, the rest moves with it.
     let free = json(&[path, "--quiet"]);
     let tied = json(&[path, "--tie-in", "1000,12.5,-3,950"]);
+    // The tie-in is the listing's first row, marked; the stations follow.
     let (f, t) = (
         free["stations"].as_array().unwrap(),
-        tied["stations"].as_array().unwrap(),
+        &tied["stations"].as_array().unwrap()[1..],
     );
+    assert_eq!(tied["stations"][0]["tie_in"], true);
+    assert_eq!(xyz(&tied["stations"][0]), [12.5, -3.0, 950.0]);
+    assert!(f.iter().chain(t).all(|r| r.get("tie_in").is_none()));
     assert_eq!(xyz(&t[0]), [12.5, -3.0, 950.0]);
     // Without a tie-in the hole starts vertical at the origin: one arc of radius
     // 1000 m / 30 deg down to the first station (inclination 30, toward east).
@@ -279,7 +283,7 @@ fn tie_in_places_the_path() {
     }
     // 100 m above the first station: joined along its direction (inclination 30, east).
     let above = json(&[path, "--tie-in", "900,0,0,800"]);
-    let s0 = xyz(&above["stations"][0]);
+    let s0 = xyz(&above["stations"][1]);
     let want = [0.0, 100.0 * 0.5, 800.0 + 100.0 * 30f64.to_radians().cos()];
     for k in 0..3 {
         assert!((s0[k] - want[k]).abs() < 2e-4, "{s0:?} {want:?}");
@@ -301,12 +305,95 @@ fn tie_in_places_the_path() {
             "--tie-in: MD 1001 m is below the first station",
         ));
     assert!(!out.exists());
-    // Not four numbers: a usage error.
+    // Not four or six numbers: a usage error.
     gyrosurvey()
         .args(["trajectory", path, "--tie-in", "1000,0,0"])
         .assert()
         .code(2)
-        .stderr(predicates::str::contains("MD,N,E,TVD"));
+        .stderr(predicates::str::contains("MD,N,E,TVD or six MD,INC,AZI,TVD,N,E"));
+    // A full tie-on's inclination beyond 180 deg: a usage error naming it.
+    gyrosurvey()
+        .args(["trajectory", path, "--tie-in", "900,200,0,800,0,0"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("inclination `200`"));
+}
+
+/// ISCWSA well 1 cut at MD 2100 m and tied on there with the full six numbers of the
+/// published listing (MD, inclination, azimuth, TVD, north, east) reaches the published TD
+/// (N 1530.7266, E 5712.7495, TVD 3521.0558 m) within 2 mm, with the tie-on as the first row
+/// of every form; from the first station below the tie-on (MD 2130) likewise, its dogleg
+/// computed from the tie-on's direction.
+#[test]
+fn a_full_tie_on_reaches_the_published_td_of_iscwsa_1() {
+    let text = std::fs::read_to_string(data("iscwsa1.stations.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let rows: Vec<&str> = lines.collect();
+    let tie = "2100,60,75,1944.2940,111.2193,415.0760";
+    for from_md in [2100.0, 2130.0] {
+        let kept: Vec<&str> = rows
+            .iter()
+            .copied()
+            .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() >= from_md)
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(
+            dir.path(),
+            "cut.stations.csv",
+            &format!("{header}\n{}\n", kept.join("\n")),
+        );
+        let path = p.to_str().unwrap();
+        let doc = json(&[path, "--tie-in", tie]);
+        let st = doc["stations"].as_array().unwrap();
+        assert_eq!(st[0]["tie_in"], true);
+        assert_eq!(
+            [
+                num(&st[0], "md_m"),
+                num(&st[0], "inclination_deg"),
+                num(&st[0], "azimuth_deg")
+            ],
+            [2100.0, 60.0, 75.0]
+        );
+        assert_eq!(xyz(&st[0]), [111.2193, 415.076, 1944.294]);
+        assert_eq!(st.len(), kept.len() + 1);
+        let td = xyz(st.last().unwrap());
+        for (got, want) in td.iter().zip([1530.7266, 5712.7495, 3521.0558]) {
+            assert!((got - want).abs() < 0.002, "from MD {from_md}: TD {td:?}");
+        }
+        // The first station's dogleg comes from the tie-on's direction (60/75 -> its own).
+        let first = &st[1];
+        let (i1, a1) = (
+            num(first, "inclination_deg").to_radians(),
+            num(first, "azimuth_deg").to_radians(),
+        );
+        let (i0, a0) = (60f64.to_radians(), 75f64.to_radians());
+        let cos_b = i0.cos() * i1.cos() + i0.sin() * i1.sin() * (a1 - a0).cos();
+        let dl = num(first, "md_m") - 2100.0;
+        let want_dls = if dl > 0.0 {
+            cos_b.min(1.0).acos().to_degrees() * 30.0 / dl
+        } else {
+            0.0
+        };
+        assert!((num(first, "dls_deg_30m") - want_dls).abs() < 1e-3, "{first}");
+        // CSV and the table list it first too.
+        let csv = common::stdout(&["trajectory", path, "--tie-in", tie, "--format", "csv"]);
+        let mut csv_lines = csv.lines();
+        assert!(csv_lines.next().unwrap().ends_with(",tie_in"));
+        let row0 = csv_lines.next().unwrap();
+        // The input's extra column (tvd_published_m) is empty on the tie-in row.
+        assert!(
+            row0.starts_with("2100.0,60.0,75.0,,111.2193,415.076,1944.294,0.0,") && row0.ends_with(",true"),
+            "{row0}"
+        );
+        assert!(csv_lines.all(|l| l.ends_with(",false")));
+        let table = common::stdout(&["trajectory", path, "--tie-in", tie]);
+        let line = table.lines().nth(2).unwrap();
+        assert!(
+            line.contains("2100.00") && line.contains("1944.29") && line.trim_end().ends_with("yes"),
+            "{table}"
+        );
+    }
 }
 
 /// Balanced tangential over one course, the textbook way: `L/2 (t1 + t2)`.

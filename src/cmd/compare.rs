@@ -15,7 +15,6 @@ use crate::cmd::Format;
 use crate::core::qc::{
     self, CompareOptions, Comparison, Flag, Matching, StationDiff, SurveyPoint, Tolerances, Verdict,
 };
-use crate::core::trajectory::TieIn;
 use crate::error::{DataError, Location};
 use crate::io::output::{emit, fmt_opt, render_table};
 use crate::units::FOOT_M;
@@ -54,10 +53,11 @@ pub struct Args {
     /// first or last (interpolate), m.
     #[arg(long, value_name = "M", default_value_t = 0.5, value_parser = super::values::above(0.0, 1000.0, "m"))]
     pub depth_tol_m: f64,
-    /// A known point of the well, `MD,N,E,TVD` in metres, starting both trajectories;
+    /// A known point of the well, `MD,N,E,TVD` or the full tie-on `MD,INC,AZI,TVD,N,E`, in
+    /// metres and deg, starting both trajectories;
     /// default: vertical from MD 0 at the origin.
-    #[arg(long, value_name = "MD,N,E,TVD", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
-    pub tie_in: Option<TieIn>,
+    #[arg(long, value_name = "MD,N,E,TVD | MD,INC,AZI,TVD,N,E", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
+    pub tie_in: Option<super::TieInArg>,
     /// Plot the differences against depth with the tolerance bands (.svg or .png).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
@@ -134,7 +134,9 @@ fn options(args: &Args) -> Result<CompareOptions> {
         matching: args.matching,
         depth_tol_m: args.depth_tol_m,
         vertical_rad: args.solve.vertical_deg.to_radians(),
-        tie_in: args.tie_in,
+        tie_in: args
+            .tie_in
+            .map(|t| t.in_unit(crate::io::stations_file::LengthUnit::Metre)),
     })
 }
 

@@ -144,20 +144,64 @@ pub fn progress(quiet: bool) -> impl FnMut(crate::survey::Progress) {
     }
 }
 
-/// Parses `MD,N,E,TVD` (metres).
-pub fn parse_tie_in(s: &str) -> Result<crate::core::trajectory::TieIn, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|x| crate::io::number::parse_f64(x.trim()).ok_or_else(|| format!("`{x}` is not a number")))
-        .collect::<Result<_, _>>()?;
+/// `--tie-in` as given, in the length unit of the command's input (`MD,N,E,TVD`, or the
+/// full tie-on `MD,INC,AZI,TVD,N,E` with the hole's direction there, angles in degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TieInArg {
+    pub md: f64,
+    pub north: f64,
+    pub east: f64,
+    pub tvd: f64,
+    /// Inclination and azimuth, deg (the six-number form).
+    pub direction_deg: Option<(f64, f64)>,
+}
+
+impl TieInArg {
+    /// The tie-in in metres and radians, the numbers read in `unit`.
+    pub fn in_unit(self, unit: crate::io::stations_file::LengthUnit) -> crate::core::trajectory::TieIn {
+        let k = unit.metres();
+        crate::core::trajectory::TieIn {
+            md_m: self.md * k,
+            north_m: self.north * k,
+            east_m: self.east * k,
+            tvd_m: self.tvd * k,
+            direction_rad: self.direction_deg.map(|(i, a)| (i.to_radians(), a.to_radians())),
+        }
+    }
+}
+
+/// Parses `--tie-in`: four numbers `MD,N,E,TVD` or six `MD,INC,AZI,TVD,N,E` (the order of a
+/// survey listing's tie-on line), finite, the inclination within [0, 180] deg and the
+/// azimuth within [-360, 360] deg.
+pub fn parse_tie_in(s: &str) -> Result<TieInArg, String> {
+    let v = s.split(',').map(values::finite).collect::<Result<Vec<f64>, String>>()?;
     match v[..] {
-        [md_m, north_m, east_m, tvd_m] if v.iter().all(|x| x.is_finite()) => Ok(crate::core::trajectory::TieIn {
-            md_m,
-            north_m,
-            east_m,
-            tvd_m,
+        [md, north, east, tvd] => Ok(TieInArg {
+            md,
+            north,
+            east,
+            tvd,
+            direction_deg: None,
         }),
-        _ => Err(format!("expected four finite numbers MD,N,E,TVD, got `{s}`")),
+        [md, inc, azi, tvd, north, east] => {
+            if !(0.0..=180.0).contains(&inc) {
+                return Err(format!("the inclination `{inc}` must be within [0, 180] deg"));
+            }
+            if !(-360.0..=360.0).contains(&azi) {
+                return Err(format!("the azimuth `{azi}` must be within [-360, 360] deg"));
+            }
+            Ok(TieInArg {
+                md,
+                north,
+                east,
+                tvd,
+                direction_deg: Some((inc, azi)),
+            })
+        }
+        _ => Err(format!(
+            "expected four numbers MD,N,E,TVD or six MD,INC,AZI,TVD,N,E, got {}",
+            v.len()
+        )),
     }
 }
 

@@ -10,7 +10,7 @@ use super::Common;
 use crate::cmd::Format;
 use crate::core::compass::BranchDecision;
 use crate::core::qc::RepeatOptions;
-use crate::core::trajectory::{self, TieIn};
+use crate::core::trajectory;
 use crate::io::output::{emit, fmt_opt, render_table, AtomicFile};
 use crate::report::LogReport;
 use crate::survey::{qc_summary, Input, QcSummary, RepeatRow, Settings};
@@ -27,10 +27,11 @@ pub struct Args {
     pub logs: Vec<PathBuf>,
     #[command(flatten)]
     pub solve: SolveArgs,
-    /// A known point of the well, `MD,N,E,TVD` in metres; default: the hole is vertical
+    /// A known point of the well, `MD,N,E,TVD` or the full tie-on `MD,INC,AZI,TVD,N,E`, in
+    /// metres and deg; default: the hole is vertical
     /// from MD 0 at the origin down to the first station.
-    #[arg(long, value_name = "MD,N,E,TVD", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
-    pub tie_in: Option<TieIn>,
+    #[arg(long, value_name = "MD,N,E,TVD | MD,INC,AZI,TVD,N,E", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
+    pub tie_in: Option<super::TieInArg>,
     /// The azimuth a station's branch is decided by where the gyro cannot decide it
     /// (QC `ambiguous`) and no gyro-decided station lies above or below it, deg (the
     /// planned azimuth, say).
@@ -61,7 +62,9 @@ impl Args {
             // `survey` runs continuous logs with the continuous command's defaults.
             run: crate::survey::RunSettings::default(),
             sources: self.common.sources(),
-            tie_in: self.tie_in,
+            tie_in: self
+                .tie_in
+                .map(|t| t.in_unit(crate::io::stations_file::LengthUnit::Metre)),
             azimuth_hint_rad: self.azimuth_hint.map(f64::to_radians),
             vs_azimuth_rad: self.vs_azimuth.to_radians(),
             repeat: RepeatOptions::default(),
@@ -119,7 +122,7 @@ pub fn run(args: Args) -> Result<()> {
         None => None,
     };
     emit(args.common.output.as_deref(), |w| {
-        write_surveys(w, args.common.format, &surveys)
+        write_surveys(w, args.common.format, &surveys, &args.settings())
     })?;
     match report {
         Some(f) => Ok(f.commit()?),
@@ -186,7 +189,56 @@ fn rows(s: &Survey) -> Vec<Row> {
 
 const TRAJ_COLUMNS: [&str; 5] = ["north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"];
 
-fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Result<()> {
+/// The tie-in as the first row of a survey's listing (`--tie-in`), marked `"tie_in": true`.
+#[derive(Serialize)]
+struct TieRow {
+    tie_in: bool,
+    md_m: f64,
+    inclination_deg: f64,
+    azimuth_deg: f64,
+    north_m: f64,
+    east_m: f64,
+    tvd_m: f64,
+    dls_deg_30m: f64,
+    vsec_m: f64,
+}
+
+/// A row of a survey's JSON listing: the tie-in or a station.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum ListRow {
+    TieIn(TieRow),
+    Station(Box<Row>),
+}
+
+/// The tie-in row of survey `s` (None without a tie-in or without a solved station, whose
+/// direction a four-number tie-in takes).
+fn tie_row(s: &Survey, settings: &Settings) -> Option<TieRow> {
+    let tie = settings.tie_in.as_ref()?;
+    let first = s.survey.points.iter().flatten().next()?;
+    let p = trajectory::tie_in_point(
+        tie,
+        &trajectory::SurveyStation {
+            md_m: first.md_m,
+            inclination_rad: first.inclination_rad,
+            azimuth_rad: first.azimuth_rad,
+        },
+        settings.vs_azimuth_rad,
+    );
+    Some(TieRow {
+        tie_in: true,
+        md_m: p.md_m,
+        inclination_deg: p.inclination_rad.to_degrees(),
+        azimuth_deg: p.azimuth_rad.to_degrees(),
+        north_m: p.north_m,
+        east_m: p.east_m,
+        tvd_m: p.tvd_m,
+        dls_deg_30m: 0.0,
+        vsec_m: p.vsec_m,
+    })
+}
+
+fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey], settings: &Settings) -> Result<()> {
     match format {
         Format::Json => {
             #[derive(Serialize)]
@@ -201,7 +253,7 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
                 method: &'static str,
                 records: Option<u64>,
                 rejected_rows: u64,
-                stations: Vec<Row>,
+                stations: Vec<ListRow>,
                 closure: Option<Closure>,
                 qc_summary: QcSummary,
                 repeatability: &'a [RepeatRow],
@@ -216,7 +268,11 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
                     method: s.survey.compassed.method.name(),
                     records: s.survey.compassed.records,
                     rejected_rows: s.survey.compassed.rejected_rows,
-                    stations: rows(s),
+                    stations: tie_row(s, settings)
+                        .map(ListRow::TieIn)
+                        .into_iter()
+                        .chain(rows(s).into_iter().map(|r| ListRow::Station(Box::new(r))))
+                        .collect(),
                     closure: s.survey.points.iter().rev().flatten().next().map(|p| {
                         let (d, a) = trajectory::closure(p);
                         Closure {
@@ -240,17 +296,35 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
         }
         Format::Csv => {
             let mut out = csv::Writer::from_writer(w);
+            let tied = settings.tie_in.is_some();
             let header: Vec<&str> = std::iter::once("file")
                 .chain(SOLUTION_COLUMNS)
                 .chain(TRAJ_COLUMNS)
+                .chain(tied.then_some("tie_in"))
                 .collect();
             out.write_record(&header)?;
+            let o = |x: Option<f64>| x.map(crate::io::number::plain).unwrap_or_default();
             for s in surveys {
+                if let Some(t) = tie_row(s, settings) {
+                    // The station's other columns are empty on the tie-in row.
+                    let mut cells = vec![s.survey.compassed.file.clone()];
+                    cells.extend(SOLUTION_COLUMNS.iter().map(|c| match *c {
+                        "md_m" => o(Some(t.md_m)),
+                        "inclination_deg" => o(Some(t.inclination_deg)),
+                        "azimuth_deg" => o(Some(t.azimuth_deg)),
+                        _ => String::new(),
+                    }));
+                    cells.extend([t.north_m, t.east_m, t.tvd_m, t.dls_deg_30m, t.vsec_m].map(|x| o(Some(x))));
+                    cells.push("true".into());
+                    out.write_record(&cells)?;
+                }
                 for r in rows(s) {
-                    let o = |x: Option<f64>| x.map(crate::io::number::plain).unwrap_or_default();
                     let mut cells = vec![s.survey.compassed.file.clone()];
                     cells.extend(r.solution.csv_cells());
                     cells.extend([o(r.north_m), o(r.east_m), o(r.tvd_m), o(r.dls_deg_30m), o(r.vsec_m)]);
+                    if tied {
+                        cells.push("false".into());
+                    }
                     out.write_record(&cells)?;
                 }
             }
@@ -261,14 +335,14 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey]) -> Resul
                 if k > 0 {
                     writeln!(w)?;
                 }
-                write_table(w, s)?;
+                write_table(w, s, settings)?;
             }
         }
     }
     Ok(())
 }
 
-fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
+fn write_table(w: &mut dyn Write, s: &Survey, settings: &Settings) -> Result<()> {
     let c = &s.survey.compassed;
     writeln!(
         w,
@@ -290,16 +364,24 @@ fn write_table(w: &mut dyn Write, s: &Survey) -> Result<()> {
         .chain(["north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"])
         .chain(TABLE_COLUMNS.last().copied())
         .collect();
-    let cells: Vec<Vec<String>> = rows(s)
-        .iter()
-        .map(|r| {
+    let tie: Option<Vec<String>> = tie_row(s, settings).map(|t| {
+        let mut cells = vec!["tie-in".to_string()];
+        cells.extend([t.md_m, t.inclination_deg, t.azimuth_deg].map(|x| fmt_opt(Some(x), 2)));
+        cells.extend((4..FROM_COMPASS).map(|_| String::new()));
+        cells.extend([t.north_m, t.east_m, t.tvd_m, t.dls_deg_30m, t.vsec_m].map(|x| fmt_opt(Some(x), 2)));
+        cells.push(String::new());
+        cells
+    });
+    let cells: Vec<Vec<String>> = tie
+        .into_iter()
+        .chain(rows(s).iter().map(|r| {
             let mut t = r.solution.table_cells();
             let qc = t.pop().unwrap_or_default();
             t.truncate(FROM_COMPASS);
             t.extend([r.north_m, r.east_m, r.tvd_m, r.dls_deg_30m, r.vsec_m].map(|x| fmt_opt(x, 2)));
             t.push(qc);
             t
-        })
+        }))
         .collect();
     write!(w, "{}", render_table(&headers, &cells))?;
     let q = qc_summary(c);

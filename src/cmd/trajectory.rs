@@ -2,8 +2,9 @@
 //! from measured depth, inclination and azimuth (docs/METHOD.md section 8), and the closure of the
 //! last station. [`write_trajectory`] prints the same table, CSV and JSON for `survey`.
 
+use super::{parse_tie_in, TieInArg};
 use crate::cmd::Format;
-use crate::core::trajectory::{self, closure, Method, SurveyStation, TieIn, TrajectoryPoint};
+use crate::core::trajectory::{self, closure, Method, SurveyStation, TrajectoryPoint};
 use crate::io::export::{ExportStation, TieInPoint, TrajectoryExport, WellInfo};
 use crate::io::output::{emit, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
@@ -51,8 +52,9 @@ pub struct Args {
     /// Azimuth of the vertical-section plane, degrees clockwise from north.
     #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub vs_azimuth: f64,
-    /// A known point MD,N,E,TVD (the input's length unit) at or above the first station.
-    #[arg(long, value_name = "MD,N,E,TVD", allow_hyphen_values = true, value_parser = parse_tie_in)]
+    /// A known point MD,N,E,TVD, or the full tie-on MD,INC,AZI,TVD,N,E (the input's length
+    /// unit, angles in deg), at or above the first station.
+    #[arg(long, value_name = "MD,N,E,TVD | MD,INC,AZI,TVD,N,E", allow_hyphen_values = true, value_parser = parse_tie_in)]
     pub tie_in: Option<TieInArg>,
     /// An error model (*.model.json, or `probe`): adds sigmas and the error ellipse.
     #[arg(long, value_name = "MODEL")]
@@ -162,38 +164,6 @@ pub fn method_name(m: Method) -> &'static str {
     }
 }
 
-/// `--tie-in MD,N,E,TVD` as given, in the input's length unit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TieInArg {
-    pub md: f64,
-    pub north: f64,
-    pub east: f64,
-    pub tvd: f64,
-}
-
-impl TieInArg {
-    fn in_metres(self, unit: LengthUnit) -> TieIn {
-        let k = unit.metres();
-        TieIn {
-            md_m: self.md * k,
-            north_m: self.north * k,
-            east_m: self.east * k,
-            tvd_m: self.tvd * k,
-        }
-    }
-}
-
-fn parse_tie_in(s: &str) -> Result<TieInArg, String> {
-    let v = s
-        .split(',')
-        .map(super::values::finite)
-        .collect::<Result<Vec<f64>, String>>()?;
-    match v[..] {
-        [md, north, east, tvd] => Ok(TieInArg { md, north, east, tvd }),
-        _ => Err(format!("expected four numbers MD,N,E,TVD, got {}", v.len())),
-    }
-}
-
 pub fn run(args: Args) -> Result<()> {
     let common = &args.common;
     let budget_model = match &args.budget {
@@ -244,10 +214,46 @@ pub fn run(args: Args) -> Result<()> {
         ),
         _ => {}
     }
+    // A full tie-on at the first station's depth: the station reads that point again; say
+    // so where the two disagree by more than a survey's tolerance.
+    if let (
+        Some(TieInArg {
+            md,
+            direction_deg: Some((inc, azi)),
+            ..
+        }),
+        Some(first),
+    ) = (args.tie_in, table.rows.first())
+    {
+        let dogleg_deg = trajectory::dogleg_rad(
+            &trajectory::tangent(inc.to_radians(), azi.to_radians()),
+            &trajectory::tangent(first.inclination_rad, first.azimuth_rad),
+        )
+        .to_degrees();
+        if md == first_md && dogleg_deg > 1.0 {
+            super::note(
+                common.quiet,
+                format!(
+                    "--tie-in: the first station (MD {first_md} {u}) points {} deg away from the tie-on at its depth; \
+                     its own direction is used from there",
+                    crate::error::Short(dogleg_deg)
+                ),
+            );
+        }
+    }
     let method = Method::from(args.method);
-    let tie = args.tie_in.map(|t| t.in_metres(unit));
+    let tie = args.tie_in.map(|t| t.in_unit(unit));
     let vs_azimuth_rad = args.vs_azimuth.to_radians();
-    let points = trajectory::compute(&stations, method, tie.as_ref(), vs_azimuth_rad).with_context(|| name.clone())?;
+    let mut points =
+        trajectory::compute(&stations, method, tie.as_ref(), vs_azimuth_rad).with_context(|| name.clone())?;
+    // The tie-in is the listing's first row.
+    let tie_in_rows = match (&tie, stations.first()) {
+        (Some(t), Some(first)) => {
+            points.insert(0, trajectory::tie_in_point(t, first, vs_azimuth_rad));
+            1
+        }
+        _ => 0,
+    };
     // A covariance that is not finite: printed undefined, and exit status 1 (below).
     let mut undefined: Option<String> = None;
     let budget: Option<Vec<[f64; 6]>> = match &budget_model {
@@ -318,6 +324,7 @@ pub fn run(args: Args) -> Result<()> {
         method,
         vs_azimuth_rad,
         points: &points,
+        tie_in_rows,
         budget: budget.as_deref(),
         extra: Extra {
             names: &extra_names,
@@ -340,6 +347,7 @@ pub fn run(args: Args) -> Result<()> {
                     east: t.east,
                     tvd: t.tvd,
                     given: true,
+                    direction_deg: t.direction_deg,
                 },
                 None => TieInPoint {
                     md: 0.0,
@@ -347,6 +355,7 @@ pub fn run(args: Args) -> Result<()> {
                     east: 0.0,
                     tvd: 0.0,
                     given: false,
+                    direction_deg: None,
                 },
             };
             let export = TrajectoryExport {
@@ -379,7 +388,7 @@ pub fn run(args: Args) -> Result<()> {
 /// The report's stations in its length unit, as the exports take them (the numbers of the
 /// CSV output: azimuths in [0, 360) once rounded).
 fn export_stations(r: &Report) -> Vec<ExportStation> {
-    r.points
+    r.stations()
         .iter()
         .enumerate()
         .map(|(i, p)| {
@@ -420,10 +429,8 @@ fn trajectory_plot(r: &Report, name: &str) -> crate::io::plot::TrajectoryPlot {
                 vsec: p.vsec_m * k,
                 // The order of crate::io::error_model::sigma_names.
                 // An undefined ellipse is not drawn.
-                ellipse: r
-                    .budget
-                    .and_then(|b| b.get(i))
-                    .filter(|b| b.iter().all(|x| x.is_finite()))
+                ellipse: Some(r.budget_row(i))
+                    .filter(|b| b.len() == 6 && b.iter().all(|x| x.is_finite()))
                     .map(|b| PlotEllipse {
                         sigma_tvd: b[0],
                         semi_major: b[3],
@@ -450,10 +457,15 @@ pub struct Report<'a> {
     /// # Units
     /// Radians, clockwise from north.
     pub vs_azimuth_rad: f64,
+    /// The listing's rows: the tie-in first when there is one ([`Report::tie_in_rows`]),
+    /// then the stations.
     pub points: &'a [TrajectoryPoint],
-    /// Per point, the error-budget columns of [`crate::io::error_model::sigma_names`]
-    /// (`--budget`), in the report's length unit.
+    /// 1 when `points[0]` is the tie-in (`--tie-in`), else 0.
+    pub tie_in_rows: usize,
+    /// Per station (not the tie-in row), the error-budget columns of
+    /// [`crate::io::error_model::sigma_names`] (`--budget`), in the report's length unit.
     pub budget: Option<&'a [[f64; 6]]>,
+    /// Per station (not the tie-in row), the input's other columns.
     pub extra: Extra<'a>,
 }
 
@@ -476,9 +488,34 @@ impl Report<'_> {
         }
     }
 
-    /// Point `i`'s budget columns, empty without a budget.
+    /// Row `i`'s budget columns, empty without a budget; not finite (printed empty, null
+    /// or `-`) on the tie-in row, whose uncertainty the tool is not told (the covariance
+    /// starts there).
     fn budget_row(&self, i: usize) -> &[f64] {
-        self.budget.and_then(|b| b.get(i)).map_or(&[], |r| r.as_slice())
+        const NONE: [f64; 6] = [f64::NAN; 6];
+        match (self.budget, i.checked_sub(self.tie_in_rows)) {
+            (None, _) => &[],
+            (Some(_), None) => &NONE,
+            (Some(b), Some(k)) => b.get(k).map_or(&[], |r| r.as_slice()),
+        }
+    }
+
+    /// Row `i`'s extra column `c` (empty on the tie-in row).
+    fn extra_cell(&self, i: usize, c: usize) -> &str {
+        match i.checked_sub(self.tie_in_rows) {
+            Some(k) => (self.extra.cells)(k, c),
+            None => "",
+        }
+    }
+
+    /// Whether row `i` is the tie-in.
+    fn is_tie_in(&self, i: usize) -> bool {
+        i < self.tie_in_rows
+    }
+
+    /// The station rows, without the tie-in.
+    fn stations(&self) -> &[TrajectoryPoint] {
+        &self.points[self.tie_in_rows..]
     }
 }
 
@@ -620,6 +657,7 @@ fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
         .chain(extra_header)
         .chain(tail)
         .chain(r.budget_names())
+        .chain((r.tie_in_rows > 0).then(|| "tie_in".to_string()))
         .collect();
     writeln!(w, "{}", header.join(","))?;
     write_rows(w, r.points, |buf, i, p| {
@@ -629,7 +667,7 @@ fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
             buf.push(b',');
         }
         for c in 0..r.extra.names.len() {
-            buf.extend_from_slice(csv_field((r.extra.cells)(i, c)).as_bytes());
+            buf.extend_from_slice(csv_field(r.extra_cell(i, c)).as_bytes());
             buf.push(b',');
         }
         for (k, (x, d)) in row.tail.iter().zip(TAIL_DECIMALS).enumerate() {
@@ -641,6 +679,9 @@ fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
         for (x, d) in r.budget_row(i).iter().zip(BUDGET_DECIMALS) {
             buf.push(b',');
             push_number(buf, *x, d, Null::Empty);
+        }
+        if r.tie_in_rows > 0 {
+            buf.extend_from_slice(if r.is_tie_in(i) { b",true" } else { b",false" });
         }
         buf.push(b'\n');
     })
@@ -690,6 +731,9 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
             buf.extend_from_slice(key.as_bytes());
             push_number(buf, *x, *d, Null::Json);
         }
+        if r.is_tie_in(i) {
+            buf.extend_from_slice(b",\"tie_in\":true");
+        }
         buf.push(b'}');
     })?;
     buf.clear();
@@ -731,6 +775,7 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
     let headers: Vec<&str> = headers
         .into_iter()
         .chain(budget_names.iter().map(String::as_str))
+        .chain((r.tie_in_rows > 0).then_some("tie_in"))
         .collect();
     let mut buf = Vec::new();
     let mut cell = |x: f64| {
@@ -745,15 +790,20 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
         .map(|(i, p)| {
             let row = Row::new(p, r.unit, TABLE_DECIMALS);
             let mut cells: Vec<String> = row.head.iter().map(|x| cell(*x)).collect();
-            cells.extend((0..r.extra.names.len()).map(|c| (r.extra.cells)(i, c).to_string()));
+            cells.extend((0..r.extra.names.len()).map(|c| r.extra_cell(i, c).to_string()));
             cells.extend(row.tail.iter().map(|x| cell(*x)));
             cells.extend(r.budget_row(i).iter().map(|x| {
                 if x.is_finite() {
                     cell(*x)
+                } else if r.is_tie_in(i) {
+                    "-".to_string()
                 } else {
                     "undefined".to_string()
                 }
             }));
+            if r.tie_in_rows > 0 {
+                cells.push(if r.is_tie_in(i) { "yes" } else { "" }.to_string());
+            }
             cells
         })
         .collect();
@@ -874,9 +924,24 @@ mod tests {
                 md: -5.0,
                 north: 1.5,
                 east: -2.0,
-                tvd: 1000.0
+                tvd: 1000.0,
+                direction_deg: None,
             }
         );
+        // The six numbers of a listing's tie-on line: MD, INC, AZI, TVD, N, E.
+        assert_eq!(
+            parse_tie_in("2100,60,75,1944.294,111.2193,415.076").unwrap(),
+            TieInArg {
+                md: 2100.0,
+                north: 111.2193,
+                east: 415.076,
+                tvd: 1944.294,
+                direction_deg: Some((60.0, 75.0)),
+            }
+        );
+        assert!(parse_tie_in("0,-1,0,0,0,0").unwrap_err().contains("inclination"));
+        assert!(parse_tie_in("0,1,400,0,0,0").unwrap_err().contains("azimuth"));
+        assert!(parse_tie_in("1,2,3,4,5").unwrap_err().contains("got 5"));
         assert!(parse_tie_in("1,2,3").unwrap_err().contains("four numbers"));
         assert!(parse_tie_in("1,2,x,4").unwrap_err().contains("`x`"));
         assert!(parse_tie_in("1,2,nan,4").is_err());

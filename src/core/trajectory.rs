@@ -21,8 +21,14 @@
 //!
 //! # Tie-in
 //! The tie-in fixes where the first station is: a point (MD, N, E, TVD) at or above the first
-//! station, joined to it by a straight line along the first station's direction (a tie-in at
-//! the first station's MD gives it exactly those coordinates). Without one the hole is taken
+//! station. A full tie-on also gives the hole's direction there (inclination and azimuth,
+//! the last station of the survey it ties on to): it is then a station of the path, and the
+//! first course runs from it by the method's own shape, its dogleg computed from the tie-on's
+//! direction. A tie-in without a direction is joined to the first station by a straight line
+//! along the first station's direction (so its direction is taken as the first station's).
+//! Either way a tie-in at the first station's MD gives it exactly those coordinates (the
+//! station a second reading of that point: its own direction, no dogleg between them). [`tie_in_point`] is the tie-in as a listing's
+//! first row. Without one the hole is taken
 //! to start vertical at the origin: a vertical tie-on station at MD 0 (N = E = TVD = 0) is
 //! joined to the first station by the method's own course, so a survey that starts at MD 0
 //! starts at the origin. A first station above MD 0 (a negative depth) then has no known
@@ -53,17 +59,20 @@ pub enum Method {
     RadiusOfCurvature,
 }
 
-/// A known point of the well path: the first station is joined to it along the first
-/// station's direction (module documentation, "Tie-in").
+/// A known point of the well path, with the hole's direction there for a full tie-on
+/// (module documentation, "Tie-in").
 ///
 /// # Units
-/// Metres; `tvd_m` positive down.
+/// Metres; `tvd_m` positive down; `direction_rad` (inclination, azimuth) in radians, the
+/// conventions of [`SurveyStation`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TieIn {
     pub md_m: f64,
     pub north_m: f64,
     pub east_m: f64,
     pub tvd_m: f64,
+    /// The inclination and azimuth at the tie-in (a full tie-on); None: the first station's.
+    pub direction_rad: Option<(f64, f64)>,
 }
 
 impl TieIn {
@@ -73,6 +82,7 @@ impl TieIn {
         north_m: 0.0,
         east_m: 0.0,
         tvd_m: 0.0,
+        direction_rad: None,
     };
 }
 
@@ -337,6 +347,17 @@ pub fn compute(
             finite("the tie-in north", t.north_m)?;
             finite("the tie-in east", t.east_m)?;
             finite("the tie-in TVD", t.tvd_m)?;
+            if let Some((inc, az)) = t.direction_rad {
+                if !(0.0..=std::f64::consts::PI).contains(&inc) {
+                    return Err(TrajectoryError::BadStation {
+                        index: 0,
+                        quantity: "the tie-in inclination (rad)",
+                        value: inc,
+                        expected: "[0, pi]",
+                    });
+                }
+                finite("the tie-in azimuth", az)?;
+            }
             if t.md_m > first.md_m {
                 return Err(TrajectoryError::TieInBelowFirstStation {
                     tie_md_m: t.md_m,
@@ -364,7 +385,30 @@ pub fn compute(
     };
 
     let mut t_prev = tangent(first.inclination_rad, first.azimuth_rad);
+    // The first station's dogleg and severity: from a full tie-on's direction, else 0.
+    let (mut first_dogleg, mut first_dls) = (0.0, 0.0);
     let mut pos = match tie_in {
+        Some(TieIn {
+            direction_rad: Some((inc, az)),
+            ..
+        }) => {
+            let top = SurveyStation {
+                md_m: tie.md_m,
+                inclination_rad: *inc,
+                azimuth_rad: *az,
+            };
+            let t_top = tangent(*inc, *az);
+            let length_m = first.md_m - tie.md_m;
+            let beta = dogleg_rad(&t_top, &t_prev);
+            // At the tie-on's own depth the first station is a second reading of that
+            // point: it takes the tie-on's position and keeps its own direction, with no
+            // course (no dogleg) between them.
+            if length_m > 0.0 {
+                (first_dogleg, first_dls) = (beta, beta / length_m);
+            }
+            Vector3::new(tie.north_m, tie.east_m, tie.tvd_m)
+                + displacement(method, &top, &t_top, first, &t_prev, length_m, beta)
+        }
         Some(_) => Vector3::new(tie.north_m, tie.east_m, tie.tvd_m) + (first.md_m - tie.md_m) * t_prev,
         // No tie-in: a vertical tie-on at MD 0 at the origin (the hole starts vertical at
         // the surface), joined to the first station by the method's own course shape.
@@ -381,7 +425,7 @@ pub fn compute(
         }
     };
     let mut out = Vec::with_capacity(stations.len());
-    out.push(point(first, &pos, 0.0, 0.0));
+    out.push(point(first, &pos, first_dogleg, first_dls));
     let mut prev = first;
     for (index, s) in stations.iter().enumerate().skip(1) {
         check_station(index, s)?;
@@ -438,6 +482,27 @@ fn finite(quantity: &'static str, value: f64) -> Result<(), TrajectoryError> {
         Ok(())
     } else {
         Err(TrajectoryError::NotFinite { quantity, value })
+    }
+}
+
+/// The tie-in as a listing's first row: its MD and position, its direction (a full
+/// tie-on's, else the first station's, along which the path leaves it), no dogleg.
+///
+/// # Units
+/// As [`compute`]; `vs_azimuth_rad` the vertical section's azimuth.
+pub fn tie_in_point(tie: &TieIn, first: &SurveyStation, vs_azimuth_rad: f64) -> TrajectoryPoint {
+    let (inclination_rad, azimuth_rad) = tie.direction_rad.unwrap_or((first.inclination_rad, first.azimuth_rad));
+    let (vs_sin, vs_cos) = vs_azimuth_rad.sin_cos();
+    TrajectoryPoint {
+        md_m: tie.md_m,
+        inclination_rad,
+        azimuth_rad: wrap_2pi(azimuth_rad),
+        north_m: tie.north_m,
+        east_m: tie.east_m,
+        tvd_m: tie.tvd_m,
+        dogleg_rad: 0.0,
+        dls_rad_per_m: 0.0,
+        vsec_m: tie.north_m * vs_cos + tie.east_m * vs_sin,
     }
 }
 
@@ -636,6 +701,7 @@ mod tests {
             north_m: 5.0,
             east_m: -3.0,
             tvd_m: 980.0,
+            direction_rad: None,
         };
         let p = compute(&s, Method::MinimumCurvature, Some(&tie), 0.0).unwrap();
         assert_eq!((p[0].north_m, p[0].east_m, p[0].tvd_m), (5.0, -3.0, 980.0));
@@ -651,6 +717,76 @@ mod tests {
             compute(&s, Method::MinimumCurvature, Some(&below), 0.0),
             Err(TrajectoryError::TieInBelowFirstStation { .. })
         ));
+    }
+
+    #[test]
+    fn a_full_tie_on_is_a_station_of_the_path() {
+        // A full tie-on (MD, direction, position) gives the listing what the tie-on station
+        // itself, tied in where it is, would: the first course runs from it by the method's
+        // shape and its dogleg is computed from the tie-on's direction.
+        let s = [st(1030.0, 33.0, 95.0), st(1060.0, 36.0, 99.0)];
+        for method in METHODS {
+            let tie = TieIn {
+                md_m: 1000.0,
+                north_m: 5.0,
+                east_m: -3.0,
+                tvd_m: 980.0,
+                direction_rad: Some((30f64.to_radians(), 90f64.to_radians())),
+            };
+            let p = compute(&s, method, Some(&tie), 0.0).unwrap();
+            let with_top = [st(1000.0, 30.0, 90.0), s[0], s[1]];
+            let four = TieIn {
+                direction_rad: None,
+                ..tie
+            };
+            let q = compute(&with_top, method, Some(&four), 0.0).unwrap();
+            for (a, b) in p.iter().zip(&q[1..]) {
+                assert!(
+                    (a.north_m - b.north_m).abs() < 1e-9
+                        && (a.east_m - b.east_m).abs() < 1e-9
+                        && (a.tvd_m - b.tvd_m).abs() < 1e-9,
+                    "{method:?}: {a:?} against {b:?}"
+                );
+                assert!(
+                    (a.dogleg_rad - b.dogleg_rad).abs() < 1e-12 && (a.dls_rad_per_m - b.dls_rad_per_m).abs() < 1e-12
+                );
+            }
+            assert!(p[0].dogleg_rad > 0.0);
+            // Its listing row: the tie-on's own MD, direction and position.
+            let row = tie_in_point(&tie, &s[0], 0.0);
+            assert_eq!(
+                (row.md_m, row.north_m, row.east_m, row.tvd_m),
+                (1000.0, 5.0, -3.0, 980.0)
+            );
+            assert!((row.inclination_rad - 30f64.to_radians()).abs() < 1e-15);
+            assert_eq!(row.vsec_m, 5.0);
+            // A four-number tie-in's row takes the first station's direction.
+            let row = tie_in_point(&four, &s[0], 0.0);
+            assert_eq!(row.inclination_rad, s[0].inclination_rad);
+        }
+        // At the first station's MD: the tie-on's position.
+        let same = TieIn {
+            md_m: 1030.0,
+            north_m: 0.0,
+            east_m: 0.0,
+            tvd_m: 900.0,
+            direction_rad: Some((33f64.to_radians(), 95f64.to_radians())),
+        };
+        let p = compute(&s, Method::MinimumCurvature, Some(&same), 0.0).unwrap();
+        assert_eq!((p[0].tvd_m, p[0].dogleg_rad), (900.0, 0.0));
+        // One pointing another way: the station is a second reading of the tie-on's point,
+        // with its own direction and no course between them.
+        let other = TieIn {
+            direction_rad: Some((40f64.to_radians(), 95f64.to_radians())),
+            ..same
+        };
+        let q = compute(&s, Method::MinimumCurvature, Some(&other), 0.0).unwrap();
+        assert_eq!(q, p);
+        let bad = TieIn {
+            direction_rad: Some((4.0, 0.0)),
+            ..same
+        };
+        assert!(compute(&s, Method::MinimumCurvature, Some(&bad), 0.0).is_err());
     }
 
     #[test]
@@ -672,6 +808,7 @@ mod tests {
             north_m: 0.0,
             east_m: 0.0,
             tvd_m: -100.0,
+            direction_rad: None,
         };
         let p = compute(&s, Method::MinimumCurvature, Some(&tie), 0.0).unwrap();
         assert_eq!((p[0].md_m, p[0].tvd_m), (-100.0, -100.0));

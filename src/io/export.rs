@@ -113,6 +113,9 @@ pub struct TieInPoint {
     pub tvd: f64,
     /// False for the implied tie-on without `--tie-in`: vertical from MD 0 at the origin.
     pub given: bool,
+    /// A full tie-on's inclination and azimuth, deg; None: a given tie-in takes the first
+    /// station's direction.
+    pub direction_deg: Option<(f64, f64)>,
 }
 
 /// A computed trajectory ready to export.

@@ -181,6 +181,10 @@ pub fn write_las(w: &mut dyn Write, t: &TrajectoryExport) -> Result<()> {
         ("TIEW", l, depth(tie.east), "TIE-IN EAST"),
         ("TITVD", l, depth(tie.tvd), "TIE-IN TVD"),
     ]);
+    if let Some((inc, azi)) = tie.direction_deg {
+        params.push(("TIINC", "DEG", angle(inc), "TIE-IN INCLINATION"));
+        params.push(("TIAZI", "DEG", angle(azi), "TIE-IN AZIMUTH"));
+    }
     if let Some(model) = t.error_model {
         params.push(("EMOD", "", one_line(model), "ERROR MODEL OF THE SIGMA CURVES"));
     }
@@ -273,6 +277,7 @@ mod tests {
                 east: 0.0,
                 tvd: 0.0,
                 given: false,
+                direction_deg: None,
             },
             latitude_deg: None,
             error_model: None,

@@ -152,10 +152,18 @@ pub fn write_witsml(w: &mut dyn Write, t: &TrajectoryExport) -> Result<()> {
     let tie_station = match first {
         Some(f) if f.md > tie.md => Some(ExportStation {
             md: tie.md,
-            // A given tie-in is joined to the first station along that station's direction;
-            // the implied one is vertical.
-            inclination_deg: if tie.given { f.inclination_deg } else { 0.0 },
-            azimuth_deg: if tie.given { f.azimuth_deg } else { 0.0 },
+            // A full tie-on has its own direction; a given tie-in without one is joined to
+            // the first station along that station's direction; the implied one is vertical.
+            inclination_deg: match (tie.direction_deg, tie.given) {
+                (Some((inc, _)), _) => inc,
+                (None, true) => f.inclination_deg,
+                (None, false) => 0.0,
+            },
+            azimuth_deg: match (tie.direction_deg, tie.given) {
+                (Some((_, azi)), _) => azi,
+                (None, true) => f.azimuth_deg,
+                (None, false) => 0.0,
+            },
             north: tie.north,
             east: tie.east,
             tvd: tie.tvd,

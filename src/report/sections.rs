@@ -278,11 +278,24 @@ fn depth_reference(r: &LogReport) -> String {
     f.push((
         "Tie-in",
         match &r.tie_in {
-            Some(t) => format!(
-                "MD {:.2} m, N {:.2} m, E {:.2} m, TVD {:.2} m (<code>--tie-in</code>), joined to the first station \
-                 along its direction",
-                t.md_m, t.north_m, t.east_m, t.tvd_m
-            ),
+            Some(t) => match t.direction_rad {
+                Some((inc, azi)) => format!(
+                    "MD {:.2} m, inclination {:.2} deg, azimuth {:.2} deg, TVD {:.2} m, N {:.2} m, E {:.2} m \
+                     (<code>--tie-in</code>, a full tie-on: the first course runs from its direction by minimum \
+                     curvature)",
+                    t.md_m,
+                    inc.to_degrees(),
+                    wrap_360(azi.to_degrees()),
+                    t.tvd_m,
+                    t.north_m,
+                    t.east_m
+                ),
+                None => format!(
+                    "MD {:.2} m, N {:.2} m, E {:.2} m, TVD {:.2} m (<code>--tie-in</code>), joined to the first \
+                     station along its direction",
+                    t.md_m, t.north_m, t.east_m, t.tvd_m
+                ),
+            },
             None => "none given: the hole is taken as vertical from MD 0 at the origin (N = E = TVD = 0) down to \
                      the first station"
                 .into(),
@@ -411,11 +424,15 @@ fn trajectory_listing(r: &LogReport) -> String {
         "VS (m)",
     ]);
     if let Some(ti) = &r.tie_in {
+        let (inc, azi) = match ti.direction_rad {
+            Some((i, a)) => (Some(i.to_degrees()), Some(wrap_360(a.to_degrees()))),
+            None => (None, None),
+        };
         t.row(vec![
             "tie-in".into(),
             format!("{:.2}", ti.md_m),
-            num(None, 0),
-            num(None, 0),
+            num(inc, 2),
+            num(azi, 2),
             format!("{:.2}", ti.north_m),
             format!("{:.2}", ti.east_m),
             format!("{:.2}", ti.tvd_m),

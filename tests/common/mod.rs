@@ -27,6 +27,18 @@ pub fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// Runs the binary with `args`, asserts success and returns what it printed.
+pub fn stdout(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{:?}: {}",
+        args,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 /// Runs a point-survey plan through the simulator, `calibration` (if any) and the
 /// streaming station finder: the truth and the stations found.
 pub fn simulate_and_find(
