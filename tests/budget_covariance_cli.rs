@@ -298,7 +298,7 @@ fn trajectory_budget_adds_the_sigma_columns() {
     };
     let with = csv(&["--budget", &model(5), "--latitude", "-40"]);
     assert!(with.lines().next().unwrap().ends_with(
-        "vsec_m,sigma_tvd_m,sigma_lateral_m,sigma_highside_m,ellipse_major_m,ellipse_minor_m,ellipse_azimuth_deg"
+        "closure_direction_deg,azimuth_source,sigma_tvd_m,sigma_lateral_m,sigma_highside_m,ellipse_major_m,ellipse_minor_m,ellipse_azimuth_deg"
     ));
     assert!(!csv(&[]).contains("sigma_tvd_m"));
     // A tie-in starts the error there: zero at a tie-in on the first station.
@@ -314,7 +314,10 @@ fn trajectory_budget_adds_the_sigma_columns() {
         "--format",
         "json",
     ]);
-    assert_eq!(num(&tied["stations"][0], "ellipse_major_m"), 0.0);
+    // The tie-in row has no sigmas (its own uncertainty is not given); the first station
+    // on it, zero.
+    assert!(tied["stations"][0]["ellipse_major_m"].is_null());
+    assert_eq!(num(&tied["stations"][1], "ellipse_major_m"), 0.0);
     // No latitude: exit 1.
     common::bin()
         .args(["trajectory", &well(3), "--budget", &model(5)])

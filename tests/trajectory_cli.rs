@@ -559,3 +559,93 @@ fn bad_input_names_file_line_column_and_value_and_writes_nothing() {
         .assert()
         .code(2);
 }
+
+/// The listing's survey columns: build and turn rates per course (the shorter way round),
+/// closure distance and direction per station, the vertical section on the closure
+/// direction at TD unless `--vs-azimuth` is given (and the output says which), TVDSS from
+/// the datum (flag or metadata, named), a vertical station's borrowed azimuth marked; in feet
+/// the rates per 100 ft and `tvdss_ft`.
+#[test]
+fn listing_has_rates_closure_section_datum_and_azimuth_source() {
+    let (_dir, p) = stations_file("0,0,\n100,0,\n200,6,350\n260,9,5\n320,12,20\n");
+    let path = p.to_str().unwrap();
+    let doc = json(&[path, "--quiet"]);
+    let st = doc["stations"].as_array().unwrap();
+    // Rates from the previous station, per 30 m.
+    let rate = |a: &Value, b: &Value, key: &str, wrap: bool| {
+        let mut d = num(b, key) - num(a, key);
+        if wrap {
+            d = (d + 540.0) % 360.0 - 180.0;
+        }
+        d / (num(b, "md_m") - num(a, "md_m")) * 30.0
+    };
+    for w in st.windows(2) {
+        assert!((num(&w[1], "build_deg_30m") - rate(&w[0], &w[1], "inclination_deg", false)).abs() < 1e-4);
+        assert!((num(&w[1], "turn_deg_30m") - rate(&w[0], &w[1], "azimuth_deg", true)).abs() < 1e-4);
+    }
+    assert!(
+        (num(&st[3], "turn_deg_30m") - 7.5).abs() < 1e-9,
+        "350 -> 5 over 60 m turns right"
+    );
+    for s in st {
+        let (n, e) = (num(s, "north_m"), num(s, "east_m"));
+        assert!((num(s, "closure_m") - n.hypot(e)).abs() < 2e-4);
+    }
+    let td = st.last().unwrap();
+    let dir = num(td, "closure_direction_deg");
+    assert!(
+        (dir - num(td, "east_m")
+            .atan2(num(td, "north_m"))
+            .to_degrees()
+            .rem_euclid(360.0))
+        .abs()
+            < 1e-4
+    );
+    assert_eq!(doc["vs_azimuth_source"], "closure at TD");
+    assert!((num(&doc, "vs_azimuth_deg") - dir).abs() < 1e-5);
+    assert!(
+        (num(td, "vsec_m") - num(td, "closure_m")).abs() < 2e-4,
+        "at TD the section is the closure"
+    );
+    // The two vertical stations without an azimuth borrow the first given one.
+    let sources: Vec<&str> = st.iter().map(|s| s["azimuth_source"].as_str().unwrap()).collect();
+    assert_eq!(sources, ["borrowed", "borrowed", "measured", "measured", "measured"]);
+    assert!(doc["datum_elevation_m"].is_null() && doc["depth_reference"].is_null());
+    assert!(st[0].get("tvdss_m").is_none());
+    // --vs-azimuth overrides, and says so.
+    let east = json(&[path, "--quiet", "--vs-azimuth", "90"]);
+    assert_eq!(east["vs_azimuth_source"], "--vs-azimuth");
+    assert_eq!(num(&east["stations"][4], "vsec_m"), num(&east["stations"][4], "east_m"));
+    // A datum: TVDSS = TVD - elevation, named; from the flag, else from the metadata.
+    let rkb = json(&[
+        path,
+        "--quiet",
+        "--datum-elevation-m",
+        "32.5",
+        "--depth-reference",
+        "RKB",
+    ]);
+    assert_eq!(rkb["depth_reference"], "RKB");
+    assert_eq!(num(&rkb, "datum_elevation_m"), 32.5);
+    for s in rkb["stations"].as_array().unwrap() {
+        assert!((num(s, "tvdss_m") - (num(s, "tvd_m") - 32.5)).abs() < 2e-4);
+    }
+    let dir2 = tempfile::tempdir().unwrap();
+    let meta = write(
+        dir2.path(),
+        "m.stations.csv",
+        "# depth_reference = DF\n# datum_elevation_m = -12\nmd_ft,inclination_deg,azimuth_deg\n0,0,0\n1000,10,45\n",
+    );
+    let ft = json(&[meta.to_str().unwrap(), "--quiet"]);
+    assert_eq!(ft["depth_reference"], "DF");
+    assert!((num(&ft, "datum_elevation_ft") - (-12.0 / 0.3048)).abs() < 1e-4);
+    let s1 = &ft["stations"][1];
+    assert!((num(s1, "tvdss_ft") - (num(s1, "tvd_ft") + 12.0 / 0.3048)).abs() < 2e-4);
+    assert!((num(s1, "build_deg_100ft") - 1.0).abs() < 1e-9 && (num(s1, "dls_deg_100ft") - 1.0).abs() < 1e-9);
+    // A datum elevation beyond the physical range: a usage error naming the flag.
+    gyrosurvey()
+        .args(["trajectory", path, "--datum-elevation-m", "1e6"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--datum-elevation-m"));
+}

@@ -49,9 +49,17 @@ pub struct Args {
     /// The shape of the hole between two stations.
     #[arg(long, value_enum, default_value_t = MethodArg::MinimumCurvature)]
     pub method: MethodArg,
-    /// Azimuth of the vertical-section plane, degrees clockwise from north.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
-    pub vs_azimuth: f64,
+    /// Azimuth of the vertical-section plane, degrees clockwise from north; default: the
+    /// closure direction at TD.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
+    pub vs_azimuth: Option<f64>,
+    /// The depth reference's elevation above mean sea level, m (else the file's
+    /// `datum_elevation_m`): adds TVDSS = TVD - elevation.
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = super::values::metadata_range("datum_elevation_m"))]
+    pub datum_elevation_m: Option<f64>,
+    /// What the depths are measured from (RKB, DF, GL ...; else the file's `depth_reference`).
+    #[arg(long, value_name = "NAME")]
+    pub depth_reference: Option<String>,
     /// A known point MD,N,E,TVD, or the full tie-on MD,INC,AZI,TVD,N,E (the input's length
     /// unit, angles in deg), at or above the first station.
     #[arg(long, value_name = "MD,N,E,TVD | MD,INC,AZI,TVD,N,E", allow_hyphen_values = true, value_parser = parse_tie_in)]
@@ -243,17 +251,33 @@ pub fn run(args: Args) -> Result<()> {
     }
     let method = Method::from(args.method);
     let tie = args.tie_in.map(|t| t.in_unit(unit));
-    let vs_azimuth_rad = args.vs_azimuth.to_radians();
-    let mut points =
-        trajectory::compute(&stations, method, tie.as_ref(), vs_azimuth_rad).with_context(|| name.clone())?;
+    let mut points = trajectory::compute(&stations, method, tie.as_ref(), 0.0).with_context(|| name.clone())?;
     // The tie-in is the listing's first row.
     let tie_in_rows = match (&tie, stations.first()) {
         (Some(t), Some(first)) => {
-            points.insert(0, trajectory::tie_in_point(t, first, vs_azimuth_rad));
+            points.insert(0, trajectory::tie_in_point(t, first, 0.0));
             1
         }
         _ => 0,
     };
+    // The vertical section on the closure direction at TD unless asked otherwise.
+    let (vs_azimuth_rad, vs_azimuth_source) = match args.vs_azimuth {
+        Some(deg) => (deg.to_radians(), "--vs-azimuth"),
+        None => (points.last().map_or(0.0, |td| closure(td).1), "closure at TD"),
+    };
+    trajectory::set_vertical_section(&mut points, vs_azimuth_rad);
+    let datum = match args.datum_elevation_m {
+        Some(e) => Some(e),
+        None => table.metadata.get_f64("datum_elevation_m", &name)?,
+    }
+    .map(|elevation_m| Datum {
+        reference: args
+            .depth_reference
+            .clone()
+            .or_else(|| table.metadata.get("depth_reference").map(|v| v.trim().to_string())),
+        elevation_m,
+    });
+    let borrowed: Vec<bool> = table.rows.iter().map(|r| r.azimuth_borrowed).collect();
     // A covariance that is not finite: printed undefined, and exit status 1 (below).
     let mut undefined: Option<String> = None;
     let budget: Option<Vec<[f64; 6]>> = match &budget_model {
@@ -325,6 +349,9 @@ pub fn run(args: Args) -> Result<()> {
         vs_azimuth_rad,
         points: &points,
         tie_in_rows,
+        vs_azimuth_source,
+        datum,
+        azimuth_source: Some(&borrowed),
         budget: budget.as_deref(),
         extra: Extra {
             names: &extra_names,
@@ -362,7 +389,7 @@ pub fn run(args: Args) -> Result<()> {
                 well: &well,
                 unit,
                 method,
-                vs_azimuth_deg: args.vs_azimuth,
+                vs_azimuth_deg: vs_azimuth_rad.to_degrees(),
                 tie_in,
                 latitude_deg,
                 error_model: budget_model.as_ref().map(|(m, _)| m.name.as_str()),
@@ -392,9 +419,9 @@ fn export_stations(r: &Report) -> Vec<ExportStation> {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let Row { head, tail } = Row::new(p, r.unit, ANGLE_DECIMALS);
+            let Row { head, tail } = Row::new(p, r, ANGLE_DECIMALS);
             let [md, inclination_deg, azimuth_deg] = head;
-            let [north, east, tvd, dls, vsec] = tail;
+            let [north, east, tvd, _tvdss, dls, _build, _turn, vsec, _closure, _closure_direction] = tail;
             ExportStation {
                 md,
                 inclination_deg,
@@ -462,6 +489,13 @@ pub struct Report<'a> {
     pub points: &'a [TrajectoryPoint],
     /// 1 when `points[0]` is the tie-in (`--tie-in`), else 0.
     pub tie_in_rows: usize,
+    /// Where the vertical-section azimuth came from: `closure at TD` or `--vs-azimuth`.
+    pub vs_azimuth_source: &'static str,
+    /// The depth reference (TVDSS columns), when its elevation is known.
+    pub datum: Option<Datum>,
+    /// Per station (not the tie-in row), whether its azimuth was borrowed (a vertical
+    /// station's, [`crate::core::trajectory::fill_missing_azimuths`]); None: not known.
+    pub azimuth_source: Option<&'a [bool]>,
     /// Per station (not the tie-in row), the error-budget columns of
     /// [`crate::io::error_model::sigma_names`] (`--budget`), in the report's length unit.
     pub budget: Option<&'a [[f64; 6]]>,
@@ -508,6 +542,21 @@ impl Report<'_> {
         }
     }
 
+    /// The tail columns written: all, TVDSS only with a datum.
+    fn tail_columns(&self) -> impl Iterator<Item = usize> + Clone {
+        let datum = self.datum.is_some();
+        (0..TAIL).filter(move |&k| k != TVDSS || datum)
+    }
+
+    /// Row `i`'s `azimuth_source`: `measured`, `borrowed` (a vertical station's), `tie-in`.
+    fn azimuth_source_of(&self, i: usize) -> &'static str {
+        match (i.checked_sub(self.tie_in_rows), self.azimuth_source) {
+            (None, _) => "tie-in",
+            (Some(k), Some(b)) if b.get(k).copied().unwrap_or(false) => "borrowed",
+            _ => "measured",
+        }
+    }
+
     /// Whether row `i` is the tie-in.
     fn is_tie_in(&self, i: usize) -> bool {
         i < self.tie_in_rows
@@ -526,16 +575,26 @@ const DLS_DECIMALS: usize = 4;
 /// Decimals in the table, for people.
 const TABLE_DECIMALS: usize = 2;
 
-/// One station's numbers in output units, in column order: md, inclination, azimuth, then
-/// (after the extra columns) north, east, TVD, DLS, vertical section.
+/// One row's numbers in output units, in column order: md, inclination, azimuth, then
+/// (after the extra columns) [`TAIL`]'s quantities.
 struct Row {
     head: [f64; 3],
-    tail: [f64; 5],
+    tail: [f64; TAIL],
 }
 
+/// The numbers after the extra columns: north, east, TVD, TVDSS (only where a datum is
+/// known: [`Report::tail_columns`]), DLS, build rate, turn rate, vertical section, closure
+/// distance, closure direction.
+const TAIL: usize = 10;
+/// The index of TVDSS in [`TAIL`].
+const TVDSS: usize = 3;
+
 impl Row {
-    fn new(p: &TrajectoryPoint, unit: LengthUnit, angle_decimals: usize) -> Row {
+    fn new(p: &TrajectoryPoint, r: &Report, angle_decimals: usize) -> Row {
+        let unit = r.unit;
         let k = 1.0 / unit.metres();
+        let per_course = |x: f64| x.to_degrees() * dls_course_m(unit);
+        let (closure_m, closure_rad) = closure(p);
         Row {
             head: [
                 p.md_m * k,
@@ -546,21 +605,41 @@ impl Row {
                 p.north_m * k,
                 p.east_m * k,
                 p.tvd_m * k,
-                p.dls_rad_per_m.to_degrees() * dls_course_m(unit),
+                r.datum.as_ref().map_or(f64::NAN, |d| (p.tvd_m - d.elevation_m) * k),
+                per_course(p.dls_rad_per_m),
+                per_course(p.build_rad_per_m),
+                per_course(p.turn_rad_per_m),
                 p.vsec_m * k,
+                closure_m * k,
+                azimuth_deg(closure_rad, angle_decimals),
             ],
         }
     }
 }
 
 const HEAD_DECIMALS: [usize; 3] = [LENGTH_DECIMALS, ANGLE_DECIMALS, ANGLE_DECIMALS];
-const TAIL_DECIMALS: [usize; 5] = [
+const TAIL_DECIMALS: [usize; TAIL] = [
+    LENGTH_DECIMALS,
     LENGTH_DECIMALS,
     LENGTH_DECIMALS,
     LENGTH_DECIMALS,
     DLS_DECIMALS,
+    DLS_DECIMALS,
+    DLS_DECIMALS,
     LENGTH_DECIMALS,
+    LENGTH_DECIMALS,
+    ANGLE_DECIMALS,
 ];
+
+/// The depth reference of a listing: `tvdss = tvd - elevation` (TVD below mean sea level).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Datum {
+    /// What the depths are measured from (RKB, DF, GL ...), when stated.
+    pub reference: Option<String>,
+    /// # Units
+    /// Metres above mean sea level.
+    pub elevation_m: f64,
+}
 
 /// An azimuth in degrees for output with `decimals` places: in [0, 360) also once rounded
 /// (359.99999999 would otherwise print as 360).
@@ -581,11 +660,11 @@ fn dls_course_m(unit: LengthUnit) -> f64 {
     }
 }
 
-fn column_names(unit: LengthUnit) -> ([String; 3], [String; 5]) {
+fn column_names(unit: LengthUnit) -> ([String; 3], [String; TAIL]) {
     let u = unit.suffix();
-    let dls = match unit {
-        LengthUnit::Metre => "dls_deg_30m",
-        LengthUnit::Foot => "dls_deg_100ft",
+    let course = match unit {
+        LengthUnit::Metre => "30m",
+        LengthUnit::Foot => "100ft",
     };
     (
         [format!("md_{u}"), "inclination_deg".into(), "azimuth_deg".into()],
@@ -593,8 +672,13 @@ fn column_names(unit: LengthUnit) -> ([String; 3], [String; 5]) {
             format!("north_{u}"),
             format!("east_{u}"),
             format!("tvd_{u}"),
-            dls.into(),
+            format!("tvdss_{u}"),
+            format!("dls_deg_{course}"),
+            format!("build_deg_{course}"),
+            format!("turn_deg_{course}"),
             format!("vsec_{u}"),
+            format!("closure_{u}"),
+            "closure_direction_deg".into(),
         ],
     )
 }
@@ -652,16 +736,18 @@ fn write_rows(
 fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
     let (head, tail) = column_names(r.unit);
     let extra_header = r.extra.names.iter().map(|n| csv_field(n).into_owned());
+    let kept = r.tail_columns();
     let header: Vec<String> = head
         .into_iter()
         .chain(extra_header)
-        .chain(tail)
+        .chain(kept.clone().map(|k| tail[k].clone()))
+        .chain(r.azimuth_source.is_some().then(|| "azimuth_source".to_string()))
         .chain(r.budget_names())
         .chain((r.tie_in_rows > 0).then(|| "tie_in".to_string()))
         .collect();
     writeln!(w, "{}", header.join(","))?;
     write_rows(w, r.points, |buf, i, p| {
-        let row = Row::new(p, r.unit, ANGLE_DECIMALS);
+        let row = Row::new(p, r, ANGLE_DECIMALS);
         for (x, d) in row.head.iter().zip(HEAD_DECIMALS) {
             push_number(buf, *x, d, Null::Empty);
             buf.push(b',');
@@ -670,11 +756,15 @@ fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
             buf.extend_from_slice(csv_field(r.extra_cell(i, c)).as_bytes());
             buf.push(b',');
         }
-        for (k, (x, d)) in row.tail.iter().zip(TAIL_DECIMALS).enumerate() {
-            if k > 0 {
+        for (j, k) in kept.clone().enumerate() {
+            if j > 0 {
                 buf.push(b',');
             }
-            push_number(buf, *x, d, Null::Empty);
+            push_number(buf, row.tail[k], TAIL_DECIMALS[k], Null::Empty);
+        }
+        if r.azimuth_source.is_some() {
+            buf.push(b',');
+            buf.extend_from_slice(r.azimuth_source_of(i).as_bytes());
         }
         for (x, d) in r.budget_row(i).iter().zip(BUDGET_DECIMALS) {
             buf.push(b',');
@@ -698,38 +788,56 @@ fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
 
 fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
     let (head, tail) = column_names(r.unit);
+    let kept = r.tail_columns();
     let budget_names = r.budget_names();
     let keys: Vec<String> = head
         .iter()
-        .chain(tail.iter())
+        .chain(kept.clone().map(|k| &tail[k]))
         .chain(budget_names.iter())
         .map(|k| format!("\"{k}\":"))
         .collect();
     let decimals: Vec<usize> = HEAD_DECIMALS
         .iter()
-        .chain(TAIL_DECIMALS.iter())
-        .chain(BUDGET_DECIMALS.iter())
         .copied()
+        .chain(kept.clone().map(|k| TAIL_DECIMALS[k]))
+        .chain(BUDGET_DECIMALS.iter().copied())
         .collect();
     let mut buf = Vec::new();
     buf.extend_from_slice(format!("{{\"method\":\"{}\",\"vs_azimuth_deg\":", method_name(r.method)).as_bytes());
     push_number(&mut buf, r.vs_azimuth_rad.to_degrees(), ANGLE_DECIMALS, Null::Json);
+    buf.extend_from_slice(format!(",\"vs_azimuth_source\":\"{}\"", r.vs_azimuth_source).as_bytes());
+    let u = r.unit.suffix();
+    match &r.datum {
+        Some(d) => {
+            buf.extend_from_slice(b",\"depth_reference\":");
+            buf.extend_from_slice(serde_json::to_string(&d.reference)?.as_bytes());
+            buf.extend_from_slice(format!(",\"datum_elevation_{u}\":").as_bytes());
+            push_number(&mut buf, d.elevation_m / r.unit.metres(), LENGTH_DECIMALS, Null::Json);
+        }
+        None => buf.extend_from_slice(format!(",\"depth_reference\":null,\"datum_elevation_{u}\":null").as_bytes()),
+    }
     buf.extend_from_slice(b",\"stations\":[");
     w.write_all(&buf)?;
     write_rows(w, r.points, |buf, i, p| {
-        let row = Row::new(p, r.unit, ANGLE_DECIMALS);
+        let row = Row::new(p, r, ANGLE_DECIMALS);
         buf.extend_from_slice(if i == 0 { b"\n{" } else { b",\n{" });
-        for (k, ((key, x), d)) in keys
+        let values = row
+            .head
             .iter()
-            .zip(row.head.iter().chain(&row.tail).chain(r.budget_row(i)))
-            .zip(&decimals)
-            .enumerate()
-        {
+            .copied()
+            .chain(kept.clone().map(|k| row.tail[k]))
+            .chain(r.budget_row(i).iter().copied());
+        for (k, ((key, x), d)) in keys.iter().zip(values).zip(&decimals).enumerate() {
             if k > 0 {
                 buf.push(b',');
             }
             buf.extend_from_slice(key.as_bytes());
-            push_number(buf, *x, *d, Null::Json);
+            push_number(buf, x, *d, Null::Json);
+        }
+        if r.azimuth_source.is_some() {
+            buf.extend_from_slice(b",\"azimuth_source\":\"");
+            buf.extend_from_slice(r.azimuth_source_of(i).as_bytes());
+            buf.push(b'"');
         }
         if r.is_tie_in(i) {
             buf.extend_from_slice(b",\"tie_in\":true");
@@ -765,11 +873,13 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
 
 fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
     let (head, tail) = column_names(r.unit);
+    let kept = r.tail_columns();
     let headers: Vec<&str> = head
         .iter()
         .map(String::as_str)
         .chain(r.extra.names.iter().map(String::as_str))
-        .chain(tail.iter().map(String::as_str))
+        .chain(kept.clone().map(|k| tail[k].as_str()))
+        .chain(r.azimuth_source.is_some().then_some("azimuth_source"))
         .collect();
     let budget_names = r.budget_names();
     let headers: Vec<&str> = headers
@@ -788,10 +898,13 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let row = Row::new(p, r.unit, TABLE_DECIMALS);
+            let row = Row::new(p, r, TABLE_DECIMALS);
             let mut cells: Vec<String> = row.head.iter().map(|x| cell(*x)).collect();
             cells.extend((0..r.extra.names.len()).map(|c| r.extra_cell(i, c).to_string()));
-            cells.extend(row.tail.iter().map(|x| cell(*x)));
+            cells.extend(kept.clone().map(|k| cell(row.tail[k])));
+            if r.azimuth_source.is_some() {
+                cells.push(r.azimuth_source_of(i).to_string());
+            }
             cells.extend(r.budget_row(i).iter().map(|x| {
                 if x.is_finite() {
                     cell(*x)
@@ -814,9 +927,18 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
         let (distance_m, direction_rad) = closure(last);
         writeln!(
             w,
-            "\nmethod {}, vertical section on {:.2} deg; closure at MD {:.2} {u}: {:.2} {u} towards {:.2} deg",
+            "\nmethod {}, vertical section on {:.2} deg ({}); {}; closure at MD {:.2} {u}: {:.2} {u} towards {:.2} deg",
             method_name(r.method),
             azimuth_deg(r.vs_azimuth_rad, TABLE_DECIMALS),
+            r.vs_azimuth_source,
+            match &r.datum {
+                Some(d) => format!(
+                    "TVDSS below mean sea level, depth reference {} at {:.2} {u} above it",
+                    d.reference.as_deref().unwrap_or("(not named)"),
+                    d.elevation_m * k
+                ),
+                None => "no datum elevation given: no TVDSS".to_string(),
+            },
             last.md_m * k,
             distance_m * k,
             azimuth_deg(direction_rad, TABLE_DECIMALS),

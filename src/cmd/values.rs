@@ -38,6 +38,19 @@ pub fn gravity_mps2(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A finite number within the physical range of metadata key `key` (docs/LIMITS.md,
+/// [`crate::io::limits::METADATA`]): the flag that gives the same quantity on the command
+/// line takes the same range.
+pub fn metadata_range(key: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync {
+    move |s: &str| {
+        let x = finite(s)?;
+        match crate::io::limits::metadata(key) {
+            Some(l) if !l.contains(x) => Err(format!("`{}` must be within {}", typed(s), l.range_text())),
+            _ => Ok(x),
+        }
+    }
+}
+
 /// A level (a probability) strictly between 0 and 1.
 pub fn level(s: &str) -> Result<f64, String> {
     finite(s).and_then(|x| {

@@ -91,8 +91,11 @@ impl TieIn {
 /// # Units
 /// Metres and radians; `tvd_m` positive down; `azimuth_rad` in [0, 2 pi); `dogleg_rad` the
 /// total change of direction over the course that ends at this station (0 for the first);
-/// `dls_rad_per_m` that dogleg over the course length (0 for the first); `vsec_m` the
-/// horizontal displacement from the origin projected on the vertical-section azimuth.
+/// `dls_rad_per_m` that dogleg over the course length (0 for the first, unless a full
+/// tie-on gives the direction above it); `build_rad_per_m` and `turn_rad_per_m` the change
+/// of inclination and of azimuth (the shorter way round, positive clockwise) over the course
+/// length, likewise; `vsec_m` the horizontal displacement from the origin projected on the
+/// vertical-section azimuth.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrajectoryPoint {
     pub md_m: f64,
@@ -103,7 +106,27 @@ pub struct TrajectoryPoint {
     pub tvd_m: f64,
     pub dogleg_rad: f64,
     pub dls_rad_per_m: f64,
+    pub build_rad_per_m: f64,
+    pub turn_rad_per_m: f64,
     pub vsec_m: f64,
+}
+
+/// The build and turn rates of the course from `a` down to `b` of length `length_m` (0 over
+/// no length): inclination change and azimuth change (the shorter way round) per metre.
+fn build_turn(a: (f64, f64), b: (f64, f64), length_m: f64) -> (f64, f64) {
+    if length_m > 0.0 {
+        ((b.0 - a.0) / length_m, wrap_pi(b.1 - a.1) / length_m)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Re-projects every point's vertical section on `vs_azimuth_rad` (clockwise from north).
+pub fn set_vertical_section(points: &mut [TrajectoryPoint], vs_azimuth_rad: f64) {
+    let (s, c) = vs_azimuth_rad.sin_cos();
+    for p in points {
+        p.vsec_m = p.north_m * c + p.east_m * s;
+    }
 }
 
 /// Why a trajectory could not be computed. `index` fields are 0-based positions in the
@@ -372,21 +395,26 @@ pub fn compute(
         None => TieIn::ORIGIN,
     };
     let (vs_sin, vs_cos) = vs_azimuth_rad.sin_cos();
-    let point = |s: &SurveyStation, p: &Vector3<f64>, dogleg_rad: f64, dls_rad_per_m: f64| TrajectoryPoint {
-        md_m: s.md_m,
-        inclination_rad: s.inclination_rad,
-        azimuth_rad: wrap_2pi(s.azimuth_rad),
-        north_m: p.x,
-        east_m: p.y,
-        tvd_m: p.z,
-        dogleg_rad,
-        dls_rad_per_m,
-        vsec_m: p.x * vs_cos + p.y * vs_sin,
-    };
+    let point =
+        |s: &SurveyStation, p: &Vector3<f64>, dogleg_rad: f64, dls_rad_per_m: f64, (build, turn): (f64, f64)| {
+            TrajectoryPoint {
+                md_m: s.md_m,
+                inclination_rad: s.inclination_rad,
+                azimuth_rad: wrap_2pi(s.azimuth_rad),
+                north_m: p.x,
+                east_m: p.y,
+                tvd_m: p.z,
+                dogleg_rad,
+                dls_rad_per_m,
+                build_rad_per_m: build,
+                turn_rad_per_m: turn,
+                vsec_m: p.x * vs_cos + p.y * vs_sin,
+            }
+        };
 
     let mut t_prev = tangent(first.inclination_rad, first.azimuth_rad);
     // The first station's dogleg and severity: from a full tie-on's direction, else 0.
-    let (mut first_dogleg, mut first_dls) = (0.0, 0.0);
+    let (mut first_dogleg, mut first_dls, mut first_rates) = (0.0, 0.0, (0.0, 0.0));
     let mut pos = match tie_in {
         Some(TieIn {
             direction_rad: Some((inc, az)),
@@ -405,6 +433,7 @@ pub fn compute(
             // course (no dogleg) between them.
             if length_m > 0.0 {
                 (first_dogleg, first_dls) = (beta, beta / length_m);
+                first_rates = build_turn((*inc, *az), (first.inclination_rad, first.azimuth_rad), length_m);
             }
             Vector3::new(tie.north_m, tie.east_m, tie.tvd_m)
                 + displacement(method, &top, &t_top, first, &t_prev, length_m, beta)
@@ -425,7 +454,7 @@ pub fn compute(
         }
     };
     let mut out = Vec::with_capacity(stations.len());
-    out.push(point(first, &pos, first_dogleg, first_dls));
+    out.push(point(first, &pos, first_dogleg, first_dls, first_rates));
     let mut prev = first;
     for (index, s) in stations.iter().enumerate().skip(1) {
         check_station(index, s)?;
@@ -451,7 +480,12 @@ pub fn compute(
             });
         };
         pos += displacement(method, prev, &t_prev, s, &t, length_m, beta);
-        out.push(point(s, &pos, beta, dls));
+        let rates = build_turn(
+            (prev.inclination_rad, prev.azimuth_rad),
+            (s.inclination_rad, s.azimuth_rad),
+            length_m,
+        );
+        out.push(point(s, &pos, beta, dls, rates));
         prev = s;
         t_prev = t;
     }
@@ -502,6 +536,8 @@ pub fn tie_in_point(tie: &TieIn, first: &SurveyStation, vs_azimuth_rad: f64) -> 
         tvd_m: tie.tvd_m,
         dogleg_rad: 0.0,
         dls_rad_per_m: 0.0,
+        build_rad_per_m: 0.0,
+        turn_rad_per_m: 0.0,
         vsec_m: tie.north_m * vs_cos + tie.east_m * vs_sin,
     }
 }
@@ -717,6 +753,32 @@ mod tests {
             compute(&s, Method::MinimumCurvature, Some(&below), 0.0),
             Err(TrajectoryError::TieInBelowFirstStation { .. })
         ));
+    }
+
+    #[test]
+    fn build_and_turn_rates_are_per_course_the_shorter_way_round() {
+        let s = [
+            st(0.0, 10.0, 350.0),
+            st(30.0, 13.0, 5.0),
+            st(30.0, 13.0, 5.0),
+            st(90.0, 7.0, 335.0),
+        ];
+        let p = compute(&s, Method::MinimumCurvature, None, 0.0).unwrap();
+        let per_30m = |x: f64| x.to_degrees() * 30.0;
+        // From the implied vertical tie-on: none for the first station.
+        assert_eq!((p[0].build_rad_per_m, p[0].turn_rad_per_m), (0.0, 0.0));
+        assert!((per_30m(p[1].build_rad_per_m) - 3.0).abs() < 1e-9);
+        assert!(
+            (per_30m(p[1].turn_rad_per_m) - 15.0).abs() < 1e-9,
+            "350 -> 5 turns right 15 deg"
+        );
+        assert_eq!((p[2].build_rad_per_m, p[2].turn_rad_per_m), (0.0, 0.0), "no length");
+        assert!((per_30m(p[3].build_rad_per_m) + 3.0).abs() < 1e-9);
+        assert!((per_30m(p[3].turn_rad_per_m) + 15.0).abs() < 1e-9);
+        // The vertical section re-projected.
+        let mut q = p.clone();
+        set_vertical_section(&mut q, FRAC_PI_2);
+        assert!(q.iter().all(|x| x.vsec_m == x.east_m));
     }
 
     #[test]

@@ -130,7 +130,7 @@ pub mod sample {
 }
 
 /// The numeric metadata keys (docs/FORMATS.md section 1) and their ranges.
-pub const METADATA: [Limit; 5] = [
+pub const METADATA: [Limit; 6] = [
     Limit::closed("latitude_deg", -90.0, 90.0, "deg"),
     // Normal gravity spans 9.780 (equator) to 9.832 m/s^2 (poles); altitude, depth and
     // anomalies move it by less than 0.05. 0, a negative value or 1 (g for m/s^2) is a
@@ -139,6 +139,9 @@ pub const METADATA: [Limit; 5] = [
     Limit::above("tau_s", 0.0, 3600.0, "s"),
     Limit::closed("turn_time_s", 0.0, 3600.0, "s"),
     Limit::above("sample_rate_hz", 0.0, 1e5, "Hz"),
+    // The depth reference's elevation above mean sea level: from the deepest sea floor
+    // (-11 km) to the highest ground (+9 km).
+    Limit::closed("datum_elevation_m", -11000.0, 9000.0, "m"),
 ];
 
 /// The range of a numeric metadata key, if it has one.

@@ -35,7 +35,8 @@ impl Metadata {
 
     /// A numeric value, with an error that names the file and the key: where the value
     /// is not a finite number, or lies outside the key's physical range when it has one
-    /// (`latitude_deg`, `gravity_mps2`, `tau_s`, `turn_time_s`, `sample_rate_hz`:
+    /// (`latitude_deg`, `gravity_mps2`, `tau_s`, `turn_time_s`, `sample_rate_hz`,
+    /// `datum_elevation_m`:
     /// [`crate::io::limits::METADATA`], docs/LIMITS.md).
     pub fn get_f64(&self, key: &str, file: &str) -> Result<Option<f64>, DataError> {
         let Some(v) = self.get(key) else {

@@ -45,6 +45,9 @@ pub struct StationRow {
     pub inclination_rad: f64,
     /// Azimuth clockwise from north, rad, [0, 2 pi).
     pub azimuth_rad: f64,
+    /// Whether the azimuth was blank (a vertical station) and borrowed from the nearest
+    /// station that has one ([`crate::core::trajectory::fill_missing_azimuths`]).
+    pub azimuth_borrowed: bool,
     /// Housing toolface, rad, if the file has `toolface_deg`.
     pub toolface_rad: Option<f64>,
     /// The extra columns' text, in the order of [`StationsTable::extra_names`].
@@ -146,6 +149,7 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
             md_m: md,
             inclination_rad: inc_deg.to_radians(),
             azimuth_rad: azimuth_rad.unwrap_or(f64::NAN),
+            azimuth_borrowed: azimuth_rad.is_none(),
             toolface_rad,
             extra: extra_cols.iter().map(|&c| text(cell(c))).collect(),
         });
