@@ -133,7 +133,12 @@ fn several_logs_in_one_call_and_csv() {
         header.starts_with("file,station,md_m,inclination_deg,azimuth_deg"),
         "{header}"
     );
-    assert!(header.ends_with("north_m,east_m,tvd_m,dls_deg_30m,vsec_m"), "{header}");
+    assert!(
+        header.ends_with(
+            "north_m,east_m,tvd_m,dls_deg_30m,build_deg_30m,turn_deg_30m,vsec_m,closure_m,closure_direction_deg,azimuth_source"
+        ),
+        "{header}"
+    );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 52);
     // Both logs are the same data: the same answers, in input order.
@@ -292,6 +297,18 @@ fn survey_lists_the_tie_in_first() {
             assert!((a[k].as_f64().unwrap() - b[k].as_f64().unwrap()).abs() < 1e-9, "{k}");
         }
     }
+    // The vertical section on the closure direction at TD, stated; the stations' closure.
+    let s0 = &free["surveys"][0];
+    assert_eq!(s0["vs_azimuth_source"], "closure at TD");
+    let td = f.last().unwrap();
+    let closure = td["north_m"].as_f64().unwrap().hypot(td["east_m"].as_f64().unwrap());
+    assert!((td["closure_m"].as_f64().unwrap() - closure).abs() < 1e-9);
+    assert!((td["vsec_m"].as_f64().unwrap() - closure).abs() < 1e-6);
+    assert!((s0["vs_azimuth_deg"].as_f64().unwrap() - td["closure_direction_deg"].as_f64().unwrap()).abs() < 1e-9);
+    assert_eq!(t[0]["azimuth_source"], "tie-in");
+    assert!(f
+        .iter()
+        .all(|r| r["azimuth_source"] == "measured" || r["azimuth_source"] == "borrowed"));
     let four = json(&["survey", demo, "--format", "json", "-q", "--tie-in", "0,0,0,0"]);
     let row = &four["surveys"][0]["stations"][0];
     assert_eq!(row["tie_in"], true);

@@ -114,7 +114,7 @@ fn iscwsa_wells_match_an_independent_integration_of_the_arcs() {
         let path = data(file);
         let stations = read_csv(&path, None);
         let want = integrate(&stations, 2000);
-        let doc = json(&[path.to_str().unwrap()]);
+        let doc = json(&[path.to_str().unwrap(), "--vs-azimuth", "0"]);
         let st = doc["stations"].as_array().unwrap();
         assert_eq!(st.len(), stations.len());
         let dls_key = if unit == "m" { "dls_deg_30m" } else { "dls_deg_100ft" };
@@ -166,7 +166,8 @@ fn csv_keeps_the_input_columns_and_feet_stay_feet() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "md_ft,inclination_deg,azimuth_deg,tvd_published_ft,north_ft,east_ft,tvd_ft,dls_deg_100ft,vsec_ft"
+        "md_ft,inclination_deg,azimuth_deg,tvd_published_ft,north_ft,east_ft,tvd_ft,dls_deg_100ft,build_deg_100ft,\
+         turn_deg_100ft,vsec_ft,closure_ft,closure_direction_deg,azimuth_source"
     );
     let input = std::fs::read_to_string(&path).unwrap();
     let rows: Vec<&str> = lines.collect();
@@ -614,7 +615,7 @@ fn listing_has_rates_closure_section_datum_and_azimuth_source() {
     assert!(st[0].get("tvdss_m").is_none());
     // --vs-azimuth overrides, and says so.
     let east = json(&[path, "--quiet", "--vs-azimuth", "90"]);
-    assert_eq!(east["vs_azimuth_source"], "--vs-azimuth");
+    assert_eq!(east["vs_azimuth_source"], "given");
     assert_eq!(num(&east["stations"][4], "vsec_m"), num(&east["stations"][4], "east_m"));
     // A datum: TVDSS = TVD - elevation, named; from the flag, else from the metadata.
     let rkb = json(&[

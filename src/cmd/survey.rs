@@ -37,9 +37,9 @@ pub struct Args {
     /// planned azimuth, say).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub azimuth_hint: Option<f64>,
-    /// Azimuth of the vertical section, deg.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
-    pub vs_azimuth: f64,
+    /// Azimuth of the vertical section, deg; default: the closure direction at TD.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
+    pub vs_azimuth: Option<f64>,
     /// Also write the survey report: one self-contained HTML page (tables and inline SVG
     /// plots, one part per log), written atomically.
     #[arg(long, value_name = "FILE.html")]
@@ -66,7 +66,7 @@ impl Args {
                 .tie_in
                 .map(|t| t.in_unit(crate::io::stations_file::LengthUnit::Metre)),
             azimuth_hint_rad: self.azimuth_hint.map(f64::to_radians),
-            vs_azimuth_rad: self.vs_azimuth.to_radians(),
+            vs_azimuth_rad: self.vs_azimuth.map(f64::to_radians),
             repeat: RepeatOptions::default(),
         }
     }
@@ -167,10 +167,35 @@ struct Row {
     east_m: Option<f64>,
     tvd_m: Option<f64>,
     dls_deg_30m: Option<f64>,
+    build_deg_30m: Option<f64>,
+    turn_deg_30m: Option<f64>,
     vsec_m: Option<f64>,
+    closure_m: Option<f64>,
+    closure_direction_deg: Option<f64>,
+    /// `measured`, or `borrowed` for a vertical station (no azimuth of its own: the path
+    /// takes the nearest solved one); null where the station has no point.
+    azimuth_source: Option<&'static str>,
+}
+
+impl Row {
+    /// The trajectory's numbers, in [`TRAJ_COLUMNS`] order.
+    fn trajectory(&self) -> [Option<f64>; 9] {
+        [
+            self.north_m,
+            self.east_m,
+            self.tvd_m,
+            self.dls_deg_30m,
+            self.build_deg_30m,
+            self.turn_deg_30m,
+            self.vsec_m,
+            self.closure_m,
+            self.closure_direction_deg,
+        ]
+    }
 }
 
 fn rows(s: &Survey) -> Vec<Row> {
+    let per_30m = |x: f64| x.to_degrees() * 30.0;
     s.survey
         .compassed
         .solutions
@@ -181,13 +206,34 @@ fn rows(s: &Survey) -> Vec<Row> {
             north_m: p.map(|p| p.north_m),
             east_m: p.map(|p| p.east_m),
             tvd_m: p.map(|p| p.tvd_m),
-            dls_deg_30m: p.map(|p| p.dls_rad_per_m.to_degrees() * 30.0),
+            dls_deg_30m: p.map(|p| per_30m(p.dls_rad_per_m)),
+            build_deg_30m: p.map(|p| per_30m(p.build_rad_per_m)),
+            turn_deg_30m: p.map(|p| per_30m(p.turn_rad_per_m)),
             vsec_m: p.map(|p| p.vsec_m),
+            closure_m: p.map(|p| trajectory::closure(&p).0),
+            closure_direction_deg: p.map(|p| trajectory::closure(&p).1.to_degrees()),
+            azimuth_source: p.map(|_| {
+                if sol.azimuth_rad.is_some() {
+                    "measured"
+                } else {
+                    "borrowed"
+                }
+            }),
         })
         .collect()
 }
 
-const TRAJ_COLUMNS: [&str; 5] = ["north_m", "east_m", "tvd_m", "dls_deg_30m", "vsec_m"];
+const TRAJ_COLUMNS: [&str; 9] = [
+    "north_m",
+    "east_m",
+    "tvd_m",
+    "dls_deg_30m",
+    "build_deg_30m",
+    "turn_deg_30m",
+    "vsec_m",
+    "closure_m",
+    "closure_direction_deg",
+];
 
 /// The tie-in as the first row of a survey's listing (`--tie-in`), marked `"tie_in": true`.
 #[derive(Serialize)]
@@ -200,7 +246,29 @@ struct TieRow {
     east_m: f64,
     tvd_m: f64,
     dls_deg_30m: f64,
+    build_deg_30m: f64,
+    turn_deg_30m: f64,
     vsec_m: f64,
+    closure_m: f64,
+    closure_direction_deg: f64,
+    azimuth_source: &'static str,
+}
+
+impl TieRow {
+    /// The trajectory's numbers, in [`TRAJ_COLUMNS`] order.
+    fn trajectory(&self) -> [f64; 9] {
+        [
+            self.north_m,
+            self.east_m,
+            self.tvd_m,
+            self.dls_deg_30m,
+            self.build_deg_30m,
+            self.turn_deg_30m,
+            self.vsec_m,
+            self.closure_m,
+            self.closure_direction_deg,
+        ]
+    }
 }
 
 /// A row of a survey's JSON listing: the tie-in or a station.
@@ -223,8 +291,9 @@ fn tie_row(s: &Survey, settings: &Settings) -> Option<TieRow> {
             inclination_rad: first.inclination_rad,
             azimuth_rad: first.azimuth_rad,
         },
-        settings.vs_azimuth_rad,
+        s.survey.vs_azimuth_rad,
     );
+    let (closure_m, closure_rad) = trajectory::closure(&p);
     Some(TieRow {
         tie_in: true,
         md_m: p.md_m,
@@ -234,7 +303,12 @@ fn tie_row(s: &Survey, settings: &Settings) -> Option<TieRow> {
         east_m: p.east_m,
         tvd_m: p.tvd_m,
         dls_deg_30m: 0.0,
+        build_deg_30m: 0.0,
+        turn_deg_30m: 0.0,
         vsec_m: p.vsec_m,
+        closure_m,
+        closure_direction_deg: closure_rad.to_degrees(),
+        azimuth_source: "tie-in",
     })
 }
 
@@ -253,6 +327,8 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey], settings
                 method: &'static str,
                 records: Option<u64>,
                 rejected_rows: u64,
+                vs_azimuth_deg: f64,
+                vs_azimuth_source: &'static str,
                 stations: Vec<ListRow>,
                 closure: Option<Closure>,
                 qc_summary: QcSummary,
@@ -268,6 +344,8 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey], settings
                     method: s.survey.compassed.method.name(),
                     records: s.survey.compassed.records,
                     rejected_rows: s.survey.compassed.rejected_rows,
+                    vs_azimuth_deg: crate::units::wrap_360(s.survey.vs_azimuth_rad.to_degrees()),
+                    vs_azimuth_source: s.survey.vs_azimuth_source,
                     stations: tie_row(s, settings)
                         .map(ListRow::TieIn)
                         .into_iter()
@@ -300,6 +378,7 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey], settings
             let header: Vec<&str> = std::iter::once("file")
                 .chain(SOLUTION_COLUMNS)
                 .chain(TRAJ_COLUMNS)
+                .chain(["azimuth_source"])
                 .chain(tied.then_some("tie_in"))
                 .collect();
             out.write_record(&header)?;
@@ -314,14 +393,16 @@ fn write_surveys(w: &mut dyn Write, format: Format, surveys: &[Survey], settings
                         "azimuth_deg" => o(Some(t.azimuth_deg)),
                         _ => String::new(),
                     }));
-                    cells.extend([t.north_m, t.east_m, t.tvd_m, t.dls_deg_30m, t.vsec_m].map(|x| o(Some(x))));
+                    cells.extend(t.trajectory().map(|x| o(Some(x))));
+                    cells.push(t.azimuth_source.into());
                     cells.push("true".into());
                     out.write_record(&cells)?;
                 }
                 for r in rows(s) {
                     let mut cells = vec![s.survey.compassed.file.clone()];
                     cells.extend(r.solution.csv_cells());
-                    cells.extend([o(r.north_m), o(r.east_m), o(r.tvd_m), o(r.dls_deg_30m), o(r.vsec_m)]);
+                    cells.extend(r.trajectory().map(o));
+                    cells.push(r.azimuth_source.unwrap_or_default().into());
                     if tied {
                         cells.push("false".into());
                     }
@@ -384,6 +465,12 @@ fn write_table(w: &mut dyn Write, s: &Survey, settings: &Settings) -> Result<()>
         }))
         .collect();
     write!(w, "{}", render_table(&headers, &cells))?;
+    writeln!(
+        w,
+        "Vertical section on {:.2} deg ({})",
+        crate::units::wrap_360(s.survey.vs_azimuth_rad.to_degrees()),
+        s.survey.vs_azimuth_source
+    )?;
     let q = qc_summary(c);
     writeln!(
         w,

@@ -262,7 +262,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     // The vertical section on the closure direction at TD unless asked otherwise.
     let (vs_azimuth_rad, vs_azimuth_source) = match args.vs_azimuth {
-        Some(deg) => (deg.to_radians(), "--vs-azimuth"),
+        Some(deg) => (deg.to_radians(), "given"),
         None => (points.last().map_or(0.0, |td| closure(td).1), "closure at TD"),
     };
     trajectory::set_vertical_section(&mut points, vs_azimuth_rad);
@@ -489,7 +489,7 @@ pub struct Report<'a> {
     pub points: &'a [TrajectoryPoint],
     /// 1 when `points[0]` is the tie-in (`--tie-in`), else 0.
     pub tie_in_rows: usize,
-    /// Where the vertical-section azimuth came from: `closure at TD` or `--vs-azimuth`.
+    /// Where the vertical-section azimuth came from: `closure at TD` or `given` (`--vs-azimuth`).
     pub vs_azimuth_source: &'static str,
     /// The depth reference (TVDSS columns), when its elevation is known.
     pub datum: Option<Datum>,

@@ -93,7 +93,7 @@ pub fn log_report(survey: &Survey, settings: &Settings) -> Result<LogReport> {
         qc_sigmas: settings.compass.qc_sigmas,
         settings: settings_list(settings, mode),
         tie_in: settings.tie_in,
-        vs_azimuth_rad: settings.vs_azimuth_rad,
+        vs_azimuth_rad: survey.vs_azimuth_rad,
         running: facts.running,
         averaging: Averaging {
             nominal_tau_s: facts.tau.s,

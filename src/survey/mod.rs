@@ -129,8 +129,8 @@ pub struct Settings {
     pub tie_in: Option<TieIn>,
     /// Decides an ambiguous branch where no gyro-decided station lies around it, rad.
     pub azimuth_hint_rad: Option<f64>,
-    /// Azimuth of the vertical section, rad.
-    pub vs_azimuth_rad: f64,
+    /// Azimuth of the vertical section, rad; None: the closure direction at TD.
+    pub vs_azimuth_rad: Option<f64>,
     pub repeat: RepeatOptions,
 }
 
@@ -261,6 +261,11 @@ pub struct Survey {
     pub continuous: bool,
     /// Per solution, its trajectory point (None for unsolved stations, left out of the path).
     pub points: Vec<Option<TrajectoryPoint>>,
+    /// The vertical section's azimuth, rad: [`Settings::vs_azimuth_rad`], else the closure
+    /// direction at the deepest solved station.
+    pub vs_azimuth_rad: f64,
+    /// Where it came from: `given` or `closure at TD`.
+    pub vs_azimuth_source: &'static str,
     /// The pairs of stations repeated at one depth and whether they agree.
     pub repeats: Vec<RepeatRow>,
 }
@@ -276,11 +281,28 @@ pub fn run(input: Input, settings: &Settings, progress: &mut dyn FnMut(Progress)
         settings.compass.qc_sigmas,
     );
     let repeats = check_repeatability(&mut compassed, &settings.repeat);
-    let points = trajectory_of(&compassed, settings.tie_in.as_ref(), settings.vs_azimuth_rad)?;
+    let mut points = trajectory_of(&compassed, settings.tie_in.as_ref(), 0.0)?;
+    let (vs_azimuth_rad, vs_azimuth_source) = match settings.vs_azimuth_rad {
+        Some(a) => (a, "given"),
+        None => (
+            points
+                .iter()
+                .rev()
+                .flatten()
+                .next()
+                .map_or(0.0, |td| trajectory::closure(td).1),
+            "closure at TD",
+        ),
+    };
+    for p in points.iter_mut().flatten() {
+        trajectory::set_vertical_section(std::slice::from_mut(p), vs_azimuth_rad);
+    }
     Ok(Survey {
         compassed,
         continuous,
         points,
+        vs_azimuth_rad,
+        vs_azimuth_source,
         repeats,
     })
 }
