@@ -1,5 +1,6 @@
 //! `gyrosurvey`: parse, dispatch, print the error chain, exit (0 ok, 1 data or device
-//! failure, 2 usage error: clap's, or a command's `cmd::values::UsageError`).
+//! failure, 2 usage error: clap's, a command's `cmd::values::UsageError`, or two inputs or
+//! two outputs that are both `-`).
 
 mod cmd;
 
@@ -21,12 +22,19 @@ fn main() {
         }) {
             std::process::exit(0);
         }
-        // A usage error the command found after parsing: clap's form and status (2).
-        if let Some(u) = e.downcast_ref::<cmd::values::UsageError>() {
+        // A usage error the command found after parsing: clap's form and status (2). Two
+        // inputs (outputs) that are both `-` are one too, wherever the guard found them.
+        let streams = e.chain().find_map(|c| match c.downcast_ref::<io::output::Error>() {
+            Some(io::output::Error::Streams(m)) => Some(m.as_str()),
+            _ => None,
+        });
+        if let Some(u) = e
+            .downcast_ref::<cmd::values::UsageError>()
+            .map(|u| u.0.as_str())
+            .or(streams)
+        {
             use clap::CommandFactory;
-            Cli::command()
-                .error(clap::error::ErrorKind::ValueValidation, &u.0)
-                .exit()
+            Cli::command().error(clap::error::ErrorKind::ValueValidation, u).exit()
         }
         eprintln!("error: {e:#}");
         std::process::exit(1);

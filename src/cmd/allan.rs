@@ -81,7 +81,7 @@ pub struct Args {
     #[arg(long, default_value_t = 5.0, value_parser = super::values::within(0.0, 3600.0, "s"))]
     pub turn_time_s: f64,
     /// Also draw the curve: FILE.svg or FILE.png.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub common: super::Common,
@@ -351,7 +351,7 @@ pub fn run(args: Args) -> Result<()> {
         .input(&args.log, "the log of this command")
         .check()?;
     let file = args.log.display().to_string();
-    let reader = std::fs::File::open(&args.log).with_context(|| format!("cannot open {file}"))?;
+    let reader = crate::io::text::open(&args.log).with_context(|| format!("cannot open {file}"))?;
     let col = read_column_from(
         std::io::BufReader::with_capacity(1 << 20, reader),
         &args.log,

@@ -59,7 +59,7 @@ pub struct Args {
     #[arg(long, value_name = "MD,N,E,TVD", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
     pub tie_in: Option<TieIn>,
     /// Plot the differences against depth with the tolerance bands (.svg or .png).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub solve: SolveArgs,
@@ -158,46 +158,71 @@ pub struct Survey {
 /// summary, compassed (or run through continuous mode, `mode = continuous`) with `solve`'s
 /// options as `survey` does.
 pub fn read_survey(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
-    let file = path.display().to_string();
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("json") => read_json(path, &file),
-        Some("jsonl") | Some("ndjson") => from_log(path, solve, common),
-        _ if has_inclination_column(path)? => read_stations_table(path, &file),
-        _ => from_log(path, solve, common),
+    // One open: the kind by the name (without `.gz`), else by the first bytes, and the
+    // reader goes on from them (standard input works as a file does).
+    let mut input = crate::survey::Input::open(path)?;
+    let file = input.name.clone();
+    let kind = match extension(path).as_deref() {
+        Some("json") => Form::Json,
+        Some("jsonl") | Some("ndjson") => Form::Log,
+        _ => kind_of(input.first_bytes()?),
+    };
+    match kind {
+        Form::Json => read_json(input.into_reader().0, &file),
+        Form::Stations => read_stations_table(input.into_reader().0, &file),
+        Form::Log => from_log(input, solve, common),
     }
 }
 
-/// True when the first line after the `#` metadata is a CSV header with `inclination_deg`.
-fn has_inclination_column(path: &Path) -> Result<bool> {
-    let mut r = crate::io::text::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut line = Vec::new();
-    for n in 1.. {
-        line.clear();
-        // Not text (or a line beyond the bound): not a stations table; the log reader says
-        // what is wrong with it.
-        if crate::io::text::read_line(&mut r, &mut line, "", n).unwrap_or(0) == 0 {
-            return Ok(false);
-        }
-        let line = String::from_utf8_lossy(&line);
-        if !line.trim_start().starts_with('#') {
-            return Ok(line.split(',').any(|c| c.trim().trim_matches('"') == "inclination_deg"));
-        }
-    }
-    Ok(false)
+/// How [`read_survey`] reads an input.
+enum Form {
+    Json,
+    Stations,
+    Log,
 }
 
-fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
+/// The extension of a file's name, lower case, without a last `.gz` (`a.json.gz`: `json`).
+fn extension(path: &Path) -> Option<String> {
+    let ext = |p: &Path| p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext(path).as_deref() {
+        Some("gz") => path.file_stem().and_then(|s| ext(Path::new(s))),
+        other => other.map(str::to_string),
+    }
+}
+
+/// The kind of an input from its first bytes: the first line after the `#` metadata and
+/// blank lines is a JSON document's start (`{` alone, or a whole object with `stations` or
+/// `surveys`: the JSON of compass, continuous, survey or trajectory), a JSON Lines log's
+/// first object, a CSV header with `inclination_deg` (a stations table) or a raw log's.
+fn kind_of(prefix: &[u8]) -> Form {
+    let text = String::from_utf8_lossy(prefix);
+    let Some(line) = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+    else {
+        return Form::Log;
+    };
+    if line.starts_with('{') {
+        return match serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(line) {
+            Ok(o) if !o.contains_key("stations") && !o.contains_key("surveys") => Form::Log,
+            _ => Form::Json,
+        };
+    }
+    if line.split(',').any(|c| c.trim().trim_matches('"') == "inclination_deg") {
+        Form::Stations
+    } else {
+        Form::Log
+    }
+}
+
+fn from_log(input: crate::survey::Input, solve: &SolveArgs, common: &Common) -> Result<Survey> {
     let settings = crate::survey::Settings {
         compass: solve.settings(),
         sources: common.sources(),
         ..Default::default()
     };
-    let c = crate::survey::process(
-        crate::survey::Input::open(path)?,
-        &settings,
-        &mut super::progress(common.quiet),
-    )?;
+    let c = crate::survey::process(input, &settings, &mut super::progress(common.quiet))?;
     for n in &c.facts.notes {
         super::note(common.quiet, n);
     }
@@ -226,8 +251,7 @@ fn from_log(path: &Path, solve: &SolveArgs, common: &Common) -> Result<Survey> {
 /// from the station above, for the trajectory; the station has no azimuth of its own to
 /// compare where the table says so: the compass's CSV gives `heading_deg` exactly where it
 /// gives no azimuth. (Below `--vertical-deg` no azimuth is compared anyway.)
-fn read_stations_table(path: &Path, file: &str) -> Result<Survey> {
-    let f = crate::io::text::open(path).with_context(|| format!("cannot open {file}"))?;
+fn read_stations_table(f: impl std::io::BufRead, file: &str) -> Result<Survey> {
     let t = crate::io::stations_file::read_stations(f, file)?;
     let heading = t.extra_names.iter().position(|n| n == "heading_deg");
     let points = t
@@ -254,8 +278,7 @@ fn read_stations_table(path: &Path, file: &str) -> Result<Survey> {
 /// The JSON output of `compass`, `continuous`, `trajectory` (`{"stations": [...]}`) or
 /// `survey` with one survey (`{"surveys": [{"stations": [...]}]}`). A station with a null
 /// inclination is unsolved and left out; a null or absent azimuth is a vertical station.
-fn read_json(path: &Path, file: &str) -> Result<Survey> {
-    let f = crate::io::text::open(path).with_context(|| format!("cannot open {file}"))?;
+fn read_json(f: impl std::io::Read, file: &str) -> Result<Survey> {
     let doc: serde_json::Value = serde_json::from_reader(f).map_err(|e| {
         DataError::format(
             Location::cell(file, e.line() as u64, e.column(), ""),

@@ -84,7 +84,7 @@ pub struct AcquireArgs {
     #[command(flatten)]
     pub link: LinkArgs,
     /// The raw log to write (CSV). Never replaced: an existing file needs --resume.
-    #[arg(short = 'o', long = "output", value_name = "LOG")]
+    #[arg(short = 'o', long = "output", value_name = "LOG", value_parser = super::values::file_output)]
     pub output: PathBuf,
     /// Continue the station or stream of LOG after a lost link or a stop.
     #[arg(long)]

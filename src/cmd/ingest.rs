@@ -27,7 +27,8 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "With -o FILE the position summary (docs/FORMATS.md section 2, *.positions.csv) is written \
-there; the ingest summary always goes to stdout in the --format asked for."
+there; the ingest summary goes to stdout in the --format asked for (with -o -, which writes the position \
+summary to stdout, to stderr instead, unless --quiet)."
 )]
 pub struct Args {
     /// The raw probe log: CSV, or JSON Lines (*.jsonl, *.ndjson or first byte `{`).
@@ -76,6 +77,14 @@ pub fn run(args: Args) -> Result<()> {
             Ok::<_, anyhow::Error>(write_positions(w, &ing.metadata, &ing.stations)?)
         })
         .with_context(|| format!("cannot write {}", out.display()))?;
+        if crate::io::text::is_stdin(out) {
+            // The position summary has standard output: the ingest summary goes to stderr.
+            if !common.quiet {
+                let mut err = std::io::stderr().lock();
+                write_summary(&mut err, common.format, &ing)?;
+            }
+            return Ok(());
+        }
     }
     emit(None, |w| write_summary(w, common.format, &ing))
 }

@@ -92,7 +92,7 @@ pub struct PointArgs {
     pub speed: f64,
     /// Write the factory calibration matching the simulated g-sensitivity (*.cal.json);
     /// the log's `calibration` metadata names it.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub write_calibration: Option<PathBuf>,
     #[command(flatten)]
     pub log: LogArgs,
@@ -154,7 +154,7 @@ pub struct LogArgs {
     pub output: PathBuf,
     /// Also write the truth (CSV: per station in point mode; the hole every metre and the
     /// drawn errors in continuous mode).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub truth: Option<PathBuf>,
     /// Sensor model (*.sensor.json, data-sheet units); the flags below override it.
     #[arg(long, value_name = "FILE")]

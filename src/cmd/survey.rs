@@ -41,7 +41,7 @@ pub struct Args {
     pub vs_azimuth: f64,
     /// Also write the survey report: one self-contained HTML page (tables and inline SVG
     /// plots, one part per log), written atomically.
-    #[arg(long, value_name = "FILE.html")]
+    #[arg(long, value_name = "FILE.html", value_parser = super::values::file_output)]
     pub report: Option<PathBuf>,
     #[command(flatten)]
     pub common: Common,

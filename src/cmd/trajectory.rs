@@ -58,7 +58,7 @@ pub struct Args {
     #[arg(long, value_name = "MODEL")]
     pub budget: Option<String>,
     /// Also draw the plan view and the vertical section to FILE (.svg or .png).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub well: WellArgs,

@@ -88,6 +88,17 @@ fn sep(unit: &str) -> &'static str {
     }
 }
 
+/// An output that must be a file (a plot, whose format is its extension; a report, a log or
+/// a file another output names): `-`, standard output, is refused. Only `-o` (and
+/// `budget --write-model`, the only output of its form) may be `-` (docs/CLI.md "Standard
+/// streams and compressed input").
+pub fn file_output(s: &str) -> Result<std::path::PathBuf, String> {
+    if s == crate::io::text::STDIN {
+        return Err("standard output (`-`) is not taken here: this output must be a file".into());
+    }
+    Ok(std::path::PathBuf::from(s))
+}
+
 /// A usage error found after parsing (a value out of range only the command can judge):
 /// `main` prints it as clap prints its own and exits 2.
 #[derive(Debug)]
@@ -127,5 +138,7 @@ mod tests {
         assert_eq!(a("3600"), Ok(3600.0));
         assert_eq!(gravity_mps2("9.81"), Ok(9.81));
         assert!(gravity_mps2("0").is_err() && gravity_mps2("1e308").is_err() && gravity_mps2("-9.8").is_err());
+        assert!(file_output("-").unwrap_err().contains("must be a file"));
+        assert_eq!(file_output("a.svg"), Ok("a.svg".into()));
     }
 }

@@ -42,8 +42,7 @@ use crate::io::number;
 use crate::io::text::{split_csv_line, LineSpan, Lines};
 use crate::units::{FOOT_M, RPS_PER_DPH, STANDARD_GRAVITY_MPS2};
 use nalgebra::Vector3;
-use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::io::BufRead;
 use std::path::Path;
 
 /// The two forms of a raw log.
@@ -55,9 +54,13 @@ pub enum LogFormat {
 
 impl LogFormat {
     /// The form a file name promises: `.jsonl` / `.ndjson` are JSON Lines; None for any
-    /// other name (then [`LogFormat::sniff`] decides).
+    /// other name (then [`LogFormat::sniff`] decides). A gzip file's is its name without
+    /// `.gz` (`run.jsonl.gz`).
     pub fn from_path(path: &Path) -> Option<LogFormat> {
-        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        let mut ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        if ext == "gz" {
+            ext = Path::new(path.file_stem()?).extension()?.to_str()?.to_ascii_lowercase();
+        }
         matches!(ext.as_str(), "jsonl" | "ndjson").then_some(LogFormat::JsonLines)
     }
 
@@ -842,7 +845,7 @@ impl Parser {
 
 /// Opens a log file, choosing the form by the file's extension or, failing that, by
 /// its first bytes ([`LogFormat::sniff`]).
-pub fn open_log(path: &Path, opts: ReadOptions) -> Result<LogReader<BufReader<File>>, DataError> {
+pub fn open_log(path: &Path, opts: ReadOptions) -> Result<LogReader<crate::io::text::Reader>, DataError> {
     let file = path.display().to_string();
     let mut reader = crate::io::text::open(path).map_err(|e| DataError::io(Location::file(&file), e))?;
     let format = match LogFormat::from_path(path) {
@@ -1139,6 +1142,13 @@ mod tests {
             Some(LogFormat::JsonLines)
         );
         assert_eq!(LogFormat::from_path(Path::new("a/b.csv")), None);
+        // A gzip file's form is its name's without `.gz`.
+        assert_eq!(
+            LogFormat::from_path(Path::new("a/b.jsonl.GZ")),
+            Some(LogFormat::JsonLines)
+        );
+        assert_eq!(LogFormat::from_path(Path::new("a/b.csv.gz")), None);
+        assert_eq!(LogFormat::from_path(Path::new("a/jsonl.gz")), None);
     }
 
     #[test]

@@ -9,6 +9,10 @@
 //! process-wide list: an error path drops it (and the file with it), and a program's signal
 //! handler calls [`exit_removing_temporaries`], which removes them all before the process
 //! exits.
+//!
+//! The path `-` is standard output: [`AtomicFile`] and [`emit`] write it there, without a
+//! temporary; [`Guard`] lets only one of a command's outputs be `-` and only one of its
+//! inputs (standard input), and refuses more as [`Error::Streams`] (a usage error).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -31,6 +35,10 @@ pub enum Error {
     /// or output, or what else is there).
     #[error("refusing to write {path}: {why}")]
     Refused { path: String, why: String },
+    /// Two of a command's inputs are standard input, or two of its outputs standard output
+    /// (`-`): a usage error, not a data error.
+    #[error("{0}")]
+    Streams(String),
 }
 
 impl Error {
@@ -165,14 +173,37 @@ impl Drop for Temporary {
 /// (`/dev/null`, a FIFO, a terminal) is written in place instead: renaming over it would
 /// replace the device with a file. A destination that is a folder is refused.
 pub struct AtomicFile {
-    /// None when writing in place to a non-regular destination.
+    /// None when writing in place to a non-regular destination or to standard output.
     tmp: Option<Temporary>,
     dest: PathBuf,
-    out: Option<BufWriter<File>>,
+    out: Option<Sink>,
+}
+
+/// Where an [`AtomicFile`] writes: its temporary (or a device), or standard output (`-`).
+enum Sink {
+    File(BufWriter<File>),
+    Stdout(BufWriter<std::io::Stdout>),
+}
+
+impl Sink {
+    fn writer(&mut self) -> &mut dyn Write {
+        match self {
+            Sink::File(w) => w,
+            Sink::Stdout(w) => w,
+        }
+    }
 }
 
 impl AtomicFile {
+    /// A new output at `dest` (`-`: standard output, written as it comes).
     pub fn create(dest: &Path) -> Result<Self> {
+        if crate::io::text::is_stdin(dest) {
+            return Ok(AtomicFile {
+                tmp: None,
+                dest: dest.to_path_buf(),
+                out: Some(Sink::Stdout(BufWriter::with_capacity(1 << 16, std::io::stdout()))),
+            });
+        }
         match std::fs::metadata(dest) {
             Ok(m) if m.is_dir() => return Err(Error::refused(dest, "it is a folder")),
             Ok(m) if !m.is_file() => {
@@ -183,7 +214,7 @@ impl AtomicFile {
                 return Ok(AtomicFile {
                     tmp: None,
                     dest: dest.to_path_buf(),
-                    out: Some(BufWriter::with_capacity(1 << 16, f)),
+                    out: Some(Sink::File(BufWriter::with_capacity(1 << 16, f))),
                 });
             }
             _ => {}
@@ -206,7 +237,7 @@ impl AtomicFile {
                 listed,
             }),
             dest: dest.to_path_buf(),
-            out: Some(BufWriter::with_capacity(1 << 16, file)),
+            out: Some(Sink::File(BufWriter::with_capacity(1 << 16, file))),
         })
     }
 
@@ -215,7 +246,11 @@ impl AtomicFile {
     pub fn commit(mut self) -> Result<()> {
         let out = self.out.take().expect("committed once");
         let shown = self.dest.display().to_string();
-        let f = out
+        let f = match out {
+            Sink::File(f) => f,
+            Sink::Stdout(mut w) => return w.flush().map_err(|e| Error::io("cannot write", &shown, e)),
+        };
+        let f = f
             .into_inner()
             .map_err(|e| Error::io("cannot write", &shown, e.into_error()))?;
         let Some(mut tmp) = self.tmp.take() else {
@@ -240,10 +275,10 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.out.as_mut().expect("not committed").write(buf)
+        self.out.as_mut().expect("not committed").writer().write(buf)
     }
     fn flush(&mut self) -> std::io::Result<()> {
-        self.out.as_mut().expect("not committed").flush()
+        self.out.as_mut().expect("not committed").writer().flush()
     }
 }
 
@@ -368,6 +403,10 @@ fn normalized(path: &Path) -> PathBuf {
 pub struct Guard {
     inputs: Vec<(PathBuf, String)>,
     outputs: Vec<(PathBuf, String)>,
+    /// The roles of the inputs that are standard input, and of the outputs that are
+    /// standard output (`-`).
+    stdin: Vec<String>,
+    stdout: Vec<String>,
 }
 
 impl Guard {
@@ -375,10 +414,12 @@ impl Guard {
         Guard::default()
     }
 
-    /// An input (`-`, standard input, is no file and is left out).
+    /// An input (`-`, standard input, is no file: only counted, one at most).
     pub fn input(&mut self, path: impl AsRef<Path>, role: impl Into<String>) -> &mut Self {
         let path = path.as_ref();
-        if path != Path::new("-") {
+        if crate::io::text::is_stdin(path) {
+            self.stdin.push(role.into());
+        } else {
             self.inputs.push((path.to_path_buf(), role.into()));
         }
         self
@@ -392,9 +433,14 @@ impl Guard {
         self
     }
 
-    /// An output.
+    /// An output (`-`, standard output, is no file: only counted, one at most).
     pub fn output(&mut self, path: impl AsRef<Path>, role: impl Into<String>) -> &mut Self {
-        self.outputs.push((path.as_ref().to_path_buf(), role.into()));
+        let path = path.as_ref();
+        if crate::io::text::is_stdin(path) {
+            self.stdout.push(role.into());
+        } else {
+            self.outputs.push((path.to_path_buf(), role.into()));
+        }
         self
     }
 
@@ -406,9 +452,17 @@ impl Guard {
         self
     }
 
-    /// Refuses the first output that is an input, another output or a folder, saying which
-    /// (`refusing to write X: it is the --sensor file of this command`).
+    /// Refuses two inputs that are standard input or two outputs that are standard output
+    /// ([`Error::Streams`]), then the first output that is an input, another output or a
+    /// folder, saying which (`refusing to write X: it is the --sensor file of this command`).
     pub fn check(&self) -> Result<()> {
+        for (roles, stream) in [(&self.stdin, "standard input"), (&self.stdout, "standard output")] {
+            if let [first, second, ..] = &roles[..] {
+                return Err(Error::Streams(format!(
+                    "`-` ({stream}) is given twice: as {first} and as {second}; only one may be `-`"
+                )));
+            }
+        }
         let inputs: Vec<Identity> = self.inputs.iter().map(|(p, _)| Identity::of(p)).collect();
         let outputs: Vec<Identity> = self.outputs.iter().map(|(p, _)| Identity::of(p)).collect();
         for (i, ((path, _), id)) in self.outputs.iter().zip(&outputs).enumerate() {
@@ -432,8 +486,8 @@ impl Guard {
     }
 }
 
-/// Writes `body` to `path` atomically, or to stdout when `path` is None. `body` gets the
-/// writer and streams into it; its error type `E` is the caller's.
+/// Writes `body` to `path` atomically, or to stdout when `path` is None or `-`. `body` gets
+/// the writer and streams into it; its error type `E` is the caller's.
 pub fn emit<E>(
     path: Option<&Path>,
     body: impl FnOnce(&mut dyn Write) -> std::result::Result<(), E>,
@@ -441,7 +495,7 @@ pub fn emit<E>(
 where
     E: From<Error> + From<std::io::Error>,
 {
-    match path {
+    match path.filter(|p| !crate::io::text::is_stdin(p)) {
         Some(p) => {
             let mut f = AtomicFile::create(p)?;
             body(&mut f)?;
@@ -684,8 +738,24 @@ mod tests {
             .unwrap();
         let e = Guard::new().output(dir.path(), "-o").check().unwrap_err();
         assert!(e.to_string().ends_with(": it is a folder"), "{e}");
-        // Standard input is no file.
+        // Standard input is no file; one of each stream is fine, two are not.
         Guard::new().input("-", "the log").output("-", "-o").check().unwrap();
+        let e = Guard::new()
+            .input("-", "the log")
+            .input("-", "the sensor")
+            .check()
+            .unwrap_err();
+        assert!(matches!(e, Error::Streams(_)), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "`-` (standard input) is given twice: as the log and as the sensor; only one may be `-`"
+        );
+        let e = Guard::new()
+            .output("-", "-o")
+            .output("-", "--write-model")
+            .check()
+            .unwrap_err();
+        assert!(e.to_string().starts_with("`-` (standard output) is given twice"), "{e}");
     }
 
     #[test]

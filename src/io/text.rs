@@ -10,6 +10,15 @@
 //! - **Small files** (calibration, sensor specification, error model, Allan result) are
 //!   read whole by [`read_small`], at most [`MAX_SMALL_FILE_BYTES`]: a larger file, or one
 //!   that never ends (`/dev/zero`), is refused once that much has been read.
+//! - **Standard input and gzip.** Every input is opened here ([`open_raw`], then
+//!   [`decode`]; [`open`] and [`read_small`] do both): the path `-` is standard input
+//!   (named `-` in messages, as it was given), and an input whose first two bytes are the
+//!   gzip magic (`1f 8b`), whatever its name, is decompressed as it is read, in the same
+//!   single pass. The bounds above apply to the decompressed bytes, so a small gzip file
+//!   that expands without end (a "gzip bomb") meets them as a plain one would; a corrupt
+//!   stream is a read error of that input. Standard input read whole as a small file is
+//!   read once and kept: every later [`read_small`] of `-` in the process gets the same
+//!   text (a calibration that each of several logs applies).
 //! - **CSV lines** of the project's files are split by one rule ([`split_csv_line`]):
 //!   comma-separated, a field may be quoted (`"a, b"`, `""` for a quote) but not span
 //!   lines, so a quote left open is an error on its own line and cannot swallow the rest
@@ -47,12 +56,90 @@ pub fn skip_bom<R: BufRead + ?Sized>(reader: &mut R) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Opens the file at `path` as text: buffered, its byte-order mark skipped.
-pub fn open(path: &Path) -> std::io::Result<BufReader<std::fs::File>> {
-    let mut r = BufReader::with_capacity(1 << 16, std::fs::File::open(path)?);
-    skip_bom(&mut r)?;
-    Ok(r)
+/// The path that means standard input (and, for `-o`, standard output): `-`. Messages
+/// name standard input `-`, as it was given.
+pub const STDIN: &str = "-";
+
+/// True when `path` is `-`: standard input (standard output for an output).
+pub fn is_stdin(path: &Path) -> bool {
+    path == Path::new(STDIN)
 }
+
+/// An input's bytes, undecoded or decoded ([`open_raw`], [`decode`]).
+pub type Source = Box<dyn Read + Send>;
+
+/// A text input opened by [`open`]: buffered, decompressed, its byte-order mark skipped.
+pub type Reader = BufReader<Source>;
+
+/// The first two bytes of a gzip stream (RFC 1952).
+pub const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
+
+/// Opens the input at `path` as it is: the file, or standard input for `-`; the file's
+/// metadata where it is one (its size, its time). Nothing is decoded ([`decode`]).
+pub fn open_raw(path: &Path) -> std::io::Result<(Source, Option<std::fs::Metadata>)> {
+    if is_stdin(path) {
+        return Ok((Box::new(std::io::stdin()), None));
+    }
+    let f = std::fs::File::open(path)?;
+    let meta = f.metadata().ok();
+    Ok((Box::new(f), meta))
+}
+
+/// `raw` as the readers see it: decompressed when its first bytes are [`GZIP_MAGIC`]
+/// (every member of a multi-member file), as it is otherwise; and whether it was gzip. The
+/// magic is looked for in the bytes read here, which are put back in front of the rest
+/// (nothing is read twice: a pipe works). A corrupt gzip stream is a read error
+/// ([`std::io::ErrorKind::InvalidData`], "not a valid gzip stream: ...") of the reads that
+/// meet it; the readers name the input and the line.
+pub fn decode<R: Read + Send + 'static>(raw: R) -> std::io::Result<(Source, bool)> {
+    let (head, rest) = peel(raw, GZIP_MAGIC.len())?;
+    let gzip = head == GZIP_MAGIC;
+    let whole = std::io::Cursor::new(head).chain(rest);
+    Ok(if gzip {
+        (Box::new(Gunzip(flate2::read::MultiGzDecoder::new(whole))), true)
+    } else {
+        (Box::new(whole), false)
+    })
+}
+
+/// Reads up to `n` bytes of `r` (fewer only at its end, however the reads come: a pipe may
+/// hand one byte at a time), and gives them with the rest of `r`.
+fn peel<R: Read>(mut r: R, n: usize) -> std::io::Result<(Vec<u8>, R)> {
+    let mut head = Vec::with_capacity(n);
+    (&mut r).take(n as u64).read_to_end(&mut head)?;
+    Ok((head, r))
+}
+
+/// A gzip decoder whose errors say that the stream is not valid gzip.
+struct Gunzip<R>(flate2::read::MultiGzDecoder<R>);
+
+impl<R: Read> Read for Gunzip<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read(buf).map_err(|e| match e.kind() {
+            std::io::ErrorKind::Interrupted => e,
+            std::io::ErrorKind::InvalidInput | std::io::ErrorKind::InvalidData | std::io::ErrorKind::UnexpectedEof => {
+                std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not a valid gzip stream: {e}"))
+            }
+            _ => e,
+        })
+    }
+}
+
+/// Opens the input at `path` (`-`: standard input) as text: decompressed if it is gzip,
+/// buffered, its byte-order mark skipped.
+pub fn open(path: &Path) -> std::io::Result<Reader> {
+    let (raw, _) = open_raw(path)?;
+    let (text, _) = decode(raw)?;
+    // The reader's first buffer, whole (its first `fill_buf` is what a reader sniffs).
+    let (mut head, rest) = peel(text, OPEN_BUFFER)?;
+    head.drain(..bom_len(&head));
+    let text: Source = Box::new(std::io::Cursor::new(head).chain(rest));
+    Ok(BufReader::with_capacity(OPEN_BUFFER, text))
+}
+
+/// The buffer of a reader [`open`] gives, bytes: its first holds this much of the input
+/// (or all of a shorter one).
+pub const OPEN_BUFFER: usize = 1 << 16;
 
 /// `1 MiB` for a byte count that is a whole number of MiB (the bounds), else bytes.
 fn size_text(bytes: usize) -> String {
@@ -79,27 +166,9 @@ pub fn line_too_long(file: &str, line: u64) -> DataError {
 /// calibration file`): `FILE: larger than the 16 MiB a calibration file may have`.
 pub fn read_small(path: &Path, what: &str) -> Result<String, DataError> {
     let name = path.display().to_string();
-    let io = |e| DataError::io(Location::file(&name), e);
-    let too_large = || {
-        DataError::format(
-            Location::file(&name),
-            format!("larger than the {} {what} may have", size_text(MAX_SMALL_FILE_BYTES)),
-        )
-    };
-    let f = std::fs::File::open(path).map_err(io)?;
-    let known = f.metadata().ok().filter(|m| m.is_file()).map(|m| m.len());
-    if known.is_some_and(|n| n > MAX_SMALL_FILE_BYTES as u64) {
-        return Err(too_large());
-    }
-    // A file that is not a regular one (a device, a pipe) may never end: the same bound.
-    let mut bytes = Vec::with_capacity(known.map_or(1 << 16, |n| n as usize + 1));
-    f.take(MAX_SMALL_FILE_BYTES as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
-    if bytes.len() > MAX_SMALL_FILE_BYTES {
-        return Err(too_large());
-    }
-    let start = bom_len(&bytes);
+    let bytes = small_bytes(path, &name, what)?;
+    let bytes = &bytes[..];
+    let start = bom_len(bytes);
     match std::str::from_utf8(&bytes[start..]) {
         Ok(text) => Ok(text.to_string()),
         Err(e) => {
@@ -113,6 +182,53 @@ pub fn read_small(path: &Path, what: &str) -> Result<String, DataError> {
             ))
         }
     }
+}
+
+/// Standard input as [`read_small`] read it: its bytes (decompressed), read once.
+static STDIN_SMALL: std::sync::Mutex<Option<std::sync::Arc<Vec<u8>>>> = std::sync::Mutex::new(None);
+
+/// The bytes of standard input if [`read_small`] has read it whole (for an input's
+/// identity: what was read, decompressed), else None.
+pub fn stdin_small() -> Option<std::sync::Arc<Vec<u8>>> {
+    STDIN_SMALL.lock().ok()?.clone()
+}
+
+/// The bytes of a small input, decompressed, at most [`MAX_SMALL_FILE_BYTES`] of them:
+/// standard input once (kept for later calls), a file each time.
+fn small_bytes(path: &Path, name: &str, what: &str) -> Result<std::sync::Arc<Vec<u8>>, DataError> {
+    let io = |e| DataError::io(Location::file(name), e);
+    let too_large = || {
+        DataError::format(
+            Location::file(name),
+            format!("larger than the {} {what} may have", size_text(MAX_SMALL_FILE_BYTES)),
+        )
+    };
+    let mut kept = is_stdin(path).then(|| STDIN_SMALL.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+    if let Some(Some(bytes)) = kept.as_deref() {
+        return Ok(std::sync::Arc::clone(bytes));
+    }
+    let (raw, meta) = open_raw(path).map_err(io)?;
+    let known = meta.filter(|m| m.is_file()).map(|m| m.len());
+    let (text, gzip) = decode(raw).map_err(io)?;
+    // A plain file's length is its text's; a gzip file's text is known only once read.
+    if !gzip && known.is_some_and(|n| n > MAX_SMALL_FILE_BYTES as u64) {
+        return Err(too_large());
+    }
+    // A file that is not a regular one (a device, a pipe) may never end, nor may a gzip
+    // stream: the same bound on what is read.
+    let capacity = known.filter(|_| !gzip).map_or(1 << 16, |n| n as usize + 1);
+    let mut bytes = Vec::with_capacity(capacity);
+    text.take(MAX_SMALL_FILE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() > MAX_SMALL_FILE_BYTES {
+        return Err(too_large());
+    }
+    let bytes = std::sync::Arc::new(bytes);
+    if let Some(slot) = kept.as_deref_mut() {
+        *slot = Some(std::sync::Arc::clone(&bytes));
+    }
+    Ok(bytes)
 }
 
 /// Reads one line into `buf` (appended, through its `\n` if it has one), at most
@@ -473,6 +589,77 @@ mod tests {
         let endless = std::io::repeat(0);
         let e = read_line(&mut BufReader::new(endless), &mut Vec::new(), "z", 1).unwrap_err();
         assert!(e.to_string().contains("1 MiB"), "{e}");
+    }
+
+    /// A reader that hands out one byte a read (a slow pipe).
+    struct Trickle(std::collections::VecDeque<u8>);
+
+    impl Read for Trickle {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            match (buf.is_empty(), self.0.pop_front()) {
+                (false, Some(b)) => {
+                    buf[0] = b;
+                    Ok(1)
+                }
+                _ => Ok(0),
+            }
+        }
+    }
+
+    fn gz(bytes: &[u8]) -> Vec<u8> {
+        use std::io::Write;
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        e.write_all(bytes).unwrap();
+        e.finish().unwrap()
+    }
+
+    #[test]
+    fn gzip_is_told_by_its_magic_however_the_bytes_come() {
+        let text = b"\xEF\xBB\xBF# a = b\nt_s,x\n1,2\n";
+        let packed = gz(text);
+        let mut both = packed.clone();
+        both.extend_from_slice(&gz(b"3,4\n"));
+        for (raw, want_gzip, want) in [
+            (&packed[..], true, &text[..]),
+            (&text[..], false, &text[..]),
+            (&both[..], true, &b"\xEF\xBB\xBF# a = b\nt_s,x\n1,2\n3,4\n"[..]),
+            (&b"\x1f"[..], false, &b"\x1f"[..]),
+            (&b""[..], false, &b""[..]),
+        ] {
+            let (mut r, gzip) = decode(Trickle(raw.iter().copied().collect())).unwrap();
+            let mut out = Vec::new();
+            r.read_to_end(&mut out).unwrap();
+            assert_eq!((gzip, &out[..]), (want_gzip, want));
+        }
+        // Cut short, or not deflate after the magic: an error of the read, saying so.
+        for bad in [&packed[..packed.len() / 2], b"\x1f\x8b\x08\x00nonsense"] {
+            let (mut r, _) = decode(std::io::Cursor::new(bad.to_vec())).unwrap();
+            let e = r.read_to_end(&mut Vec::new()).unwrap_err();
+            assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+            assert!(e.to_string().starts_with("not a valid gzip stream"), "{e}");
+        }
+    }
+
+    #[test]
+    fn open_decompresses_and_skips_the_mark_and_read_small_bounds_the_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.csv.gz");
+        std::fs::write(&p, gz(b"\xEF\xBB\xBFx,y\n1,2\n")).unwrap();
+        let mut back = String::new();
+        open(&p).unwrap().read_to_string(&mut back).unwrap();
+        assert_eq!(back, "x,y\n1,2\n");
+        assert_eq!(read_small(&p, "a file").unwrap(), "x,y\n1,2\n");
+        // 17 MiB of text in a few KiB of gzip: refused by the bound on the text.
+        let big = dir.path().join("big.json.gz");
+        std::fs::write(&big, gz(&vec![b' '; 17 << 20])).unwrap();
+        assert!(std::fs::metadata(&big).unwrap().len() < 1 << 20);
+        let e = read_small(&big, "a sensor file").unwrap_err().to_string();
+        assert!(e.ends_with("larger than the 16 MiB a sensor file may have"), "{e}");
+        // The first buffer of what `open` gives is whole (a reader sniffs it).
+        let long = dir.path().join("long.csv.gz");
+        let text: Vec<u8> = (0..100_000u32).flat_map(|i| format!("{i}\n").into_bytes()).collect();
+        std::fs::write(&long, gz(&text)).unwrap();
+        assert_eq!(open(&long).unwrap().fill_buf().unwrap().len(), OPEN_BUFFER);
     }
 
     #[test]

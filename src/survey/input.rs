@@ -59,14 +59,11 @@ impl std::fmt::Debug for Input {
 impl Input {
     /// Opens `path` (`-`: standard input) and sniffs its kind.
     pub fn open(path: &Path) -> Result<Input> {
-        if path == Path::new("-") {
-            return Input::from_reader("-", None, None, std::io::stdin());
-        }
         let name = path.display().to_string();
-        let f = std::fs::File::open(path).map_err(|e| Error::open(&name, e))?;
-        let meta = f.metadata().ok();
+        let (raw, meta) = crate::io::text::open_raw(path).map_err(|e| Error::open(&name, e))?;
         let size = meta.as_ref().map(|m| m.len());
-        let mut input = Input::from_reader(&name, Some(path), size, f)?;
+        let file = (!crate::io::text::is_stdin(path)).then_some(path);
+        let mut input = Input::from_reader(&name, file, size, raw)?;
         input.modified_utc = meta
             .and_then(|m| m.modified().ok())
             .and_then(|t| t.duration_since(UNIX_EPOCH).ok())
@@ -74,7 +71,9 @@ impl Input {
         Ok(input)
     }
 
-    /// An input from any reader (`path`: the file it is, if any).
+    /// An input from any reader (`path`: the file it is, if any; `size`: its bytes, where
+    /// known), decompressed if it is gzip ([`crate::io::text::decode`]; its identity is
+    /// still the bytes as given, its size for progress then unknown).
     pub fn from_reader<R: Read + Send + 'static>(
         name: &str,
         path: Option<&Path>,
@@ -82,10 +81,13 @@ impl Input {
         raw: R,
     ) -> Result<Input> {
         let tally = Arc::new(Mutex::new(Tally::default()));
-        let mut raw = Tallied {
+        let raw = Tallied {
             inner: raw,
             tally: Arc::clone(&tally),
         };
+        let (mut raw, gzip) = crate::io::text::decode(raw).map_err(|e| Error::read(name, e))?;
+        // Progress counts the bytes the reader takes: a gzip file's are not its length.
+        let size = size.filter(|_| !gzip);
         // The first bytes, read once and put back in front of the rest.
         let mut prefix = Vec::with_capacity(SNIFF_BYTES);
         (&mut raw)
@@ -111,6 +113,15 @@ impl Input {
             tally,
             reader: Box::new(reader),
         })
+    }
+
+    /// The input's first bytes (as many as were read to tell its kind, at most 64 KiB;
+    /// fewer only for a shorter input), without consuming them: for a caller that tells
+    /// kinds of its own apart (`compare`'s stations tables and JSON documents) before it
+    /// reads the input once.
+    pub fn first_bytes(&mut self) -> Result<&[u8]> {
+        let name = &self.name;
+        self.reader.fill_buf().map_err(|e| Error::read(name, e))
     }
 
     /// The reader, positioned at the input's first byte, and what identifies the input
@@ -209,9 +220,24 @@ pub struct FileId {
 }
 
 impl FileId {
-    /// Reads `path` once (streaming) for its size and CRC-32.
+    /// Reads `path` once (streaming) for its size and CRC-32; standard input (`-`), which
+    /// cannot be read again, by the bytes [`crate::io::text::read_small`] kept of it.
     pub fn of(path: &Path) -> Result<FileId> {
         let name = path.display().to_string();
+        if crate::io::text::is_stdin(path) {
+            let bytes = crate::io::text::stdin_small().ok_or_else(|| {
+                Error::read(
+                    &name,
+                    std::io::Error::other("standard input was not read whole: it cannot be read again"),
+                )
+            })?;
+            return Ok(FileId {
+                path: name,
+                bytes: bytes.len() as u64,
+                crc32: format!("{:08x}", crc32fast::hash(&bytes)),
+                modified_utc: None,
+            });
+        }
         let mut f = std::fs::File::open(path).map_err(|e| Error::open(&name, e))?;
         let mut digest = crc32fast::Hasher::new();
         let mut buf = vec![0u8; 1 << 16];

@@ -86,7 +86,7 @@ pub struct Args {
     #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub toolface_deg: Option<f64>,
     /// Also draw the sigmas against measured depth to FILE (.svg or .png).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub common: super::Common,
