@@ -5,9 +5,11 @@ pub mod allan;
 pub mod budget;
 pub mod compare;
 pub mod compass;
+pub mod completions;
 pub mod continuous;
 pub mod device;
 pub mod ingest;
+pub mod man;
 pub mod signal;
 pub mod simulate;
 pub mod survey;
@@ -49,6 +51,10 @@ pub enum Command {
     /// Synthetic probe logs with known truth.
     #[command(subcommand)]
     Simulate(simulate::Which),
+    /// The completion script of a shell (bash, zsh, fish, powershell, elvish), on stdout.
+    Completions(completions::Args),
+    /// The manual page (roff), on stdout: `gyrosurvey man | man -l -`.
+    Man(man::Args),
 }
 
 /// The output form every computing command offers (docs/CLI.md).
@@ -74,7 +80,7 @@ where
     /// Output form: table for people, the others for programs.
     #[arg(long, value_enum, default_value = "table")]
     pub format: F,
-    /// Write there (atomically) instead of stdout.
+    /// Write there (atomically) instead of stdout (`-`: stdout).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Latitude in degrees (north positive); overrides the log's `latitude_deg`.
@@ -174,6 +180,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Budget(a) => budget::run(a),
         Command::Device(w) => device::run(w),
         Command::Simulate(w) => simulate::run(w),
+        Command::Completions(a) => completions::run(a),
+        Command::Man(a) => man::run(a),
     }
 }
 
