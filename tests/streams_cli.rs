@@ -62,6 +62,10 @@ fn names(dir: &Path) -> Vec<String> {
 
 // ---- standard input ------------------------------------------------------------------
 
+/// A command by name, the same by standard input, the name standard input stands for, its
+/// bytes.
+type Case<'a> = (Vec<&'a str>, Vec<&'a str>, &'a str, Vec<u8>);
+
 #[test]
 fn trajectory_of_standard_input_equals_the_files_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
@@ -108,8 +112,7 @@ fn every_input_reads_standard_input_as_the_file() {
     );
     std::fs::write(dir.path().join("c.json"), &compass_json).unwrap();
     let read = |p: &Path| std::fs::read(p).unwrap();
-    // (by name, by standard input, the name standard input stands for, its bytes)
-    let cases: Vec<(Vec<&str>, Vec<&str>, &str, Vec<u8>)> = vec![
+    let cases: Vec<Case> = vec![
         (
             vec!["compare", "c.json", s(&stations), "--format", "json"],
             vec!["compare", "-", s(&stations), "--format", "json"],
