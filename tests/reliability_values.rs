@@ -413,7 +413,10 @@ fn stations_file_starting_at_md_minus_100_needs_a_tie_in() {
     // With a tie-in at it, the listing starts at the first station's MD with the tie-in's
     // TVD, and MD 0 is 100 m below it.
     let doc = json(&["trajectory", &file, "--tie-in=-100,0,0,-100", "--format", "json", "-q"]);
-    let st = doc["stations"].as_array().unwrap();
+    let all = doc["stations"].as_array().unwrap();
+    // The tie-in is the listing's first row; the stations follow.
+    assert_eq!(all[0]["tie_in"], true);
+    let st = &all[1..];
     assert_eq!(
         (st[0]["md_m"].as_f64(), st[0]["tvd_m"].as_f64()),
         (Some(-100.0), Some(-100.0))

@@ -650,3 +650,95 @@ fn listing_has_rates_closure_section_datum_and_azimuth_source() {
         .code(2)
         .stderr(predicates::str::contains("--datum-elevation-m"));
 }
+
+/// `--north grid`: azimuths are the true ones less the grid convergence (positive where grid
+/// north lies east of true north), the offsets turn with them, and the output states the
+/// reference and the convergence; the UTM convergence at the site agrees with pyproj's
+/// (0.43301546377872635 deg at 60 N, 3.5 E in zone 31); without a convergence, a usage error.
+#[test]
+fn grid_north_listing_subtracts_the_convergence() {
+    let (_dir, p) = stations_file("0,0,0\n500,20,45\n1000,35,60\n");
+    let path = p.to_str().unwrap();
+    let true_doc = json(&[path, "--quiet", "--vs-azimuth", "0"]);
+    assert_eq!(true_doc["north_reference"], "true");
+    assert!(true_doc["grid_convergence_deg"].is_null());
+    let grid = json(&[
+        path,
+        "--quiet",
+        "--vs-azimuth",
+        "0",
+        "--north",
+        "grid",
+        "--latitude",
+        "60",
+        "--longitude-deg",
+        "3.5",
+        "--utm-zone",
+        "31",
+    ]);
+    assert_eq!(grid["north_reference"], "grid");
+    let g = num(&grid, "grid_convergence_deg");
+    assert!((g - 0.43301546377872635).abs() < 1e-6, "{g}");
+    assert!(grid["grid_convergence_source"]
+        .as_str()
+        .unwrap()
+        .contains("UTM zone 31"));
+    let (t, gr) = (
+        true_doc["stations"].as_array().unwrap(),
+        grid["stations"].as_array().unwrap(),
+    );
+    let gamma = g.to_radians();
+    for (a, b) in t.iter().zip(gr) {
+        if num(a, "inclination_deg") > 0.0 {
+            assert!(
+                (num(b, "azimuth_deg") - (num(a, "azimuth_deg") - g)).abs() < 2e-6,
+                "{a} {b}"
+            );
+        }
+        // Grid offsets: the true ones turned by -gamma about the vertical.
+        let (n, e) = (num(a, "north_m"), num(a, "east_m"));
+        let (gn, ge) = (n * gamma.cos() + e * gamma.sin(), -n * gamma.sin() + e * gamma.cos());
+        assert!(
+            (num(b, "north_m") - gn).abs() < 3e-4 && (num(b, "east_m") - ge).abs() < 3e-4,
+            "{a} {b}"
+        );
+        assert_eq!(num(a, "tvd_m"), num(b, "tvd_m"));
+    }
+    // A given convergence, and true north stating a known convergence.
+    let given = json(&[path, "--quiet", "--north", "grid", "--grid-convergence-deg", "-1.25"]);
+    assert_eq!(num(&given, "grid_convergence_deg"), -1.25);
+    assert_eq!(given["grid_convergence_source"], "--grid-convergence-deg");
+    let stated = json(&[path, "--quiet", "--grid-convergence-deg", "-1.25"]);
+    assert_eq!(
+        (stated["north_reference"].as_str(), num(&stated, "grid_convergence_deg")),
+        (Some("true"), -1.25)
+    );
+    // From the file's metadata.
+    let dir = tempfile::tempdir().unwrap();
+    let meta = write(
+        dir.path(),
+        "m.stations.csv",
+        "# latitude_deg = 60\n# longitude_deg = 3.5\n# utm_zone = 31\nmd_m,inclination_deg,azimuth_deg\n0,0,0\n500,20,45\n",
+    );
+    let m = json(&[meta.to_str().unwrap(), "--quiet", "--north", "grid"]);
+    assert!((num(&m, "grid_convergence_deg") - g).abs() < 1e-12);
+    // Grid without any way to the convergence: exit 2, naming what to give.
+    gyrosurvey()
+        .args(["trajectory", path, "--north", "grid"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--grid-convergence-deg"));
+    // The exports name the reference.
+    let las = common::stdout(&[
+        "trajectory",
+        path,
+        "--north",
+        "grid",
+        "--grid-convergence-deg",
+        "0.5",
+        "--format",
+        "las",
+        "-q",
+    ]);
+    assert!(las.contains("GRID NORTH") && las.contains("GRIDCONV"), "{las}");
+}

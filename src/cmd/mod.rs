@@ -10,6 +10,7 @@ pub mod continuous;
 pub mod device;
 pub mod ingest;
 pub mod man;
+pub mod north;
 pub mod signal;
 pub mod simulate;
 pub mod survey;

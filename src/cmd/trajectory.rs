@@ -4,6 +4,7 @@
 
 use super::{parse_tie_in, TieInArg};
 use crate::cmd::Format;
+use crate::core::north::NorthReference;
 use crate::core::trajectory::{self, closure, Method, SurveyStation, TrajectoryPoint};
 use crate::io::export::{ExportStation, TieInPoint, TrajectoryExport, WellInfo};
 use crate::io::output::{emit, render_table};
@@ -70,6 +71,8 @@ pub struct Args {
     /// Also draw the plan view and the vertical section to FILE (.svg or .png).
     #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub north: super::north::NorthArgs,
     #[command(flatten)]
     pub well: WellArgs,
     #[command(flatten)]
@@ -205,7 +208,27 @@ pub fn run(args: Args) -> Result<()> {
     let file = crate::io::text::open(&args.stations).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(file, &name)?;
     let unit = table.unit;
-    let stations: Vec<SurveyStation> = table.rows.iter().map(SurveyStation::from).collect();
+    // The north reference: grid azimuths are the true ones less the convergence (the
+    // stations file's azimuths are true north, as the gyro finds them).
+    let latitude_for_grid = match common.latitude {
+        Some(l) => Some(l),
+        None => table.metadata.latitude_deg(&name)?,
+    };
+    let north = args.north.resolve(&table.metadata, &name, latitude_for_grid)?;
+    if north.reference != NorthReference::True && budget_model.is_some() {
+        return Err(super::values::usage(
+            "--north grid with --budget: the error model's weightings take true azimuths; list the budget in true north",
+        ));
+    }
+    let offset_rad = north.reference.offset_rad();
+    let stations: Vec<SurveyStation> = table
+        .rows
+        .iter()
+        .map(|r| SurveyStation {
+            azimuth_rad: r.azimuth_rad - offset_rad,
+            ..SurveyStation::from(r)
+        })
+        .collect();
     // The reader refuses a file without rows.
     let first_md = table.rows.first().map_or(0.0, |r| r.md_m) / unit.metres();
     let u = unit.suffix();
@@ -231,7 +254,7 @@ pub fn run(args: Args) -> Result<()> {
             ..
         }),
         Some(first),
-    ) = (args.tie_in, table.rows.first())
+    ) = (args.tie_in, stations.first())
     {
         let dogleg_deg = trajectory::dogleg_rad(
             &trajectory::tangent(inc.to_radians(), azi.to_radians()),
@@ -349,6 +372,7 @@ pub fn run(args: Args) -> Result<()> {
         vs_azimuth_rad,
         points: &points,
         tie_in_rows,
+        north: &north,
         vs_azimuth_source,
         datum,
         azimuth_source: Some(&borrowed),
@@ -386,6 +410,8 @@ pub fn run(args: Args) -> Result<()> {
                 },
             };
             let export = TrajectoryExport {
+                north_reference: north.reference.name(),
+                grid_convergence_deg: north.convergence_rad.map(f64::to_degrees),
                 well: &well,
                 unit,
                 method,
@@ -489,6 +515,9 @@ pub struct Report<'a> {
     pub points: &'a [TrajectoryPoint],
     /// 1 when `points[0]` is the tie-in (`--tie-in`), else 0.
     pub tie_in_rows: usize,
+    /// The north the azimuths and north/east offsets refer to, and the grid convergence
+    /// where known.
+    pub north: &'a super::north::North,
     /// Where the vertical-section azimuth came from: `closure at TD` or `given` (`--vs-azimuth`).
     pub vs_azimuth_source: &'static str,
     /// The depth reference (TVDSS columns), when its elevation is known.
@@ -806,6 +835,21 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
     buf.extend_from_slice(format!("{{\"method\":\"{}\",\"vs_azimuth_deg\":", method_name(r.method)).as_bytes());
     push_number(&mut buf, r.vs_azimuth_rad.to_degrees(), ANGLE_DECIMALS, Null::Json);
     buf.extend_from_slice(format!(",\"vs_azimuth_source\":\"{}\"", r.vs_azimuth_source).as_bytes());
+    buf.extend_from_slice(
+        format!(
+            ",\"north_reference\":\"{}\",\"grid_convergence_deg\":",
+            r.north.reference.name()
+        )
+        .as_bytes(),
+    );
+    push_number(
+        &mut buf,
+        r.north.convergence_rad.map_or(f64::NAN, f64::to_degrees),
+        ANGLE_DECIMALS,
+        Null::Json,
+    );
+    buf.extend_from_slice(b",\"grid_convergence_source\":");
+    buf.extend_from_slice(serde_json::to_string(&r.north.source)?.as_bytes());
     let u = r.unit.suffix();
     match &r.datum {
         Some(d) => {
@@ -927,8 +971,17 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
         let (distance_m, direction_rad) = closure(last);
         writeln!(
             w,
-            "\nmethod {}, vertical section on {:.2} deg ({}); {}; closure at MD {:.2} {u}: {:.2} {u} towards {:.2} deg",
+            "\nmethod {}, azimuths to {}, vertical section on {:.2} deg ({}); {}; closure at MD {:.2} {u}: {:.2} {u} towards {:.2} deg",
             method_name(r.method),
+            match (r.north.reference, r.north.convergence_rad) {
+                (NorthReference::True, None) => "true north".to_string(),
+                (NorthReference::True, Some(c)) => format!("true north (grid convergence {:.4} deg)", c.to_degrees()),
+                (NorthReference::Grid { convergence_rad }, _) => format!(
+                    "grid north (convergence {:.4} deg, {})",
+                    convergence_rad.to_degrees(),
+                    r.north.source.as_deref().unwrap_or("")
+                ),
+            },
             azimuth_deg(r.vs_azimuth_rad, TABLE_DECIMALS),
             r.vs_azimuth_source,
             match &r.datum {

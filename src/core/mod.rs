@@ -6,6 +6,7 @@ pub mod compass;
 pub mod continuous;
 pub mod earth;
 pub mod frames;
+pub mod north;
 pub mod probe;
 pub mod qc;
 pub mod sample;

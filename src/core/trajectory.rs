@@ -778,7 +778,7 @@ mod tests {
         // The vertical section re-projected.
         let mut q = p.clone();
         set_vertical_section(&mut q, FRAC_PI_2);
-        assert!(q.iter().all(|x| x.vsec_m == x.east_m));
+        assert!(q.iter().all(|x| (x.vsec_m - x.east_m).abs() < 1e-12));
     }
 
     #[test]

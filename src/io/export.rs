@@ -122,6 +122,11 @@ pub struct TieInPoint {
 #[derive(Debug, Clone, Copy)]
 pub struct TrajectoryExport<'a> {
     pub well: &'a WellInfo,
+    /// `true` or `grid`: the north the azimuths and offsets refer to.
+    pub north_reference: &'static str,
+    /// # Units
+    /// Degrees, the bearing of grid north clockwise from true north, where known.
+    pub grid_convergence_deg: Option<f64>,
     pub unit: LengthUnit,
     pub method: Method,
     /// # Units

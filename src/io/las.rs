@@ -174,13 +174,26 @@ pub fn write_las(w: &mut dyn Write, t: &TrajectoryExport) -> Result<()> {
             method_label(t.method).to_string(),
             "TRAJECTORY CALCULATION METHOD",
         ),
-        ("AZRF", "", "TRUE NORTH".to_string(), "AZIMUTH REFERENCE"),
+        (
+            "AZRF",
+            "",
+            format!("{} NORTH", t.north_reference.to_uppercase()),
+            "AZIMUTH REFERENCE",
+        ),
         ("VSAZ", "DEG", angle(t.vs_azimuth_deg), "VERTICAL SECTION AZIMUTH"),
         ("TIMD", l, depth(tie.md), tie_note),
         ("TINS", l, depth(tie.north), "TIE-IN NORTH"),
         ("TIEW", l, depth(tie.east), "TIE-IN EAST"),
         ("TITVD", l, depth(tie.tvd), "TIE-IN TVD"),
     ]);
+    if let Some(g) = t.grid_convergence_deg {
+        params.push((
+            "GRIDCONV",
+            "DEG",
+            angle(g),
+            "GRID CONVERGENCE (GRID NORTH EAST OF TRUE POSITIVE)",
+        ));
+    }
     if let Some((inc, azi)) = tie.direction_deg {
         params.push(("TIINC", "DEG", angle(inc), "TIE-IN INCLINATION"));
         params.push(("TIAZI", "DEG", angle(azi), "TIE-IN AZIMUTH"));
@@ -268,6 +281,8 @@ mod tests {
     fn export<'a>(well: &'a WellInfo, stations: &'a [ExportStation]) -> TrajectoryExport<'a> {
         TrajectoryExport {
             well,
+            north_reference: "true",
+            grid_convergence_deg: None,
             unit: LengthUnit::Foot,
             method: Method::MinimumCurvature,
             vs_azimuth_deg: 0.0,

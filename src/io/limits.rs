@@ -130,7 +130,7 @@ pub mod sample {
 }
 
 /// The numeric metadata keys (docs/FORMATS.md section 1) and their ranges.
-pub const METADATA: [Limit; 6] = [
+pub const METADATA: [Limit; 9] = [
     Limit::closed("latitude_deg", -90.0, 90.0, "deg"),
     // Normal gravity spans 9.780 (equator) to 9.832 m/s^2 (poles); altitude, depth and
     // anomalies move it by less than 0.05. 0, a negative value or 1 (g for m/s^2) is a
@@ -142,6 +142,11 @@ pub const METADATA: [Limit; 6] = [
     // The depth reference's elevation above mean sea level: from the deepest sea floor
     // (-11 km) to the highest ground (+9 km).
     Limit::closed("datum_elevation_m", -11000.0, 9000.0, "m"),
+    Limit::closed("longitude_deg", -180.0, 180.0, "deg"),
+    Limit::closed("utm_zone", 1.0, 60.0, "-"),
+    // A transverse Mercator zone is used within a few degrees of its central meridian,
+    // where the convergence stays within a few degrees; 45 leaves room for any grid.
+    Limit::closed("grid_convergence_deg", -45.0, 45.0, "deg"),
 ];
 
 /// The range of a numeric metadata key, if it has one.

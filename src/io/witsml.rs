@@ -203,8 +203,8 @@ pub fn write_witsml(w: &mut dyn Write, t: &TrajectoryExport) -> Result<()> {
     // The vertical section is measured from the origin (the well's north/east zero).
     writeln!(w, "    <dispNsVertSectOrig uom=\"{l}\">0.0</dispNsVertSectOrig>")?;
     writeln!(w, "    <dispEwVertSectOrig uom=\"{l}\">0.0</dispEwVertSectOrig>")?;
-    // A gyro's azimuth is referred to true north (no declination, no grid convergence).
-    writeln!(w, "    <aziRef>true north</aziRef>")?;
+    // A gyro's azimuth is referred to true north; `--north grid` lists grid azimuths.
+    writeln!(w, "    <aziRef>{} north</aziRef>", t.north_reference)?;
     if let Some(s) = tie_station {
         let st = Station {
             uid: Cow::Borrowed("tie-in"),
