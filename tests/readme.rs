@@ -1,28 +1,40 @@
-//! README.md runs as written: every command of its ```sh blocks runs with the real binary,
-//! in README order, on the bundled data, and `data/make-demo.sh` regenerates the bundled
+//! README.md runs as written: every command of its ```sh blocks runs, in README order, on
+//! the bundled data with the real binary, and `data/make-demo.sh` regenerates the bundled
 //! simulated files byte for byte.
 //!
 //! Extraction (`readme_commands`): inside a fenced block opened by ```sh, a line ending in
-//! `\` is joined with the next; blank lines and lines starting with `#` are comments. A
-//! command line is `gyrosurvey ARGS`, `cargo run --release -- ARGS` (the set-up's main job:
-//! ARGS run with the test's binary) or `cargo test` (the set-up's second command, not run
-//! here). Any other line in a sh block fails the test, so that no command can slip past the
-//! extractor. The arguments are split as a POSIX shell splits words without expansions
-//! (`split_words`: single and double quotes, backslash escapes, `#` comments); a shell
-//! operator (`|`, `;`, `<`, `>`, `$`, a backquote, ...) in a command fails the test, except
-//! a final `&` on a device command.
+//! `\` is joined with the next; blank lines and lines starting with `#` are comments; every
+//! other line is a command. Its words are split as a POSIX shell splits them without
+//! expansions (`tokens`: single and double quotes, backslash escapes, `#` comments, the
+//! operators `|`, `||`, `&&`, `;`, `&`, `<`, `>`, `>>` as tokens of their own); a parameter
+//! or command substitution, a glob or a parenthesis fails the test (a README command is
+//! literal), and so does `..` or an absolute path in a command that runs (it would reach
+//! outside the working directory).
 //!
-//! Skipped: the device session (`gyrosurvey device ...`, three commands). `device emulate`
-//! runs until it is stopped and prints the pseudo-terminal it opened, and `device info` and
-//! `device station` name that port (`/dev/pts/3` in the README stands for whatever the
-//! emulator printed), so they cannot run verbatim; tests/device_cli.rs runs the same session
-//! against the emulator.
+//! How each runs:
+//! - `gyrosurvey ARGS` and `cargo run --release -- ARGS` (the set-up's main job), plain
+//!   words: the test's binary (`assert_cmd`) with ARGS.
+//! - Any other line (a pipe, a redirection, `&&`, `~`, another program such as `gzip` or
+//!   `mkdir`): `bash -e -o pipefail -c LINE`, with the test binary's directory first on
+//!   `PATH` (so `gyrosurvey` is the test's binary) and `HOME` a temporary directory (so the
+//!   completion files the README installs under `~` land there). A program it needs that is
+//!   missing is `common::missing_tool` (a failure under `CI=true`).
+//!
+//! Skipped:
+//! - `cargo test` (this suite) and `cargo install --path .` (a release build installed into
+//!   the user's `~/.cargo/bin`; the set-up's `cargo run --release` builds the same binary,
+//!   and the lines after it use the test's binary instead).
+//! - The device session (`gyrosurvey device ...`, three commands). `device emulate` runs
+//!   until it is stopped and prints the pseudo-terminal it opened, and `device info` and
+//!   `device station` name that port (`/dev/pts/3` in the README stands for whatever the
+//!   emulator printed), so they cannot run verbatim; tests/device_cli.rs runs the same
+//!   session against the emulator.
 //!
 //! The commands run in a temporary directory holding a copy of `data/`, so their outputs
 //! never land in the repository; afterwards the copy must still equal `data/` (no command
-//! replaced an input), and every output a command names (`-o`, `--truth`, `--plot`, ...)
-//! must exist. Those outputs, written in the repository's root when a reader runs the
-//! README there, must be in `.gitignore`.
+//! replaced an input), and every output a command names (`-o`, `--truth`, `--plot`, ...,
+//! `> FILE`) must exist. Those written in the working directory, where a reader running the
+//! README from the repository's root finds them, must be in `.gitignore`.
 
 mod common;
 
@@ -32,7 +44,7 @@ use std::time::Instant;
 
 /// At least this many README commands must run: a broken extractor that finds none, or only
 /// a few, fails here instead of passing.
-const MIN_COMMANDS_RUN: usize = 25;
+const MIN_COMMANDS_RUN: usize = 30;
 
 /// The README's device commands, which are skipped (module docs).
 const DEVICE_COMMANDS: usize = 3;
@@ -50,54 +62,73 @@ struct ReadmeCommand {
 
 #[derive(Debug, Clone, PartialEq)]
 enum Kind {
-    /// `gyrosurvey ARGS` or `cargo run --release -- ARGS`: the binary with ARGS.
+    /// `gyrosurvey ARGS` or `cargo run --release -- ARGS` in plain words: the binary with
+    /// ARGS (`background`: a final `&`, allowed on a device command only).
     Binary { args: Vec<String>, background: bool },
+    /// A line for the shell: the programs it starts (the first word of each pipeline
+    /// element), the files it redirects output to, and its words.
+    Shell {
+        programs: Vec<String>,
+        writes: Vec<String>,
+        words: Vec<String>,
+    },
     /// `cargo test`.
     CargoTest,
+    /// `cargo install ...`.
+    CargoInstall,
 }
 
 impl ReadmeCommand {
     fn args(&self) -> &[String] {
         match &self.kind {
             Kind::Binary { args, .. } => args,
-            Kind::CargoTest => &[],
+            _ => &[],
         }
     }
 
     fn is_device(&self) -> bool {
         self.args().first().map(String::as_str) == Some("device")
     }
+
+    /// The files the command says it writes: the values of its output options, or its
+    /// output redirections.
+    fn writes(&self) -> Vec<&str> {
+        match &self.kind {
+            Kind::Binary { args, .. } => outputs_named(args),
+            Kind::Shell { writes, .. } => writes.iter().map(String::as_str).collect(),
+            _ => Vec::new(),
+        }
+    }
 }
 
-/// Splits a command line into words as a POSIX shell does when it has nothing to expand:
-/// blanks separate words, `'...'` is literal, `"..."` literal except `\"`, `\\`, `\$` and
-/// `` \` ``, a backslash outside quotes takes the next character literally, and an
-/// unquoted `#` at the start of a word begins a comment. An unquoted shell operator or
-/// expansion character is an error (such a line would not run the binary with plain
-/// arguments); a final unquoted `&` (background) is returned as the flag.
-fn split_words(line: &str) -> Result<(Vec<String>, bool), String> {
-    let mut words = Vec::new();
+/// A word or a shell operator of a command line.
+#[derive(Debug, Clone, PartialEq)]
+enum Tok {
+    Word(String),
+    Op(&'static str),
+}
+
+/// Splits a command line as a POSIX shell does when it has nothing to expand: blanks
+/// separate words, `'...'` is literal, `"..."` literal except `\"`, `\\`, `\$` and `` \` ``,
+/// a backslash outside quotes takes the next character literally, an unquoted `#` at the
+/// start of a word begins a comment, and `|`, `||`, `&&`, `;`, `&`, `<`, `>`, `>>` are
+/// operators. An expansion (`$`, a backquote, a glob) or a parenthesis or brace is an error:
+/// the test would have to expand it to know what the line does. A `~` is kept in its word
+/// (only the shell expands it).
+fn tokens(line: &str) -> Result<Vec<Tok>, String> {
+    let mut out = Vec::new();
     let mut word = String::new();
     let mut in_word = false;
-    let mut background = false;
     let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        if background {
-            if c.is_whitespace() {
-                continue;
-            }
-            if c == '#' {
-                break;
-            }
-            return Err(format!("`&` not at the end of `{line}`"));
+    let end_word = |word: &mut String, in_word: &mut bool, out: &mut Vec<Tok>| {
+        if *in_word {
+            out.push(Tok::Word(std::mem::take(word)));
+            *in_word = false;
         }
+    };
+    while let Some(c) = chars.next() {
         match c {
-            ' ' | '\t' => {
-                if in_word {
-                    words.push(std::mem::take(&mut word));
-                    in_word = false;
-                }
-            }
+            ' ' | '\t' => end_word(&mut word, &mut in_word, &mut out),
             '#' if !in_word => break,
             '\'' => {
                 in_word = true;
@@ -136,19 +167,26 @@ fn split_words(line: &str) -> Result<(Vec<String>, bool), String> {
                 }
                 None => return Err(format!("a backslash at the end of `{line}`")),
             },
-            '&' => {
-                if in_word {
-                    words.push(std::mem::take(&mut word));
-                    in_word = false;
+            '|' | '&' | ';' | '<' | '>' => {
+                end_word(&mut word, &mut in_word, &mut out);
+                let op = match (c, chars.peek()) {
+                    ('|', Some('|')) => "||",
+                    ('&', Some('&')) => "&&",
+                    ('>', Some('>')) => ">>",
+                    ('|', _) => "|",
+                    ('&', _) => "&",
+                    (';', _) => ";",
+                    ('<', _) => "<",
+                    _ => ">",
+                };
+                if op.len() == 2 {
+                    chars.next();
                 }
-                if chars.peek() == Some(&'&') {
-                    return Err(format!("`&&` in `{line}`"));
-                }
-                background = true;
+                out.push(Tok::Op(op));
             }
-            '|' | ';' | '<' | '>' | '(' | ')' | '$' | '`' | '*' | '?' | '[' | '~' | '{' | '}' => {
+            '(' | ')' | '{' | '}' | '$' | '`' | '*' | '?' | '[' => {
                 return Err(format!(
-                    "shell syntax `{c}` in `{line}`: a README command must be plain words"
+                    "shell syntax `{c}` in `{line}`: a README command must be literal"
                 ))
             }
             c => {
@@ -157,10 +195,25 @@ fn split_words(line: &str) -> Result<(Vec<String>, bool), String> {
             }
         }
     }
-    if in_word {
-        words.push(word);
-    }
-    Ok((words, background))
+    end_word(&mut word, &mut in_word, &mut out);
+    Ok(out)
+}
+
+/// The plain words of a line without operators, with whether it ends in `&`; None when it
+/// has other operators or a `~` (a line for the shell).
+fn plain_words(toks: &[Tok]) -> Option<(Vec<String>, bool)> {
+    let (toks, background) = match toks.split_last() {
+        Some((Tok::Op("&"), head)) => (head, true),
+        _ => (toks, false),
+    };
+    let words = toks
+        .iter()
+        .map(|t| match t {
+            Tok::Word(w) if !w.starts_with('~') => Some(w.clone()),
+            _ => None,
+        })
+        .collect::<Option<Vec<_>>>()?;
+    Some((words, background))
 }
 
 /// The command lines of every ```sh block of `readme`, in order (module docs).
@@ -206,31 +259,66 @@ fn readme_commands(readme: &str) -> Result<Vec<ReadmeCommand>, String> {
 }
 
 fn classify(line: usize, text: String) -> Result<ReadmeCommand, String> {
-    let (words, background) = split_words(&text).map_err(|e| format!("README.md:{line}: {e}"))?;
-    let kind = match words.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
-        ["gyrosurvey", ..] => Kind::Binary {
-            args: words[1..].to_vec(),
-            background,
+    let toks = tokens(&text).map_err(|e| format!("README.md:{line}: {e}"))?;
+    let kind = match plain_words(&toks) {
+        Some((words, background)) => match words.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
+            ["gyrosurvey", ..] => Kind::Binary {
+                args: words[1..].to_vec(),
+                background,
+            },
+            ["cargo", "run", "--release", "--", ..] => Kind::Binary {
+                args: words[4..].to_vec(),
+                background,
+            },
+            ["cargo", "test"] if !background => Kind::CargoTest,
+            ["cargo", "install", ..] if !background => Kind::CargoInstall,
+            [] => return Err(format!("README.md:{line}: `{text}` has no command")),
+            _ => shell(&toks),
         },
-        ["cargo", "run", "--release", "--", ..] => Kind::Binary {
-            args: words[4..].to_vec(),
-            background,
-        },
-        ["cargo", "test"] if !background => Kind::CargoTest,
-        _ => {
-            return Err(format!(
-                "README.md:{line}: `{text}` is not a command this test knows how to run \
-                 (gyrosurvey ..., cargo run --release -- ..., cargo test)"
-            ))
-        }
+        None => shell(&toks),
     };
     let cmd = ReadmeCommand { line, text, kind };
+    let background = matches!(cmd.kind, Kind::Binary { background: true, .. })
+        || matches!(&cmd.kind, Kind::Shell { .. } if toks.contains(&Tok::Op("&")));
     if background && !cmd.is_device() {
         return Err(format!(
             "README.md:{line}: only the device emulator runs in the background"
         ));
     }
     Ok(cmd)
+}
+
+/// A line for the shell: its programs, the files it writes, its words.
+fn shell(toks: &[Tok]) -> Kind {
+    let mut programs = Vec::new();
+    let mut writes = Vec::new();
+    let mut words = Vec::new();
+    let mut at_start = true;
+    let mut after: Option<&str> = None;
+    for t in toks {
+        match t {
+            Tok::Op(op) => {
+                at_start = matches!(*op, "|" | "||" | "&&" | ";" | "&");
+                after = Some(op);
+            }
+            Tok::Word(w) => {
+                match after {
+                    Some(">" | ">>") => writes.push(w.clone()),
+                    Some("<") => {}
+                    _ if at_start => programs.push(w.clone()),
+                    _ => {}
+                }
+                at_start = false;
+                after = None;
+                words.push(w.clone());
+            }
+        }
+    }
+    Kind::Shell {
+        programs,
+        writes,
+        words,
+    }
 }
 
 fn readme() -> String {
@@ -287,7 +375,8 @@ fn assert_same_tree(original: &Path, copy: &Path, what: &str) {
     }
 }
 
-/// The files a command says it writes: the values of its output options.
+/// The files a command says it writes: the values of its output options (`-`, standard
+/// output, is not a file).
 fn outputs_named(args: &[String]) -> Vec<&str> {
     const OUTPUT_FLAGS: [&str; 7] = [
         "-o",
@@ -299,7 +388,7 @@ fn outputs_named(args: &[String]) -> Vec<&str> {
         "--write-model",
     ];
     args.windows(2)
-        .filter(|w| OUTPUT_FLAGS.contains(&w[0].as_str()))
+        .filter(|w| OUTPUT_FLAGS.contains(&w[0].as_str()) && w[1] != "-")
         .map(|w| w[1].as_str())
         .collect()
 }
@@ -310,36 +399,72 @@ fn every_readme_command_runs_as_written_on_the_bundled_data() {
     let commands = readme_commands(&readme()).unwrap_or_else(|e| panic!("{e}"));
     let dir = tempfile::tempdir().unwrap();
     copy_dir(&root().join("data"), &dir.path().join("data"));
-
+    let home = dir.path().join("home");
+    std::fs::create_dir(&home).unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("gyrosurvey");
+    let path = std::env::join_paths(
+        std::iter::once(bin.parent().unwrap().to_path_buf())
+            .chain(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())),
+    )
+    .unwrap();
+    let bash = common::on_path("bash");
     let gitignore = std::fs::read_to_string(root().join(".gitignore")).unwrap();
     let ignored = |f: &str| gitignore.lines().any(|l| l.trim() == format!("/{f}"));
+
     let mut ran = 0;
     let mut skipped = Vec::new();
     for c in &commands {
-        for f in outputs_named(c.args()) {
-            assert!(
-                ignored(f),
-                "README.md:{}: its output {f} is not in .gitignore (as /{f})",
-                c.line
-            );
-        }
-        let args = match &c.kind {
-            Kind::CargoTest => continue,
+        let words: &[String] = match &c.kind {
+            Kind::CargoTest | Kind::CargoInstall => continue,
             Kind::Binary { .. } if c.is_device() => {
                 skipped.push(c.line);
                 continue;
             }
             Kind::Binary { args, .. } => args,
+            Kind::Shell { words, .. } => words,
         };
-        for a in args {
+        for w in words {
             assert!(
-                !a.starts_with('/') && !a.split('/').any(|p| p == ".."),
-                "README.md:{}: `{a}` reaches outside the working directory",
+                !w.starts_with('/') && !w.split('/').any(|p| p == ".."),
+                "README.md:{}: `{w}` reaches outside the working directory",
+                c.line
+            );
+        }
+        for f in c.writes() {
+            assert!(
+                f.starts_with("~/") || ignored(f),
+                "README.md:{}: its output {f} is not in .gitignore (as /{f})",
                 c.line
             );
         }
         let t0 = Instant::now();
-        let out = common::bin().current_dir(dir.path()).args(args).output().unwrap();
+        let out = match &c.kind {
+            Kind::Binary { args, .. } => common::bin().current_dir(dir.path()).args(args).output().unwrap(),
+            Kind::Shell { programs, .. } => {
+                let Some(bash) = &bash else {
+                    common::missing_tool(&format!("README.md:{} needs bash", c.line));
+                    continue;
+                };
+                if let Some(p) = programs
+                    .iter()
+                    .find(|p| *p != "gyrosurvey" && common::on_path(p).is_none())
+                {
+                    common::missing_tool(&format!("README.md:{} needs `{p}`", c.line));
+                    continue;
+                }
+                std::process::Command::new(bash)
+                    .args(["-e", "-o", "pipefail", "-c", &c.text])
+                    .current_dir(dir.path())
+                    .env("PATH", &path)
+                    .env("HOME", &home)
+                    .env("PAGER", "cat")
+                    .env("MANPAGER", "cat")
+                    .stdin(std::process::Stdio::null())
+                    .output()
+                    .unwrap()
+            }
+            Kind::CargoTest | Kind::CargoInstall => unreachable!(),
+        };
         let secs = t0.elapsed().as_secs_f64();
         assert!(
             out.status.success(),
@@ -349,13 +474,13 @@ fn every_readme_command_runs_as_written_on_the_bundled_data() {
             out.status,
             String::from_utf8_lossy(&out.stderr)
         );
-        for f in outputs_named(args) {
-            assert!(
-                dir.path().join(f).is_file(),
-                "README.md:{}: `{}` did not write {f}",
-                c.line,
-                c.text
-            );
+        for f in c.writes() {
+            let p = match f.strip_prefix("~/") {
+                Some(rest) => home.join(rest),
+                None => dir.path().join(f),
+            };
+            let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 0, "README.md:{}: `{}` did not write {f}", c.line, c.text);
         }
         eprintln!("README.md:{}: {secs:.2} s: {}", c.line, c.text);
         ran += 1;
@@ -515,33 +640,56 @@ fn readme_nbs14_command_gives_the_nist_hdev_table() {
 }
 
 #[test]
-fn split_words_quotes_escapes_comments_and_refuses_shell_syntax() {
-    let ok = |s: &str| split_words(s).unwrap();
-    let w = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-    assert_eq!(ok("a  b\tc"), (w(&["a", "b", "c"]), false));
+fn tokens_split_quotes_escapes_comments_and_operators_and_refuse_expansions() {
+    let w = |s: &str| Tok::Word(s.to_string());
+    let ok = |s: &str| tokens(s).unwrap();
+    assert_eq!(ok("a  b\tc"), [w("a"), w("b"), w("c")]);
     assert_eq!(
         ok("a 'b c' \"d \\\" e\" f\\ g"),
-        (w(&["a", "b c", "d \" e", "f g"]), false)
+        [w("a"), w("b c"), w("d \" e"), w("f g")]
     );
-    assert_eq!(ok("a b   # a comment 'x"), (w(&["a", "b"]), false));
-    assert_eq!(ok("a b#c"), (w(&["a", "b#c"]), false));
-    assert_eq!(ok("a ''"), (w(&["a", ""]), false));
-    assert_eq!(ok("a b &"), (w(&["a", "b"]), true));
-    assert_eq!(ok("a b& # bg"), (w(&["a", "b"]), true));
+    assert_eq!(ok("a b   # a comment 'x"), [w("a"), w("b")]);
+    assert_eq!(ok("a b#c ''"), [w("a"), w("b#c"), w("")]);
+    assert_eq!(ok("a b& # bg"), [w("a"), w("b"), Tok::Op("&")]);
+    assert_eq!(
+        ok("a -o - -q|b - < x.csv && c >> y ; d > ~/e || f"),
+        [
+            w("a"),
+            w("-o"),
+            w("-"),
+            w("-q"),
+            Tok::Op("|"),
+            w("b"),
+            w("-"),
+            Tok::Op("<"),
+            w("x.csv"),
+            Tok::Op("&&"),
+            w("c"),
+            Tok::Op(">>"),
+            w("y"),
+            Tok::Op(";"),
+            w("d"),
+            Tok::Op(">"),
+            w("~/e"),
+            Tok::Op("||"),
+            w("f"),
+        ]
+    );
     for bad in [
-        "a | b", "a > f", "a; b", "a && b", "a & b", "a $X", "a `b`", "a \"$X\"", "a 'b", "a *.csv", "a \\",
+        "a $X", "a `b`", "a \"$X\"", "a 'b", "a \"b", "a *.csv", "a (b)", "a {b}", "a \\",
     ] {
-        assert!(split_words(bad).is_err(), "{bad}");
+        assert!(tokens(bad).is_err(), "{bad}");
     }
 }
 
 #[test]
-fn readme_commands_joins_continuations_skips_comments_and_refuses_strangers() {
+fn readme_commands_joins_continuations_skips_comments_and_classifies() {
     let text = "intro\n```sh\n# a comment\ngyrosurvey a \\\n    --b 'c d'   # note\n\ncargo test\n```\n\
                 ```\ngyrosurvey not-sh\n```\n```sh\ncargo run --release -- survey x.csv\n\
-                gyrosurvey device emulate --x 1 &\n```\n";
+                gyrosurvey device emulate --x 1 &\ngyrosurvey a -o - | gyrosurvey b - > c.csv\n\
+                mkdir -p ~/d && gzip -c x < y > ~/d/z\ncargo install --path .\n```\n";
     let c = readme_commands(text).unwrap();
-    assert_eq!(c.len(), 4);
+    assert_eq!(c.len(), 7);
     assert_eq!(c[0].line, 4);
     assert_eq!(c[0].args(), ["a", "--b", "c d"]);
     assert_eq!(c[1].kind, Kind::CargoTest);
@@ -555,12 +703,29 @@ fn readme_commands_joins_continuations_skips_comments_and_refuses_strangers() {
             background: true
         }
     );
+    let Kind::Shell { programs, writes, .. } = &c[4].kind else {
+        panic!("{:?}", c[4])
+    };
+    assert_eq!(
+        (programs.as_slice(), writes.as_slice()),
+        (
+            &["gyrosurvey".to_string(), "gyrosurvey".to_string()][..],
+            &["c.csv".to_string()][..]
+        )
+    );
+    assert_eq!(c[4].writes(), ["c.csv"]);
+    let Kind::Shell { programs, writes, .. } = &c[5].kind else {
+        panic!("{:?}", c[5])
+    };
+    assert_eq!(programs, &["mkdir", "gzip"]);
+    assert_eq!(writes, &["~/d/z"]);
+    assert_eq!(c[6].kind, Kind::CargoInstall);
     for bad in [
-        "```sh\nls data\n```\n",
         "```sh\ngyrosurvey survey x.csv &\n```\n",
         "```sh\ngyrosurvey a \\\n```\n",
         "```sh\ngyrosurvey a\n",
-        "```sh\ngyrosurvey a | head\n```\n",
+        "```sh\ngyrosurvey a $(b)\n```\n",
+        "```sh\nls data/*.csv\n```\n",
     ] {
         assert!(readme_commands(bad).is_err(), "{bad}");
     }
@@ -575,4 +740,9 @@ fn outputs_named_are_the_values_of_output_flags() {
     .map(|s| s.to_string())
     .collect();
     assert_eq!(outputs_named(&a), ["y.json", "p.svg", "t.csv"]);
+    let b: Vec<String> = ["ingest", "x.csv", "-o", "-", "-q"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    assert!(outputs_named(&b).is_empty(), "standard output is not a file");
 }
