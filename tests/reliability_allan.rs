@@ -207,3 +207,24 @@ fn mdev_and_tdev_every_tau_agree_with_the_direct_sums_and_are_refused_past_the_s
     ]);
     assert_eq!(code, Some(0), "{err}");
 }
+
+/// A key of the `{"meta": ...}` object that the `#` lines already gave is refused, as the raw
+/// log's reader refuses it (one rule, `io::meta::Metadata::add_json_meta`).
+#[test]
+fn allan_refuses_a_metadata_key_given_in_the_lines_and_the_meta_object() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("twice.jsonl");
+    std::fs::write(
+        &p,
+        "# rate_hz = 100\n{\"meta\": {\"rate_hz\": \"200\"}}\n{\"t_s\": 0, \"rate\": 1}\n{\"t_s\": 1, \"rate\": 2}\n",
+    )
+    .unwrap();
+    let out = assert_cmd::Command::cargo_bin("gyrosurvey")
+        .unwrap()
+        .args(["allan", p.to_str().unwrap(), "--column", "rate"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("twice.jsonl:2") && err.contains("given twice"), "{err}");
+}

@@ -105,18 +105,7 @@ fn jsonl_column<R: Read>(reader: &mut Bounded<R>, file: &str, column: &str) -> R
         })?;
         if first_line.is_none() && !seen_meta && obj.len() == 1 {
             if let Some(serde_json::Value::Object(meta)) = obj.get("meta") {
-                for (k, v) in meta {
-                    let text = match v {
-                        serde_json::Value::String(s) => s.clone(),
-                        other => other.to_string(),
-                    };
-                    // The CSV's `# gyrosurvey-log 1` line, as `io::log_writer` writes it.
-                    if k == "kind" {
-                        metadata.kind = Some(text);
-                    } else {
-                        metadata.entries.push((k.clone(), text));
-                    }
-                }
+                metadata.add_json_meta(meta, file, line)?;
                 seen_meta = true;
                 continue;
             }

@@ -572,31 +572,7 @@ impl<R: BufRead> LogReader<R> {
                     if let Ok(meta) = serde_json::from_slice::<MetaLine>(self.lines.get(&l)) {
                         check_keys(&meta.meta, &self.p.file, line)?;
                     }
-                    let mut given: std::collections::HashSet<&str> = metadata
-                        .entries
-                        .iter()
-                        .map(|(k, _)| k.as_str())
-                        .filter(|k| *k != crate::io::meta::NOTE)
-                        .collect();
-                    if let Some(k) = m.keys().find(|k| !given.insert(k.as_str())) {
-                        return Err(DataError::value(
-                            Location::line(&self.p.file, line),
-                            k,
-                            "metadata key given twice (in the `#` lines and in the meta object)",
-                        ));
-                    }
-                    for (k, v) in m {
-                        let text = match v {
-                            serde_json::Value::String(s) => s.clone(),
-                            other => other.to_string(),
-                        };
-                        // The CSV's `# gyrosurvey-log 1` line, as `io::log_writer` writes it.
-                        if k == "kind" {
-                            metadata.kind = Some(text);
-                        } else {
-                            metadata.entries.push((k.clone(), text));
-                        }
-                    }
+                    metadata.add_json_meta(m, &self.p.file, line)?;
                     seen_meta = true;
                     continue;
                 }

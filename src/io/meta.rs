@@ -66,6 +66,47 @@ impl Metadata {
         self.get_f64("latitude_deg", file)
     }
 
+    /// Adds a JSON Lines log's first `{"meta": {...}}` object (found on `line` of `file`) to
+    /// the block: its values as text (a string as written, anything else as JSON), `kind`
+    /// as the log's kind line (the CSV's `# gyrosurvey-log 1`, as `io::log_writer` writes
+    /// it).
+    ///
+    /// # Errors
+    /// A key the block has already (from the `#` lines): which value was meant is not for
+    /// the reader to guess.
+    pub fn add_json_meta(
+        &mut self,
+        meta: &serde_json::Map<String, serde_json::Value>,
+        file: &str,
+        line: u64,
+    ) -> Result<(), DataError> {
+        let mut given: std::collections::HashSet<&str> = self
+            .entries
+            .iter()
+            .map(|(k, _)| k.as_str())
+            .filter(|k| *k != NOTE)
+            .collect();
+        if let Some(k) = meta.keys().find(|k| !given.insert(k.as_str())) {
+            return Err(DataError::value(
+                Location::line(file, line),
+                k,
+                "metadata key given twice (in the `#` lines and in the meta object)",
+            ));
+        }
+        for (k, v) in meta {
+            let text = match v {
+                serde_json::Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            if k == "kind" {
+                self.kind = Some(text);
+            } else {
+                self.entries.push((k.clone(), text));
+            }
+        }
+        Ok(())
+    }
+
     /// Writes the block as `# key = value` lines, `kind` first.
     pub fn write_to(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
         if let Some(k) = &self.kind {
