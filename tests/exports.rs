@@ -260,7 +260,10 @@ fn las_in_feet_with_an_irregular_step_and_a_tie_in() {
             _ => "F",
         };
         assert_eq!(curve["unit"], want_unit);
-        for (got, want) in curve["data"].as_array().unwrap().iter().zip(&csv[&column]) {
+        // The CSV lists the tie-in first; the LAS stations are the surveyed ones.
+        let data = curve["data"].as_array().unwrap();
+        assert_eq!(data.len() + 1, csv[&column].len());
+        for (got, want) in data.iter().zip(&csv[&column][1..]) {
             assert_printed(got.as_f64().unwrap(), *want, decimals, mnemonic);
         }
     }
