@@ -10,7 +10,7 @@ use super::Common;
 use crate::cmd::Format;
 use crate::core::compass::BranchDecision;
 use crate::core::qc::RepeatOptions;
-use crate::core::trajectory;
+use crate::core::trajectory::{self, TrajectoryPoint};
 use crate::io::output::{emit, fmt_opt, render_table, AtomicFile};
 use crate::report::LogReport;
 use crate::survey::{qc_summary, Input, QcSummary, RepeatRow, Settings};
@@ -194,31 +194,52 @@ impl Row {
     }
 }
 
-fn rows(s: &Survey) -> Vec<Row> {
+/// A point's listing numbers in [`TRAJ_COLUMNS`] order: north, east, TVD (m), DLS, build and
+/// turn rates (deg/30 m), vertical section, closure (m), closure direction (deg).
+fn coordinates(p: &TrajectoryPoint) -> [f64; 9] {
     let per_30m = |x: f64| x.to_degrees() * 30.0;
+    let (closure_m, closure_rad) = trajectory::closure(p);
+    [
+        p.north_m,
+        p.east_m,
+        p.tvd_m,
+        per_30m(p.dls_rad_per_m),
+        per_30m(p.build_rad_per_m),
+        per_30m(p.turn_rad_per_m),
+        p.vsec_m,
+        closure_m,
+        closure_rad.to_degrees(),
+    ]
+}
+
+fn rows(s: &Survey) -> Vec<Row> {
     s.survey
         .compassed
         .solutions
         .iter()
         .zip(&s.survey.points)
-        .map(|(sol, p)| Row {
-            solution: SolutionRow::from(sol),
-            north_m: p.map(|p| p.north_m),
-            east_m: p.map(|p| p.east_m),
-            tvd_m: p.map(|p| p.tvd_m),
-            dls_deg_30m: p.map(|p| per_30m(p.dls_rad_per_m)),
-            build_deg_30m: p.map(|p| per_30m(p.build_rad_per_m)),
-            turn_deg_30m: p.map(|p| per_30m(p.turn_rad_per_m)),
-            vsec_m: p.map(|p| p.vsec_m),
-            closure_m: p.map(|p| trajectory::closure(&p).0),
-            closure_direction_deg: p.map(|p| trajectory::closure(&p).1.to_degrees()),
-            azimuth_source: p.map(|_| {
-                if sol.azimuth_rad.is_some() {
-                    "measured"
-                } else {
-                    "borrowed"
-                }
-            }),
+        .map(|(sol, p)| {
+            let c = p.as_ref().map(coordinates);
+            let at = |k: usize| c.map(|c| c[k]);
+            Row {
+                solution: SolutionRow::from(sol),
+                north_m: at(0),
+                east_m: at(1),
+                tvd_m: at(2),
+                dls_deg_30m: at(3),
+                build_deg_30m: at(4),
+                turn_deg_30m: at(5),
+                vsec_m: at(6),
+                closure_m: at(7),
+                closure_direction_deg: at(8),
+                azimuth_source: p.map(|_| {
+                    if sol.azimuth_rad.is_some() {
+                        "measured"
+                    } else {
+                        "borrowed"
+                    }
+                }),
+            }
         })
         .collect()
 }
@@ -293,21 +314,23 @@ fn tie_row(s: &Survey, settings: &Settings) -> Option<TieRow> {
         },
         s.survey.vs_azimuth_rad,
     );
-    let (closure_m, closure_rad) = trajectory::closure(&p);
+    // The tie-in point has no course above it: DLS and the rates are 0.
+    let [north_m, east_m, tvd_m, dls_deg_30m, build_deg_30m, turn_deg_30m, vsec_m, closure_m, closure_direction_deg] =
+        coordinates(&p);
     Some(TieRow {
         tie_in: true,
         md_m: p.md_m,
         inclination_deg: p.inclination_rad.to_degrees(),
         azimuth_deg: p.azimuth_rad.to_degrees(),
-        north_m: p.north_m,
-        east_m: p.east_m,
-        tvd_m: p.tvd_m,
-        dls_deg_30m: 0.0,
-        build_deg_30m: 0.0,
-        turn_deg_30m: 0.0,
-        vsec_m: p.vsec_m,
+        north_m,
+        east_m,
+        tvd_m,
+        dls_deg_30m,
+        build_deg_30m,
+        turn_deg_30m,
+        vsec_m,
         closure_m,
-        closure_direction_deg: closure_rad.to_degrees(),
+        closure_direction_deg,
         azimuth_source: "tie-in",
     })
 }

@@ -17,14 +17,7 @@ pub fn bin() -> assert_cmd::Command {
 /// Runs the binary with `args` (which ask for `--format json`), asserts success and
 /// returns the JSON document it printed.
 pub fn json(args: &[&str]) -> serde_json::Value {
-    let out = bin().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{:?}: {}",
-        args,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    serde_json::from_str(&stdout(args)).unwrap()
 }
 
 /// Runs the binary with `args`, asserts success and returns what it printed.
