@@ -14,6 +14,7 @@ pub use crate::survey::compass::{site_of, Compassed, Loaded};
 use crate::survey::{CompassSettings, Input};
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
 use anyhow::Result;
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -116,7 +117,7 @@ pub fn load_stations(path: &Path, solve: &SolveArgs, common: &Common) -> Result<
 /// A continuous run's drift closure at a point station, in edge units: the integrated
 /// azimuth's mismatch with the station's and the constant drift that explains it, which
 /// `--closure` takes out of the depth stations integrated since the previous anchor.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, JsonSchema)]
 pub struct ClosureRow {
     pub md_m: f64,
     pub mismatch_deg: f64,
@@ -136,7 +137,7 @@ impl From<&crate::core::continuous::Closure> for ClosureRow {
 }
 
 /// One station in edge units, the shape of docs/CLI.md's `compass --format json`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, JsonSchema)]
 pub struct SolutionRow {
     pub station: usize,
     pub md_m: f64,
@@ -345,29 +346,33 @@ pub fn write_outlier_notes(w: &mut dyn Write, rows: &[SolutionRow]) -> Result<()
     Ok(())
 }
 
+/// `compass --format json` (docs/schema/compass.schema.json).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct CompassDoc {
+    /// The input as named on the command line.
+    pub file: String,
+    pub latitude_deg: f64,
+    /// The compassing method: `paper`, `closed`, `lsq`.
+    pub method: &'static str,
+    pub stations: Vec<SolutionRow>,
+    /// Continuous runs: the drift closures at the point stations (absent otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub drift_closures: Vec<ClosureRow>,
+}
+
 /// Writes the stations of one compassing in `format`.
 pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Result<()> {
     let rows: Vec<SolutionRow> = c.solutions.iter().map(SolutionRow::from).collect();
     match format {
         Format::Json => {
-            #[derive(Serialize)]
-            struct Doc<'a> {
-                file: &'a str,
-                latitude_deg: f64,
-                method: &'static str,
-                stations: &'a [SolutionRow],
-                #[serde(skip_serializing_if = "Vec::is_empty")]
-                drift_closures: Vec<ClosureRow>,
-            }
-            let doc = Doc {
-                file: &c.file,
+            let doc = CompassDoc {
+                file: c.file.clone(),
                 latitude_deg: c.site.latitude_rad.to_degrees(),
                 method: c.method.name(),
-                stations: &rows,
+                stations: rows,
                 drift_closures: c.drift_closures.iter().map(ClosureRow::from).collect(),
             };
-            serde_json::to_writer_pretty(&mut *w, &doc)?;
-            writeln!(w)?;
+            crate::io::json::write(w, &doc)?;
         }
         Format::Csv => {
             let mut out = csv::Writer::from_writer(w);

@@ -11,6 +11,7 @@ pub mod device;
 pub mod ingest;
 pub mod man;
 pub mod north;
+pub mod schema;
 pub mod signal;
 pub mod simulate;
 pub mod survey;
@@ -56,6 +57,8 @@ pub enum Command {
     Completions(completions::Args),
     /// The manual page (roff), on stdout: `gyrosurvey man | man -l -`.
     Man(man::Args),
+    /// The JSON Schema of a command's `--format json` output, on stdout (no name: the list).
+    Schema(schema::Args),
 }
 
 /// The output form every computing command offers (docs/CLI.md).
@@ -151,6 +154,34 @@ pub fn progress(quiet: bool) -> impl FnMut(crate::survey::Progress) {
     }
 }
 
+/// `--length-unit m|ft`: the unit of every length a command prints (keys and columns
+/// `md_ft`, `north_ft`, ..., a dogleg severity per 100 ft), and the unit `--tie-in` is read
+/// in; default: the input's unit (a stations file's `md_m` or `md_ft`; metres for a log).
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct LengthArgs {
+    /// Lengths in the output and in --tie-in: m or ft (default: the input's unit).
+    #[arg(long, value_enum, value_name = "m|ft")]
+    pub length_unit: Option<LengthUnitArg>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LengthUnitArg {
+    M,
+    Ft,
+}
+
+impl LengthArgs {
+    /// The unit chosen, else the input's.
+    pub fn or_input(self, input: crate::io::stations_file::LengthUnit) -> crate::io::stations_file::LengthUnit {
+        use crate::io::stations_file::LengthUnit;
+        match self.length_unit {
+            Some(LengthUnitArg::M) => LengthUnit::Metre,
+            Some(LengthUnitArg::Ft) => LengthUnit::Foot,
+            None => input,
+        }
+    }
+}
+
 /// `--tie-in` as given, in the length unit of the command's input (`MD,N,E,TVD`, or the
 /// full tie-on `MD,INC,AZI,TVD,N,E` with the hole's direction there, angles in degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -227,6 +258,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(w) => simulate::run(w),
         Command::Completions(a) => completions::run(a),
         Command::Man(a) => man::run(a),
+        Command::Schema(a) => schema::run(a),
     }
 }
 

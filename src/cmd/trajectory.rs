@@ -622,7 +622,7 @@ impl Row {
     fn new(p: &TrajectoryPoint, r: &Report, angle_decimals: usize) -> Row {
         let unit = r.unit;
         let k = 1.0 / unit.metres();
-        let per_course = |x: f64| x.to_degrees() * dls_course_m(unit);
+        let per_course = |x: f64| x.to_degrees() * unit.dls_course_m();
         let (closure_m, closure_rad) = closure(p);
         Row {
             head: [
@@ -681,20 +681,9 @@ fn azimuth_deg(azimuth_rad: f64, decimals: usize) -> f64 {
     }
 }
 
-/// The course length dogleg severity is quoted per: 30 m, or 100 ft.
-fn dls_course_m(unit: LengthUnit) -> f64 {
-    match unit {
-        LengthUnit::Metre => 30.0,
-        LengthUnit::Foot => 100.0 * crate::units::FOOT_M,
-    }
-}
-
 fn column_names(unit: LengthUnit) -> ([String; 3], [String; TAIL]) {
     let u = unit.suffix();
-    let course = match unit {
-        LengthUnit::Metre => "30m",
-        LengthUnit::Foot => "100ft",
-    };
+    let course = unit.course_suffix();
     (
         [format!("md_{u}"), "inclination_deg".into(), "azimuth_deg".into()],
         [

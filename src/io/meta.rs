@@ -107,15 +107,33 @@ impl Metadata {
         Ok(())
     }
 
-    /// Writes the block as `# key = value` lines, `kind` first.
-    pub fn write_to(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+    /// Writes the block as `# key = value` lines, `kind` first. A line break or other
+    /// control character in a key or value (possible in a JSON Lines log's meta object) is
+    /// written as a space, so that each entry stays one line.
+    pub fn write_to(&self, out: &mut (impl std::io::Write + ?Sized)) -> std::io::Result<()> {
+        let one_line = |t: &str| -> String { t.chars().map(|c| if c.is_control() { ' ' } else { c }).collect() };
         if let Some(k) = &self.kind {
-            writeln!(out, "# {k}")?;
+            writeln!(out, "# {}", one_line(k))?;
         }
         for (k, v) in &self.entries {
-            writeln!(out, "# {k} = {v}")?;
+            writeln!(out, "# {} = {}", one_line(k), one_line(v))?;
         }
         Ok(())
+    }
+
+    /// The block an output CSV opens with so that the next command in a chain reads the
+    /// site and the well from it (docs/FORMATS.md section 1, "Outputs carry their input's
+    /// metadata"): this input's entries without its kind line (the output is another kind
+    /// of file), then each of `set` replacing or adding its key.
+    pub fn for_output(&self, set: &[(&str, String)]) -> Metadata {
+        let mut out = Metadata {
+            kind: None,
+            entries: self.entries.clone(),
+        };
+        for (k, v) in set {
+            out.set(k, v.clone());
+        }
+        out
     }
 }
 
@@ -238,6 +256,25 @@ mod tests {
         assert_eq!(m.get_f64("gravity_mps2", "x").unwrap(), Some(9.81));
         // A key without a range is only required to be finite.
         assert_eq!(m.get_f64("elevation_m", "x").unwrap(), Some(-1e6));
+    }
+
+    #[test]
+    fn an_output_block_drops_the_kind_overrides_and_stays_one_line_an_entry() {
+        let mut m = Metadata {
+            kind: Some("gyrosurvey-log 1".into()),
+            entries: vec![("latitude_deg".into(), "61.2".into()), ("well".into(), "A\nB".into())],
+        };
+        m.set("note", "x");
+        let out = m.for_output(&[("latitude_deg", "60".into()), ("north_reference", "true".into())]);
+        let mut text = Vec::new();
+        out.write_to(&mut text).unwrap();
+        let text = String::from_utf8(text).unwrap();
+        assert_eq!(
+            text,
+            "# latitude_deg = 60\n# well = A B\n# note = x\n# north_reference = true\n"
+        );
+        let (back, n) = read_metadata(&mut std::io::Cursor::new(text.as_bytes()), "x").unwrap();
+        assert_eq!((n, back.get("well"), back.kind), (4, Some("A B"), None));
     }
 
     #[test]

@@ -6,6 +6,7 @@ pub mod column;
 pub mod compare_plot;
 pub mod error_model;
 pub mod export;
+pub mod json;
 pub mod las;
 pub mod limits;
 pub mod log_reader;

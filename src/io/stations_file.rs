@@ -32,6 +32,23 @@ impl LengthUnit {
             LengthUnit::Foot => "ft",
         }
     }
+
+    /// The course a dogleg severity is given per in this unit's listings, m: 30 m, or
+    /// 100 ft (30.48 m), the industry's two conventions.
+    pub fn dls_course_m(self) -> f64 {
+        match self {
+            LengthUnit::Metre => 30.0,
+            LengthUnit::Foot => 100.0 * FOOT_M,
+        }
+    }
+
+    /// The suffix of a rate per course: `30m` or `100ft` (`dls_deg_30m`, `dls_deg_100ft`).
+    pub fn course_suffix(self) -> &'static str {
+        match self {
+            LengthUnit::Metre => "30m",
+            LengthUnit::Foot => "100ft",
+        }
+    }
 }
 
 /// Below this inclination a station may leave its azimuth empty (deg).

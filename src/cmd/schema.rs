@@ -1,0 +1,39 @@
+//! `gyrosurvey schema [NAME]`: the JSON Schema of a command's `--format json` document,
+//! generated from the Rust type that writes it ([`crate::io::json::schema_of`]); without a
+//! name, the list of names. docs/schema/NAME.schema.json holds each (tests/schema.rs checks
+//! they are current and that the outputs validate against them).
+
+use anyhow::Result;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The document: a command, or `budget-covariance`-style for a command with several
+    /// (`gyrosurvey schema` lists them).
+    pub name: Option<String>,
+}
+
+/// Every document's name, what writes it, and its schema.
+pub const DOCUMENTS: &[(&str, &str, fn() -> serde_json::Value)] =
+    &[("compass", "gyrosurvey compass --format json", || {
+        crate::io::json::schema_of::<super::compass::CompassDoc>("gyrosurvey compass --format json")
+    })];
+
+pub fn run(args: Args) -> Result<()> {
+    let text = match args.name {
+        None => DOCUMENTS
+            .iter()
+            .map(|(name, what, _)| format!("{name}\t{what}\n"))
+            .collect::<String>(),
+        Some(name) => {
+            let Some((_, _, schema)) = DOCUMENTS.iter().find(|(n, _, _)| *n == name) else {
+                let names: Vec<&str> = DOCUMENTS.iter().map(|d| d.0).collect();
+                return Err(super::values::usage(format!(
+                    "no document named `{name}` (one of: {})",
+                    names.join(", ")
+                )));
+            };
+            serde_json::to_string_pretty(&schema())? + "\n"
+        }
+    };
+    crate::io::output::emit(None, |w| Ok::<_, anyhow::Error>(w.write_all(text.as_bytes())?))
+}
