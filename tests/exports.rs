@@ -15,7 +15,8 @@ use std::process::Command;
 
 /// The CSV of `trajectory`, by column name.
 fn csv_columns(text: &str) -> HashMap<String, Vec<f64>> {
-    let mut lines = text.lines();
+    // The `# key = value` block first (the input's metadata), then the header.
+    let mut lines = text.lines().skip_while(|l| l.starts_with('#'));
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     let mut cols: HashMap<String, Vec<f64>> = header.iter().map(|h| (h.clone(), Vec::new())).collect();
     for line in lines {

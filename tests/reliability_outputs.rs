@@ -411,7 +411,9 @@ fn an_output_name_of_250_characters_works() {
     assert_eq!(code, Some(0), "{err}");
     assert!(std::fs::read_to_string(dir.path().join(&name))
         .unwrap()
-        .starts_with("md_m,"));
+        .lines()
+        .find(|l| !l.starts_with('#'))
+        .is_some_and(|header| header.starts_with("md_m,")));
     assert!(std::fs::read(dir.path().join(&plot)).unwrap().starts_with(b"\x89PNG"));
     let mut want = vec![name, plot];
     want.sort();

@@ -11,7 +11,80 @@ mod common;
 use common::{bin, root, stdout};
 
 /// Each document and a command on the bundled data that writes it (from the root).
-const EXAMPLES: &[(&str, &[&str])] = &[("compass", &["compass", "data/demo-point.csv", "--format", "json", "-q"])];
+const EXAMPLES: &[(&str, &[&str])] = &[
+    ("compass", &["compass", "data/demo-point.csv", "--format", "json", "-q"]),
+    (
+        "compass",
+        &[
+            "compass",
+            "data/demo-point.csv",
+            "--length-unit",
+            "ft",
+            "--north",
+            "grid",
+            "--longitude-deg",
+            "5.3",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
+    ("survey", &["survey", "data/demo-point.csv", "--format", "json", "-q"]),
+    (
+        "survey",
+        &[
+            "survey",
+            "data/tie-on.jsonl",
+            "--method",
+            "closed",
+            "--sensor",
+            "data/probe.sensor.json",
+            "--length-unit",
+            "ft",
+            "--tie-in",
+            "4921.26,35.10,79.08,4492.26,675.85,1425.16",
+            "--datum-elevation-m",
+            "32.5",
+            "--depth-reference",
+            "RKB",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
+    (
+        "trajectory",
+        &[
+            "trajectory",
+            "data/tie-on.stations.csv",
+            "--tie-in",
+            "1500,35.10,79.08,1369.24,206.00,434.38",
+            "--datum-elevation-m",
+            "32.5",
+            "--budget",
+            "probe",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
+    (
+        "trajectory",
+        &[
+            "trajectory",
+            "data/demo-point.stations.csv",
+            "--length-unit",
+            "ft",
+            "--north",
+            "grid",
+            "--grid-convergence-deg",
+            "-1.5",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
+];
 
 fn names() -> Vec<String> {
     stdout(&["schema"])
@@ -42,9 +115,13 @@ fn the_checked_in_schemas_are_the_generated_ones() {
     // Every document has an example here, and every example names a document.
     let mut examples: Vec<&str> = EXAMPLES.iter().map(|e| e.0).collect();
     examples.sort_unstable();
+    examples.dedup();
     let mut sorted = names.clone();
     sorted.sort_unstable();
-    assert_eq!(examples, sorted, "one example per document");
+    assert_eq!(
+        examples, sorted,
+        "an example of every document, and no example of a document that is not"
+    );
 }
 
 /// Any `-0` number in JSON text: `-0`, `-0.0`, `-0.000`, `-0e0` not followed by a digit
@@ -62,7 +139,7 @@ fn negative_zeros(text: &str) -> Vec<String> {
                 }
             }
             let next = b.get(j).copied().unwrap_or(b' ');
-            if !next.is_ascii_digit() && !(next == b'e' || next == b'E') {
+            if !(next.is_ascii_digit() || next == b'e' || next == b'E') {
                 found.push(text[i.saturating_sub(30)..(j + 10).min(text.len())].to_string());
             }
         }
@@ -88,8 +165,9 @@ fn every_json_output_validates_against_its_schema() {
         let text = String::from_utf8(out.stdout).unwrap();
         let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(doc["schema_version"], "1.0", "{name}");
+        let first_key = text.trim_start().trim_start_matches('{').trim_start();
         assert!(
-            text.trim_start().starts_with("{\n  \"schema_version\""),
+            first_key.starts_with("\"schema_version\""),
             "{name}: schema_version first"
         );
         let zeros = negative_zeros(&text);
@@ -120,5 +198,15 @@ fn a_schema_refuses_a_wrong_document() {
     assert!(!validator.is_valid(&doc));
     doc.as_object_mut().unwrap().remove("schema_version");
     doc["latitude_deg"] = serde_json::json!(61.2);
+    assert!(!validator.is_valid(&doc));
+    // The hand-written trajectory document's schema refuses a key it does not know.
+    let (name, args) = EXAMPLES.iter().find(|e| e.0 == "trajectory").unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(
+        &String::from_utf8(bin().current_dir(root()).args(*args).output().unwrap().stdout).unwrap(),
+    )
+    .unwrap();
+    let validator = jsonschema::validator_for(&schema(name)).unwrap();
+    assert!(validator.is_valid(&doc));
+    doc["stations"][1]["north_yd"] = serde_json::json!(1.0);
     assert!(!validator.is_valid(&doc));
 }

@@ -127,7 +127,13 @@ fn several_logs_in_one_call_and_csv() {
         .assert()
         .success();
     let text = std::fs::read_to_string(&out_csv).unwrap();
-    let mut lines = text.lines();
+    // The first log's metadata and the listing's conventions open the CSV.
+    assert!(text.starts_with("# latitude_deg = 61.2\n"), "{text}");
+    assert!(
+        text.contains("\n# length_unit = m\n# north_reference = true\n"),
+        "{text}"
+    );
+    let mut lines = text.lines().skip_while(|l| l.starts_with('#'));
     let header = lines.next().unwrap();
     assert!(
         header.starts_with("file,station,md_m,inclination_deg,azimuth_deg"),
@@ -314,7 +320,7 @@ fn survey_lists_the_tie_in_first() {
     assert_eq!(row["tie_in"], true);
     assert_eq!(row["inclination_deg"], f[0]["inclination_deg"]);
     let csv = common::stdout(&["survey", demo, "--format", "csv", "-q", "--tie-in", "0,0,0,0,0,0"]);
-    let mut lines = csv.lines();
+    let mut lines = csv.lines().skip_while(|l| l.starts_with('#'));
     assert!(lines.next().unwrap().ends_with(",tie_in"));
     assert!(lines.next().unwrap().ends_with(",true"));
     assert!(lines.all(|l| l.ends_with(",false")));

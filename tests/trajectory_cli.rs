@@ -135,7 +135,8 @@ fn iscwsa_wells_match_an_independent_integration_of_the_arcs() {
         assert!((num(c, &format!("distance_{unit}")) - last[0].hypot(last[1])).abs() < 2e-4);
         let dir = last[1].atan2(last[0]).to_degrees().rem_euclid(360.0);
         assert!((num(c, "direction_deg") - dir).abs() < 1e-4, "{c}");
-        assert_eq!(num(c, &format!("md_{unit}")), stations.last().unwrap().0);
+        // Full precision: the depth back from metres is the file's within rounding.
+        assert!((num(c, &format!("md_{unit}")) - stations.last().unwrap().0).abs() < 1e-9);
         assert!(st
             .iter()
             .all(|s| num(s, &format!("vsec_{unit}")) == num(s, &format!("north_{unit}"))));
@@ -146,7 +147,8 @@ fn iscwsa_wells_match_an_independent_integration_of_the_arcs() {
 fn vertical_section_is_the_projection_on_its_azimuth() {
     let path = data("iscwsa3.stations.csv");
     let doc = json(&[path.to_str().unwrap(), "--vs-azimuth", "-77"]);
-    assert_eq!(num(&doc, "vs_azimuth_deg"), -77.0);
+    // Azimuths are listed in [0, 360).
+    assert!((num(&doc, "vs_azimuth_deg") - 283.0).abs() < 1e-12);
     let (s, c) = (-77f64).to_radians().sin_cos();
     for st in doc["stations"].as_array().unwrap() {
         let want = num(st, "north_m") * c + num(st, "east_m") * s;
@@ -163,7 +165,12 @@ fn csv_keeps_the_input_columns_and_feet_stay_feet() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    let mut lines = text.lines();
+    // The input's metadata and the listing's conventions first, then the header.
+    assert!(
+        text.contains("\n# length_unit = ft\n# north_reference = true\n"),
+        "{text}"
+    );
+    let mut lines = text.lines().skip_while(|l| l.starts_with('#'));
     assert_eq!(
         lines.next().unwrap(),
         "md_ft,inclination_deg,azimuth_deg,tvd_published_ft,north_ft,east_ft,tvd_ft,dls_deg_100ft,build_deg_100ft,\
@@ -348,14 +355,10 @@ fn a_full_tie_on_reaches_the_published_td_of_iscwsa_1() {
         let doc = json(&[path, "--tie-in", tie]);
         let st = doc["stations"].as_array().unwrap();
         assert_eq!(st[0]["tie_in"], true);
-        assert_eq!(
-            [
-                num(&st[0], "md_m"),
-                num(&st[0], "inclination_deg"),
-                num(&st[0], "azimuth_deg")
-            ],
-            [2100.0, 60.0, 75.0]
-        );
+        // Full precision: degrees back from radians, within rounding.
+        for (key, want) in [("md_m", 2100.0), ("inclination_deg", 60.0), ("azimuth_deg", 75.0)] {
+            assert!((num(&st[0], key) - want).abs() < 1e-12, "{key}: {}", st[0]);
+        }
         assert_eq!(xyz(&st[0]), [111.2193, 415.076, 1944.294]);
         assert_eq!(st.len(), kept.len() + 1);
         let td = xyz(st.last().unwrap());
@@ -616,7 +619,7 @@ fn listing_has_rates_closure_section_datum_and_azimuth_source() {
     // --vs-azimuth overrides, and says so.
     let east = json(&[path, "--quiet", "--vs-azimuth", "90"]);
     assert_eq!(east["vs_azimuth_source"], "given");
-    assert_eq!(num(&east["stations"][4], "vsec_m"), num(&east["stations"][4], "east_m"));
+    assert!((num(&east["stations"][4], "vsec_m") - num(&east["stations"][4], "east_m")).abs() < 1e-9);
     // A datum: TVDSS = TVD - elevation, named; from the flag, else from the metadata.
     let rkb = json(&[
         path,

@@ -5,11 +5,13 @@
 //! as it is, calibrated by the one rule. Output per docs/CLI.md: one row (CSV), table line or
 //! JSON object per station, units in the names.
 
+use super::listing::Edge;
 use super::Common;
 use crate::cmd::Format;
 use crate::core::compass::{Method, StationSolution};
 use crate::io::number::{self, Fixed};
 use crate::io::output::{emit, fmt_opt, render_table};
+use crate::io::stations_file::LengthUnit;
 pub use crate::survey::compass::{site_of, Compassed, Loaded};
 use crate::survey::{CompassSettings, Input};
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
@@ -25,6 +27,10 @@ pub struct Args {
     pub input: PathBuf,
     #[command(flatten)]
     pub solve: SolveArgs,
+    #[command(flatten)]
+    pub length: super::LengthArgs,
+    #[command(flatten)]
+    pub north: super::north::NorthArgs,
     #[command(flatten)]
     pub common: Common,
 }
@@ -72,8 +78,17 @@ pub fn run(args: Args) -> Result<()> {
     let survey = compass_file(&args.input, &args.solve, &args.common)?;
     super::guard_metadata_calibration(&mut guard, &survey.facts.calibration, &survey.file);
     guard.check()?;
+    let north = args.north.resolve(
+        &survey.metadata,
+        &survey.file,
+        Some(super::listing::latitude_deg(survey.site.latitude_rad)),
+    )?;
+    let edge = Edge {
+        unit: args.length.or_input(LengthUnit::Metre),
+        north: &north,
+    };
     emit(args.common.output.as_deref(), |w| {
-        write_solutions(w, args.common.format, &survey)
+        write_solutions(w, args.common.format, &survey, &edge)
     })
 }
 
@@ -140,10 +155,16 @@ impl From<&crate::core::continuous::Closure> for ClosureRow {
 #[derive(Debug, Clone, Serialize, JsonSchema)]
 pub struct SolutionRow {
     pub station: usize,
-    pub md_m: f64,
+    /// The station's depth in the listing's unit: one of `md_m`, `md_ft`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub md_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub md_ft: Option<f64>,
     pub inclination_deg: Option<f64>,
+    /// In the listing's north reference, [0, 360).
     pub azimuth_deg: Option<f64>,
     pub toolface_deg: Option<f64>,
+    /// A vertical station's frame heading (eq. 13), in the listing's north reference.
     pub heading_deg: Option<f64>,
     pub wx1_dph: Option<f64>,
     pub wx2_dph: Option<f64>,
@@ -177,17 +198,22 @@ pub struct SolutionRow {
     pub note: Option<String>,
 }
 
-impl From<&StationSolution> for SolutionRow {
-    fn from(s: &StationSolution) -> Self {
+impl SolutionRow {
+    /// Station `s` in the listing's convention `edge` (its length unit and north).
+    pub fn new(s: &StationSolution, edge: &Edge) -> Self {
         let deg = |x: Option<f64>| x.map(f64::to_degrees);
         let wrap = |x: Option<f64>| x.map(|r| wrap_360(r.to_degrees()));
+        let azimuth = |x: Option<f64>| x.map(|r| edge.azimuth_deg(r));
+        let md = edge.length(s.md_m);
+        let feet = edge.unit == LengthUnit::Foot;
         SolutionRow {
             station: s.station,
-            md_m: s.md_m,
+            md_m: (!feet).then_some(md),
+            md_ft: feet.then_some(md),
             inclination_deg: deg(s.inclination_rad),
-            azimuth_deg: wrap(s.azimuth_rad),
+            azimuth_deg: azimuth(s.azimuth_rad),
             toolface_deg: wrap(s.toolface_rad),
-            heading_deg: wrap(s.heading_rad),
+            heading_deg: azimuth(s.heading_rad),
             wx1_dph: s.wx1_rps.map(rps_to_dph),
             wx2_dph: s.wx2_rps.map(rps_to_dph),
             bias_dph: s.bias_rps.map(rps_to_dph),
@@ -199,7 +225,7 @@ impl From<&StationSolution> for SolutionRow {
             sigma_azimuth_deg: deg(s.sigma_azimuth_rad),
             sigma_inclination_deg: deg(s.sigma_inclination_rad),
             sigma_heading_deg: deg(s.sigma_heading_rad),
-            azimuth_alt_deg: wrap(s.azimuth_alt_rad),
+            azimuth_alt_deg: azimuth(s.azimuth_alt_rad),
             azimuth_decided_by: s.azimuth_decided_by.map(|d| d.name()),
             branch_z: s.branch_z,
             misfit_chi2: s.misfit.map(|m| m.chi2),
@@ -213,7 +239,8 @@ impl From<&StationSolution> for SolutionRow {
     }
 }
 
-/// The CSV columns of a [`SolutionRow`], in order.
+/// The CSV columns of a [`SolutionRow`], in order, for metres (`md_ft` for feet:
+/// [`solution_columns`]).
 pub const SOLUTION_COLUMNS: [&str; 26] = [
     "station",
     "md_m",
@@ -243,14 +270,28 @@ pub const SOLUTION_COLUMNS: [&str; 26] = [
     "rejected_samples",
 ];
 
+/// The CSV columns of a [`SolutionRow`] in `unit`.
+pub fn solution_columns(unit: LengthUnit) -> Vec<&'static str> {
+    let mut c = SOLUTION_COLUMNS.to_vec();
+    if unit == LengthUnit::Foot {
+        c[1] = "md_ft";
+    }
+    c
+}
+
 impl SolutionRow {
-    /// The CSV cells in [`SOLUTION_COLUMNS`] order: full precision, empty where absent,
+    /// The depth in the listing's unit.
+    pub fn md(&self) -> f64 {
+        self.md_m.or(self.md_ft).unwrap_or(f64::NAN)
+    }
+
+    /// The CSV cells in [`solution_columns`] order: full precision, empty where absent,
     /// QC names joined by `;`.
     pub fn csv_cells(&self) -> Vec<String> {
         let o = |x: Option<f64>| x.map(number::plain).unwrap_or_default();
         vec![
             self.station.to_string(),
-            number::plain(self.md_m),
+            number::plain(self.md()),
             o(self.inclination_deg),
             o(self.azimuth_deg),
             o(self.toolface_deg),
@@ -292,7 +333,7 @@ impl SolutionRow {
         let sig = self.sigma_azimuth_deg.or(self.sigma_heading_deg);
         vec![
             self.station.to_string(),
-            number::fixed(self.md_m, 2),
+            number::fixed(self.md(), 2),
             fmt_opt(self.inclination_deg, 3),
             azi,
             fmt_opt(self.toolface_deg, 1),
@@ -310,6 +351,7 @@ impl SolutionRow {
     }
 }
 
+/// The table's columns for metres (`md_ft` for feet: [`table_columns`]).
 pub const TABLE_COLUMNS: [&str; 11] = [
     "stn",
     "md_m",
@@ -323,6 +365,15 @@ pub const TABLE_COLUMNS: [&str; 11] = [
     "bias_dph",
     "qc",
 ];
+
+/// The table's columns in `unit`.
+pub fn table_columns(unit: LengthUnit) -> Vec<&'static str> {
+    let mut c = TABLE_COLUMNS.to_vec();
+    if unit == LengthUnit::Foot {
+        c[1] = "md_ft";
+    }
+    c
+}
 
 /// The table's note on the samples the station finder left out as outliers, one line per
 /// station that left any out.
@@ -354,29 +405,43 @@ pub struct CompassDoc {
     pub latitude_deg: f64,
     /// The compassing method: `paper`, `closed`, `lsq`.
     pub method: &'static str,
+    /// The listing's length unit: `m` or `ft` (the depth's key says it too).
+    pub length_unit: &'static str,
+    /// The north the azimuths and headings refer to: `true` or `grid`.
+    pub north_reference: &'static str,
+    /// Grid convergence, deg (positive where grid north lies east of true north), where known.
+    pub grid_convergence_deg: Option<f64>,
+    /// Where the convergence came from, where known.
+    pub grid_convergence_source: Option<String>,
     pub stations: Vec<SolutionRow>,
     /// Continuous runs: the drift closures at the point stations (absent otherwise).
     #[serde(skip_serializing_if = "Vec::is_empty", default)]
     pub drift_closures: Vec<ClosureRow>,
 }
 
-/// Writes the stations of one compassing in `format`.
-pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Result<()> {
-    let rows: Vec<SolutionRow> = c.solutions.iter().map(SolutionRow::from).collect();
+/// Writes the stations of one compassing in `format`, in the listing's convention `edge`.
+pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed, edge: &Edge) -> Result<()> {
+    let rows: Vec<SolutionRow> = c.solutions.iter().map(|s| SolutionRow::new(s, edge)).collect();
+    let latitude_deg = super::listing::latitude_deg(c.site.latitude_rad);
     match format {
         Format::Json => {
             let doc = CompassDoc {
                 file: c.file.clone(),
-                latitude_deg: c.site.latitude_rad.to_degrees(),
+                latitude_deg,
                 method: c.method.name(),
+                length_unit: edge.unit.suffix(),
+                north_reference: edge.north.reference.name(),
+                grid_convergence_deg: edge.north.convergence_rad.map(f64::to_degrees),
+                grid_convergence_source: edge.north.source.clone(),
                 stations: rows,
                 drift_closures: c.drift_closures.iter().map(ClosureRow::from).collect(),
             };
             crate::io::json::write(w, &doc)?;
         }
         Format::Csv => {
+            super::listing::csv_metadata(&c.metadata, Some(latitude_deg), edge, None, None).write_to(w)?;
             let mut out = csv::Writer::from_writer(w);
-            out.write_record(SOLUTION_COLUMNS)?;
+            out.write_record(solution_columns(edge.unit))?;
             for r in &rows {
                 out.write_record(r.csv_cells())?;
             }
@@ -385,16 +450,17 @@ pub fn write_solutions(w: &mut dyn Write, format: Format, c: &Compassed) -> Resu
         Format::Table => {
             writeln!(
                 w,
-                "{}: {} stations, method {}, latitude {:.4} deg (earth rate {:.3} deg/h horizontal, g {:.5} g)",
+                "{}: {} stations, method {}, latitude {:.4} deg (earth rate {:.3} deg/h horizontal, g {:.5} g); azimuths to {}",
                 c.file,
                 rows.len(),
                 c.method.name(),
-                c.site.latitude_rad.to_degrees(),
+                latitude_deg,
                 rps_to_dph(c.site.horizontal_earth_rate_rps()),
-                c.site.gravity_mps2 / STANDARD_GRAVITY_MPS2
+                c.site.gravity_mps2 / STANDARD_GRAVITY_MPS2,
+                edge.north_text()
             )?;
             let cells: Vec<Vec<String>> = rows.iter().map(SolutionRow::table_cells).collect();
-            write!(w, "{}", render_table(&TABLE_COLUMNS, &cells))?;
+            write!(w, "{}", render_table(&table_columns(edge.unit), &cells))?;
             writeln!(
                 w,
                 "(azi_deg H...: vertical station, frame heading of eq. 13; sigmas 1-sigma predicted)"

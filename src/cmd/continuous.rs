@@ -27,6 +27,10 @@ pub struct Args {
     #[command(flatten)]
     pub solve: SolveArgs,
     #[command(flatten)]
+    pub length: super::LengthArgs,
+    #[command(flatten)]
+    pub north: super::north::NorthArgs,
+    #[command(flatten)]
     pub common: Common,
 }
 
@@ -82,8 +86,17 @@ pub fn run(args: Args) -> Result<()> {
     let c = continuous_file(&args.log, &args.run, &args.solve, &args.common)?;
     super::guard_metadata_calibration(&mut guard, &c.facts.calibration, &c.file);
     guard.check()?;
+    let north = args.north.resolve(
+        &c.metadata,
+        &c.file,
+        Some(super::listing::latitude_deg(c.site.latitude_rad)),
+    )?;
+    let edge = super::listing::Edge {
+        unit: args.length.or_input(crate::io::stations_file::LengthUnit::Metre),
+        north: &north,
+    };
     emit(args.common.output.as_deref(), |w| {
-        write_solutions(w, args.common.format, &c)
+        write_solutions(w, args.common.format, &c, &edge)
     })
 }
 

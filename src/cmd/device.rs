@@ -413,7 +413,13 @@ fn run_station(a: StationArgs) -> Result<()> {
     };
     let result = compass_file(&a.acquire.output, &a.solve, &common)?;
     let mut out = std::io::stdout().lock();
-    write_solutions(&mut out, a.format, &result)?;
+    // The station as the probe sees it: metres, true north (the gyro's).
+    let north = super::north::North::true_north();
+    let edge = super::listing::Edge {
+        unit: crate::io::stations_file::LengthUnit::Metre,
+        north: &north,
+    };
+    write_solutions(&mut out, a.format, &result, &edge)?;
     Ok(())
 }
 

@@ -9,6 +9,7 @@ pub mod completions;
 pub mod continuous;
 pub mod device;
 pub mod ingest;
+pub mod listing;
 pub mod man;
 pub mod north;
 pub mod schema;
@@ -17,6 +18,8 @@ pub mod simulate;
 pub mod survey;
 pub mod trajectory;
 pub mod values;
+
+pub use listing::LengthArgs;
 
 use crate::io::output::Guard;
 use clap::{Parser, Subcommand};
@@ -151,34 +154,6 @@ pub fn progress(quiet: bool) -> impl FnMut(crate::survey::Progress) {
         }
         let b = bar.get_or_insert_with(|| progress_bar(p.total_bytes.unwrap_or(0), quiet, p.what));
         b.set_position(p.done_bytes);
-    }
-}
-
-/// `--length-unit m|ft`: the unit of every length a command prints (keys and columns
-/// `md_ft`, `north_ft`, ..., a dogleg severity per 100 ft), and the unit `--tie-in` is read
-/// in; default: the input's unit (a stations file's `md_m` or `md_ft`; metres for a log).
-#[derive(Debug, Clone, Copy, Default, clap::Args)]
-pub struct LengthArgs {
-    /// Lengths in the output and in --tie-in: m or ft (default: the input's unit).
-    #[arg(long, value_enum, value_name = "m|ft")]
-    pub length_unit: Option<LengthUnitArg>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum LengthUnitArg {
-    M,
-    Ft,
-}
-
-impl LengthArgs {
-    /// The unit chosen, else the input's.
-    pub fn or_input(self, input: crate::io::stations_file::LengthUnit) -> crate::io::stations_file::LengthUnit {
-        use crate::io::stations_file::LengthUnit;
-        match self.length_unit {
-            Some(LengthUnitArg::M) => LengthUnit::Metre,
-            Some(LengthUnitArg::Ft) => LengthUnit::Foot,
-            None => input,
-        }
     }
 }
 

@@ -42,6 +42,17 @@ pub struct North {
     pub source: Option<String>,
 }
 
+impl North {
+    /// True north with no convergence known (a listing that offers no `--north`).
+    pub fn true_north() -> North {
+        North {
+            reference: NorthReference::True,
+            convergence_rad: None,
+            source: None,
+        }
+    }
+}
+
 impl NorthArgs {
     /// The north reference for an input with `metadata` (named `file` in errors) at
     /// `latitude_deg` (where the command knows it).

@@ -13,10 +13,20 @@ pub struct Args {
 }
 
 /// Every document's name, what writes it, and its schema.
-pub const DOCUMENTS: &[(&str, &str, fn() -> serde_json::Value)] =
-    &[("compass", "gyrosurvey compass --format json", || {
+/// A document's name, what writes it, and the function that makes its schema.
+pub type Entry = (&'static str, &'static str, fn() -> serde_json::Value);
+
+pub const DOCUMENTS: &[Entry] = &[
+    ("compass", "gyrosurvey compass --format json", || {
         crate::io::json::schema_of::<super::compass::CompassDoc>("gyrosurvey compass --format json")
-    })];
+    }),
+    ("survey", "gyrosurvey survey --format json", || {
+        crate::io::json::schema_of::<super::survey::SurveysDoc>("gyrosurvey survey --format json")
+    }),
+    ("trajectory", "gyrosurvey trajectory --format json", || {
+        crate::io::json::schema_of::<super::trajectory::TrajectoryDoc>("gyrosurvey trajectory --format json")
+    }),
+];
 
 pub fn run(args: Args) -> Result<()> {
     let text = match args.name {

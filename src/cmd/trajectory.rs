@@ -2,6 +2,7 @@
 //! from measured depth, inclination and azimuth (docs/METHOD.md section 8), and the closure of the
 //! last station. [`write_trajectory`] prints the same table, CSV and JSON for `survey`.
 
+pub use super::listing::Datum;
 use super::{parse_tie_in, TieInArg};
 use crate::cmd::Format;
 use crate::core::north::NorthReference;
@@ -54,13 +55,10 @@ pub struct Args {
     /// closure direction at TD.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = super::values::within(-360.0, 360.0, "deg"))]
     pub vs_azimuth: Option<f64>,
-    /// The depth reference's elevation above mean sea level, m (else the file's
-    /// `datum_elevation_m`): adds TVDSS = TVD - elevation.
-    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = super::values::metadata_range("datum_elevation_m"))]
-    pub datum_elevation_m: Option<f64>,
-    /// What the depths are measured from (RKB, DF, GL ...; else the file's `depth_reference`).
-    #[arg(long, value_name = "NAME")]
-    pub depth_reference: Option<String>,
+    #[command(flatten)]
+    pub datum: super::listing::DatumArgs,
+    #[command(flatten)]
+    pub length: super::LengthArgs,
     /// A known point MD,N,E,TVD, or the full tie-on MD,INC,AZI,TVD,N,E (the input's length
     /// unit, angles in deg), at or above the first station.
     #[arg(long, value_name = "MD,N,E,TVD | MD,INC,AZI,TVD,N,E", allow_hyphen_values = true, value_parser = parse_tie_in)]
@@ -207,7 +205,7 @@ pub fn run(args: Args) -> Result<()> {
     let name = args.stations.display().to_string();
     let file = crate::io::text::open(&args.stations).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(file, &name)?;
-    let unit = table.unit;
+    let unit = args.length.or_input(table.unit);
     // The north reference: grid azimuths are the true ones less the convergence (the
     // stations file's azimuths are true north, as the gyro finds them).
     let latitude_for_grid = match common.latitude {
@@ -289,17 +287,7 @@ pub fn run(args: Args) -> Result<()> {
         None => (points.last().map_or(0.0, |td| closure(td).1), "closure at TD"),
     };
     trajectory::set_vertical_section(&mut points, vs_azimuth_rad);
-    let datum = match args.datum_elevation_m {
-        Some(e) => Some(e),
-        None => table.metadata.get_f64("datum_elevation_m", &name)?,
-    }
-    .map(|elevation_m| Datum {
-        reference: args
-            .depth_reference
-            .clone()
-            .or_else(|| table.metadata.get("depth_reference").map(|v| v.trim().to_string())),
-        elevation_m,
-    });
+    let datum = args.datum.resolve(&table.metadata, &name)?;
     let borrowed: Vec<bool> = table.rows.iter().map(|r| r.azimuth_borrowed).collect();
     // A covariance that is not finite: printed undefined, and exit status 1 (below).
     let mut undefined: Option<String> = None;
@@ -366,8 +354,14 @@ pub fn run(args: Args) -> Result<()> {
             None => row.extra.get(c).map(String::as_str),
         }
     };
+    let latitude_deg = match common.latitude {
+        Some(l) => Some(l),
+        None => table.metadata.latitude_deg(&name)?,
+    };
     let report = Report {
         unit,
+        metadata: &table.metadata,
+        latitude_deg,
         method,
         vs_azimuth_rad,
         points: &points,
@@ -386,10 +380,6 @@ pub fn run(args: Args) -> Result<()> {
         Some(format) => emit(common.output.as_deref(), |w| write_trajectory(w, format, &report))?,
         None => {
             let well = WellInfo::from_metadata(&table.metadata).overridden_by(args.well.info());
-            let latitude_deg = match common.latitude {
-                Some(l) => Some(l),
-                None => table.metadata.latitude_deg(&name)?,
-            };
             let stations = export_stations(&report);
             let tie_in = match args.tie_in {
                 Some(t) => TieInPoint {
@@ -445,7 +435,7 @@ fn export_stations(r: &Report) -> Vec<ExportStation> {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let Row { head, tail } = Row::new(p, r, ANGLE_DECIMALS);
+            let Row { head, tail } = Row::new(p, r, Some(ANGLE_DECIMALS));
             let [md, inclination_deg, azimuth_deg] = head;
             let [north, east, tvd, _tvdss, dls, _build, _turn, vsec, _closure, _closure_direction] = tail;
             ExportStation {
@@ -470,7 +460,7 @@ fn trajectory_plot(r: &Report, name: &str) -> crate::io::plot::TrajectoryPlot {
     TrajectoryPlot {
         title: format!("{name}: {}", method_name(r.method)),
         unit: r.unit.suffix().to_string(),
-        vs_azimuth_deg: azimuth_deg(r.vs_azimuth_rad, ANGLE_DECIMALS),
+        vs_azimuth_deg: azimuth_deg(r.vs_azimuth_rad, Some(ANGLE_DECIMALS)),
         stations: r
             .points
             .iter()
@@ -504,8 +494,12 @@ pub struct Extra<'a> {
 
 /// A computed trajectory and what it was computed with, ready to print.
 pub struct Report<'a> {
-    /// The input's length unit; outputs answer in it (`_m` or `_ft` keys).
+    /// The listing's length unit (`--length-unit`, else the input's): `_m` or `_ft` keys.
     pub unit: LengthUnit,
+    /// The input's metadata, carried into the CSV's `#` block ([`super::listing::csv_metadata`]).
+    pub metadata: &'a crate::io::meta::Metadata,
+    /// The site's latitude where known (the CSV's `latitude_deg`).
+    pub latitude_deg: Option<f64>,
     pub method: Method,
     /// # Units
     /// Radians, clockwise from north.
@@ -619,7 +613,9 @@ const TAIL: usize = 10;
 const TVDSS: usize = 3;
 
 impl Row {
-    fn new(p: &TrajectoryPoint, r: &Report, angle_decimals: usize) -> Row {
+    /// The row's numbers; azimuths kept in [0, 360) once rounded to `angle_decimals` (None:
+    /// not rounded, full precision).
+    fn new(p: &TrajectoryPoint, r: &Report, angle_decimals: Option<usize>) -> Row {
         let unit = r.unit;
         let k = 1.0 / unit.metres();
         let per_course = |x: f64| x.to_degrees() * unit.dls_course_m();
@@ -660,20 +656,13 @@ const TAIL_DECIMALS: [usize; TAIL] = [
     ANGLE_DECIMALS,
 ];
 
-/// The depth reference of a listing: `tvdss = tvd - elevation` (TVD below mean sea level).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Datum {
-    /// What the depths are measured from (RKB, DF, GL ...), when stated.
-    pub reference: Option<String>,
-    /// # Units
-    /// Metres above mean sea level.
-    pub elevation_m: f64,
-}
-
 /// An azimuth in degrees for output with `decimals` places: in [0, 360) also once rounded
 /// (359.99999999 would otherwise print as 360).
-fn azimuth_deg(azimuth_rad: f64, decimals: usize) -> f64 {
+fn azimuth_deg(azimuth_rad: f64, decimals: Option<usize>) -> f64 {
     let deg = crate::units::wrap_360(azimuth_rad.to_degrees());
+    let Some(decimals) = decimals else {
+        return deg;
+    };
     if deg >= 360.0 - 0.5 / POW10[places(decimals)] {
         deg - 360.0
     } else {
@@ -751,7 +740,16 @@ fn write_rows(
     Ok(())
 }
 
+/// What the CSV rounds (its `# rounded = ...` line).
+const CSV_ROUNDING: &str = "lengths to 4 decimals of the unit, angles to 6 decimals of a degree, rates to 4 decimals (JSON has full precision)";
+
 fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
+    let edge = super::listing::Edge {
+        unit: r.unit,
+        north: r.north,
+    };
+    super::listing::csv_metadata(r.metadata, r.latitude_deg, &edge, r.datum.as_ref(), Some(CSV_ROUNDING))
+        .write_to(w)?;
     let (head, tail) = column_names(r.unit);
     let extra_header = r.extra.names.iter().map(|n| csv_field(n).into_owned());
     let kept = r.tail_columns();
@@ -765,7 +763,7 @@ fn write_csv(w: &mut dyn Write, r: &Report) -> Result<()> {
         .collect();
     writeln!(w, "{}", header.join(","))?;
     write_rows(w, r.points, |buf, i, p| {
-        let row = Row::new(p, r, ANGLE_DECIMALS);
+        let row = Row::new(p, r, Some(ANGLE_DECIMALS));
         for (x, d) in row.head.iter().zip(HEAD_DECIMALS) {
             push_number(buf, *x, d, Null::Empty);
             buf.push(b',');
@@ -804,7 +802,12 @@ fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
+/// `trajectory --format json`: written by hand (stations in parallel pieces, for 10^6
+/// stations), numbers at full precision (shortest round trip, [`push_shortest`]), no
+/// rounding. Its shape is [`TrajectoryDoc`] (docs/schema/trajectory.schema.json), which
+/// refuses unknown keys so the schema test catches a drift between the two.
 fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
+    use crate::io::json::to_text;
     let (head, tail) = column_names(r.unit);
     let kept = r.tail_columns();
     let budget_names = r.budget_names();
@@ -814,15 +817,18 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
         .chain(budget_names.iter())
         .map(|k| format!("\"{k}\":"))
         .collect();
-    let decimals: Vec<usize> = HEAD_DECIMALS
-        .iter()
-        .copied()
-        .chain(kept.clone().map(|k| TAIL_DECIMALS[k]))
-        .chain(BUDGET_DECIMALS.iter().copied())
-        .collect();
+    let u = r.unit.suffix();
+    let k = 1.0 / r.unit.metres();
     let mut buf = Vec::new();
-    buf.extend_from_slice(format!("{{\"method\":\"{}\",\"vs_azimuth_deg\":", method_name(r.method)).as_bytes());
-    push_number(&mut buf, r.vs_azimuth_rad.to_degrees(), ANGLE_DECIMALS, Null::Json);
+    buf.extend_from_slice(
+        format!(
+            "{{\"schema_version\":{},\"method\":\"{}\",\"vs_azimuth_deg\":",
+            to_text(crate::io::json::SCHEMA_VERSION)?,
+            method_name(r.method)
+        )
+        .as_bytes(),
+    );
+    push_shortest(&mut buf, azimuth_deg(r.vs_azimuth_rad, None));
     buf.extend_from_slice(format!(",\"vs_azimuth_source\":\"{}\"", r.vs_azimuth_source).as_bytes());
     buf.extend_from_slice(
         format!(
@@ -831,28 +837,17 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
         )
         .as_bytes(),
     );
-    push_number(
-        &mut buf,
-        r.north.convergence_rad.map_or(f64::NAN, f64::to_degrees),
-        ANGLE_DECIMALS,
-        Null::Json,
-    );
+    push_shortest(&mut buf, r.north.convergence_rad.map_or(f64::NAN, f64::to_degrees));
     buf.extend_from_slice(b",\"grid_convergence_source\":");
-    buf.extend_from_slice(serde_json::to_string(&r.north.source)?.as_bytes());
-    let u = r.unit.suffix();
-    match &r.datum {
-        Some(d) => {
-            buf.extend_from_slice(b",\"depth_reference\":");
-            buf.extend_from_slice(serde_json::to_string(&d.reference)?.as_bytes());
-            buf.extend_from_slice(format!(",\"datum_elevation_{u}\":").as_bytes());
-            push_number(&mut buf, d.elevation_m / r.unit.metres(), LENGTH_DECIMALS, Null::Json);
-        }
-        None => buf.extend_from_slice(format!(",\"depth_reference\":null,\"datum_elevation_{u}\":null").as_bytes()),
-    }
+    buf.extend_from_slice(to_text(&r.north.source)?.as_bytes());
+    buf.extend_from_slice(b",\"depth_reference\":");
+    buf.extend_from_slice(to_text(&r.datum.as_ref().and_then(|d| d.reference.as_ref()))?.as_bytes());
+    buf.extend_from_slice(format!(",\"datum_elevation_{u}\":").as_bytes());
+    push_shortest(&mut buf, r.datum.as_ref().map_or(f64::NAN, |d| d.elevation_m * k));
     buf.extend_from_slice(b",\"stations\":[");
     w.write_all(&buf)?;
     write_rows(w, r.points, |buf, i, p| {
-        let row = Row::new(p, r, ANGLE_DECIMALS);
+        let row = Row::new(p, r, None);
         buf.extend_from_slice(if i == 0 { b"\n{" } else { b",\n{" });
         let values = row
             .head
@@ -860,12 +855,12 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
             .copied()
             .chain(kept.clone().map(|k| row.tail[k]))
             .chain(r.budget_row(i).iter().copied());
-        for (k, ((key, x), d)) in keys.iter().zip(values).zip(&decimals).enumerate() {
+        for (k, (key, x)) in keys.iter().zip(values).enumerate() {
             if k > 0 {
                 buf.push(b',');
             }
             buf.extend_from_slice(key.as_bytes());
-            push_number(buf, x, *d, Null::Json);
+            push_shortest(buf, x);
         }
         if r.azimuth_source.is_some() {
             buf.extend_from_slice(b",\"azimuth_source\":\"");
@@ -881,20 +876,13 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
     buf.extend_from_slice(b"\n],\"closure\":");
     match r.points.last() {
         Some(last) => {
-            let u = r.unit.suffix();
-            let k = 1.0 / r.unit.metres();
             let (distance_m, direction_rad) = closure(last);
             buf.extend_from_slice(format!("{{\"md_{u}\":").as_bytes());
-            push_number(&mut buf, last.md_m * k, LENGTH_DECIMALS, Null::Json);
+            push_shortest(&mut buf, last.md_m * k);
             buf.extend_from_slice(format!(",\"distance_{u}\":").as_bytes());
-            push_number(&mut buf, distance_m * k, LENGTH_DECIMALS, Null::Json);
+            push_shortest(&mut buf, distance_m * k);
             buf.extend_from_slice(b",\"direction_deg\":");
-            push_number(
-                &mut buf,
-                azimuth_deg(direction_rad, ANGLE_DECIMALS),
-                ANGLE_DECIMALS,
-                Null::Json,
-            );
+            push_shortest(&mut buf, azimuth_deg(direction_rad, None));
             buf.push(b'}');
         }
         None => buf.extend_from_slice(b"null"),
@@ -902,6 +890,149 @@ fn write_json(w: &mut dyn Write, r: &Report) -> Result<()> {
     buf.extend_from_slice(b"}\n");
     w.write_all(&buf)?;
     Ok(())
+}
+
+/// Appends `x` as JSON at full precision: the shortest decimal that reads back to it
+/// (`ryu`, as serde_json writes numbers), `0.0` for either zero, `null` where not finite.
+fn push_shortest(out: &mut Vec<u8>, x: f64) {
+    if !x.is_finite() {
+        out.extend_from_slice(b"null");
+    } else if x == 0.0 {
+        out.extend_from_slice(b"0.0");
+    } else {
+        out.extend_from_slice(ryu::Buffer::new().format_finite(x).as_bytes());
+    }
+}
+
+/// The shape of `trajectory --format json` (written by [`write_json`]): the schema's
+/// source, and what the tests read the output back into (unknown keys refused). Keys carry the listing's unit (`_m` or `_ft`; rates per `30m` or `100ft`), so
+/// each length has both forms here, one present in a document.
+// Read only by the schema generator (`gyrosurvey schema trajectory`) and serde.
+#[allow(dead_code)]
+#[derive(serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryDoc {
+    /// `minimum-curvature`, `balanced-tangential` or `radius-of-curvature`.
+    pub method: String,
+    /// The vertical section's azimuth, deg in [0, 360), in the listing's north.
+    pub vs_azimuth_deg: f64,
+    /// `closure at TD` or `given`.
+    pub vs_azimuth_source: String,
+    /// `true` or `grid`.
+    pub north_reference: String,
+    /// Grid convergence, deg (positive where grid north lies east of true north); null
+    /// where not known.
+    pub grid_convergence_deg: Option<f64>,
+    pub grid_convergence_source: Option<String>,
+    /// What the depths are measured from (RKB, DF, GL ...), where stated.
+    pub depth_reference: Option<String>,
+    /// The depth reference's elevation above mean sea level (null: no TVDSS).
+    #[serde(default)]
+    pub datum_elevation_m: Option<f64>,
+    #[serde(default)]
+    pub datum_elevation_ft: Option<f64>,
+    /// The tie-in (when given) first, then the stations.
+    pub stations: Vec<TrajectoryRowDoc>,
+    pub closure: Option<ClosureDoc>,
+}
+
+/// The last station's closure in [`TrajectoryDoc`].
+// Read only by the schema generator (`gyrosurvey schema trajectory`) and serde.
+#[allow(dead_code)]
+#[derive(serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ClosureDoc {
+    #[serde(default)]
+    pub md_m: Option<f64>,
+    #[serde(default)]
+    pub md_ft: Option<f64>,
+    #[serde(default)]
+    pub distance_m: Option<f64>,
+    #[serde(default)]
+    pub distance_ft: Option<f64>,
+    pub direction_deg: f64,
+}
+
+/// One row of [`TrajectoryDoc`]: the listing's numbers (null where not finite: a budget
+/// undefined, or the tie-in's budget, which the tool is not told).
+// Read only by the schema generator (`gyrosurvey schema trajectory`) and serde.
+#[allow(dead_code)]
+#[derive(serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryRowDoc {
+    #[serde(default)]
+    pub md_m: Option<f64>,
+    #[serde(default)]
+    pub md_ft: Option<f64>,
+    pub inclination_deg: f64,
+    /// In the listing's north, [0, 360).
+    pub azimuth_deg: f64,
+    #[serde(default)]
+    pub north_m: Option<f64>,
+    #[serde(default)]
+    pub north_ft: Option<f64>,
+    #[serde(default)]
+    pub east_m: Option<f64>,
+    #[serde(default)]
+    pub east_ft: Option<f64>,
+    #[serde(default)]
+    pub tvd_m: Option<f64>,
+    #[serde(default)]
+    pub tvd_ft: Option<f64>,
+    /// TVD below mean sea level (only with a datum elevation).
+    #[serde(default)]
+    pub tvdss_m: Option<f64>,
+    #[serde(default)]
+    pub tvdss_ft: Option<f64>,
+    #[serde(default)]
+    pub dls_deg_30m: Option<f64>,
+    #[serde(default)]
+    pub dls_deg_100ft: Option<f64>,
+    #[serde(default)]
+    pub build_deg_30m: Option<f64>,
+    #[serde(default)]
+    pub build_deg_100ft: Option<f64>,
+    #[serde(default)]
+    pub turn_deg_30m: Option<f64>,
+    #[serde(default)]
+    pub turn_deg_100ft: Option<f64>,
+    #[serde(default)]
+    pub vsec_m: Option<f64>,
+    #[serde(default)]
+    pub vsec_ft: Option<f64>,
+    #[serde(default)]
+    pub closure_m: Option<f64>,
+    #[serde(default)]
+    pub closure_ft: Option<f64>,
+    pub closure_direction_deg: f64,
+    /// `measured`, `borrowed` (a vertical station's) or `tie-in`.
+    pub azimuth_source: String,
+    /// The tie-in row only.
+    #[serde(default)]
+    pub tie_in: Option<bool>,
+    #[serde(default)]
+    pub sigma_tvd_m: Option<f64>,
+    #[serde(default)]
+    pub sigma_tvd_ft: Option<f64>,
+    #[serde(default)]
+    pub sigma_lateral_m: Option<f64>,
+    #[serde(default)]
+    pub sigma_lateral_ft: Option<f64>,
+    #[serde(default)]
+    pub sigma_highside_m: Option<f64>,
+    #[serde(default)]
+    pub sigma_highside_ft: Option<f64>,
+    #[serde(default)]
+    pub ellipse_major_m: Option<f64>,
+    #[serde(default)]
+    pub ellipse_major_ft: Option<f64>,
+    #[serde(default)]
+    pub ellipse_minor_m: Option<f64>,
+    #[serde(default)]
+    pub ellipse_minor_ft: Option<f64>,
+    /// The major axis's azimuth, deg in [0, 180).
+    #[serde(default)]
+    pub ellipse_azimuth_deg: Option<f64>,
 }
 
 fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
@@ -931,7 +1062,7 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let row = Row::new(p, r, TABLE_DECIMALS);
+            let row = Row::new(p, r, Some(TABLE_DECIMALS));
             let mut cells: Vec<String> = row.head.iter().map(|x| cell(*x)).collect();
             cells.extend((0..r.extra.names.len()).map(|c| r.extra_cell(i, c).to_string()));
             cells.extend(kept.clone().map(|k| cell(row.tail[k])));
@@ -971,7 +1102,7 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
                     r.north.source.as_deref().unwrap_or("")
                 ),
             },
-            azimuth_deg(r.vs_azimuth_rad, TABLE_DECIMALS),
+            azimuth_deg(r.vs_azimuth_rad, Some(TABLE_DECIMALS)),
             r.vs_azimuth_source,
             match &r.datum {
                 Some(d) => format!(
@@ -983,7 +1114,7 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
             },
             last.md_m * k,
             distance_m * k,
-            azimuth_deg(direction_rad, TABLE_DECIMALS),
+            azimuth_deg(direction_rad, Some(TABLE_DECIMALS)),
         )?;
     }
     Ok(())
@@ -994,8 +1125,6 @@ fn write_table(w: &mut dyn Write, r: &Report) -> Result<()> {
 enum Null {
     /// An empty CSV cell.
     Empty,
-    /// JSON `null`.
-    Json,
     /// `-` in a table.
     Dash,
 }
@@ -1026,7 +1155,6 @@ fn push_digits(out: &mut Vec<u8>, x: f64, decimals: usize, trim: bool, null: Nul
     if !x.is_finite() {
         out.extend_from_slice(match null {
             Null::Empty => b"",
-            Null::Json => b"null",
             Null::Dash => b"-",
         });
         return;
@@ -1049,7 +1177,7 @@ mod tests {
 
     fn num(x: f64, d: usize) -> String {
         let mut b = Vec::new();
-        push_number(&mut b, x, d, Null::Json);
+        push_number(&mut b, x, d, Null::Dash);
         String::from_utf8(b).unwrap()
     }
 
@@ -1062,7 +1190,13 @@ mod tests {
         assert_eq!(num(0.000001, 6), "0.000001");
         assert_eq!(num(0.05, 1), "0.1");
         assert_eq!(num(1e20, 4), "1e20");
-        assert_eq!(num(f64::NAN, 4), "null");
+        assert_eq!(num(f64::NAN, 4), "-");
+        let mut b = Vec::new();
+        for x in [0.1 + 0.2, -0.0, f64::NAN, 1e-7] {
+            push_shortest(&mut b, x);
+            b.push(b' ');
+        }
+        assert_eq!(String::from_utf8(b).unwrap(), "0.30000000000000004 0.0 null 1e-7 ");
         for x in [0.1, 123.4567, -7.25, 99999.9999] {
             assert_eq!(num(x, 4).parse::<f64>().unwrap(), x);
         }
@@ -1074,10 +1208,10 @@ mod tests {
     #[test]
     fn azimuths_stay_below_360_once_rounded() {
         let just_below = std::f64::consts::TAU - 1e-12;
-        assert_eq!(num(azimuth_deg(just_below, 6), 6), "0.0");
-        assert_eq!(num(azimuth_deg(just_below, 2), 2), "0.0");
-        assert_eq!(num(azimuth_deg(359.94f64.to_radians(), 1), 1), "359.9");
-        assert_eq!(num(azimuth_deg(-90f64.to_radians(), 6), 6), "270.0");
+        assert_eq!(num(azimuth_deg(just_below, Some(6)), 6), "0.0");
+        assert_eq!(num(azimuth_deg(just_below, Some(2)), 2), "0.0");
+        assert_eq!(num(azimuth_deg(359.94f64.to_radians(), Some(1)), 1), "359.9");
+        assert_eq!(num(azimuth_deg(-90f64.to_radians(), Some(6)), 6), "270.0");
     }
 
     #[test]

@@ -548,7 +548,12 @@ pub fn tie_in_point(tie: &TieIn, first: &SurveyStation, vs_azimuth_rad: f64) -> 
 /// Returns `(distance_m, direction_rad)`, the direction clockwise from north in [0, 2 pi)
 /// (0 when the distance is 0).
 pub fn closure(p: &TrajectoryPoint) -> (f64, f64) {
-    (p.north_m.hypot(p.east_m), wrap_2pi(p.east_m.atan2(p.north_m)))
+    // `+ 0.0` makes a negative zero positive: at no displacement the direction is 0, not
+    // the 180 deg that atan2(0, -0) gives.
+    (
+        p.north_m.hypot(p.east_m),
+        wrap_2pi((p.east_m + 0.0).atan2(p.north_m + 0.0)),
+    )
 }
 
 #[cfg(test)]

@@ -274,7 +274,7 @@ mod tests {
             "# latitude_deg = 60\n# well = A B\n# note = x\n# north_reference = true\n"
         );
         let (back, n) = read_metadata(&mut std::io::Cursor::new(text.as_bytes()), "x").unwrap();
-        assert_eq!((n, back.get("well"), back.kind), (4, Some("A B"), None));
+        assert_eq!((n, back.get("well"), back.kind.as_deref()), (4, Some("A B"), None));
     }
 
     #[test]

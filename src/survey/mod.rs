@@ -344,7 +344,7 @@ pub fn trajectory_of(
 }
 
 /// QC counts of one survey.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct QcSummary {
     pub stations: usize,
     pub solved: usize,
@@ -386,7 +386,7 @@ pub fn qc_summary(c: &Compassed) -> QcSummary {
 }
 
 /// One repeat pair of a survey in edge units: for `survey`'s QC and its report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct RepeatRow {
     /// The two stations' numbers (`StationSolution::station`) and depths.
     pub station_1: usize,
@@ -400,6 +400,7 @@ pub struct RepeatRow {
     pub d_azimuth_deg: Option<f64>,
     pub azimuth_tol_deg: Option<f64>,
     /// [`Verdict::Pass`] or [`Verdict::Fail`] (printed `pass`, `fail`).
+    #[schemars(with = "String")]
     pub verdict: Verdict,
 }
 
