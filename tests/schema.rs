@@ -12,6 +12,30 @@ use common::{bin, root, stdout};
 
 /// Each document and a command on the bundled data that writes it (from the root).
 const EXAMPLES: &[(&str, &[&str])] = &[
+    (
+        "compare",
+        &[
+            "compare",
+            "data/demo-point.stations.csv",
+            "data/demo-point-run2.csv",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
+    (
+        "compare",
+        &[
+            "compare",
+            "data/demo-point.csv",
+            "data/demo-point-run2.csv",
+            "--length-unit",
+            "ft",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
     ("compass", &["compass", "data/demo-point.csv", "--format", "json", "-q"]),
     (
         "compass",
@@ -187,7 +211,7 @@ fn every_json_output_validates_against_its_schema() {
 /// where a number belongs (the validation cannot pass by accepting anything).
 #[test]
 fn a_schema_refuses_a_wrong_document() {
-    let (name, args) = EXAMPLES[0];
+    let (name, args) = *EXAMPLES.iter().find(|e| e.0 == "compass").unwrap();
     let mut doc: serde_json::Value = serde_json::from_str(
         &String::from_utf8(bin().current_dir(root()).args(args).output().unwrap().stdout).unwrap(),
     )

@@ -17,8 +17,10 @@ use crate::core::qc::{
 };
 use crate::error::{DataError, Location};
 use crate::io::output::{emit, fmt_opt, render_table};
+use crate::io::stations_file::LengthUnit;
 use crate::units::FOOT_M;
 use anyhow::{bail, Context, Result};
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -54,13 +56,21 @@ pub struct Args {
     #[arg(long, value_name = "M", default_value_t = 0.5, value_parser = super::values::above(0.0, 1000.0, "m"))]
     pub depth_tol_m: f64,
     /// A known point of the well, `MD,N,E,TVD` or the full tie-on `MD,INC,AZI,TVD,N,E`, in
-    /// metres and deg, starting both trajectories;
+    /// the listing's length unit (--length-unit, metres by default) and deg (true north),
+    /// starting both trajectories;
     /// default: vertical from MD 0 at the origin.
     #[arg(long, value_name = "MD,N,E,TVD | MD,INC,AZI,TVD,N,E", value_parser = super::parse_tie_in, allow_hyphen_values = true)]
     pub tie_in: Option<super::TieInArg>,
     /// Plot the differences against depth with the tolerance bands (.svg or .png).
     #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
+    /// Exit with status 1 unless the verdict is pass: when any station falls outside its
+    /// tolerance, or too few were compared (`insufficient`), for batch jobs. The output is
+    /// written in full either way.
+    #[arg(long)]
+    pub strict: bool,
+    #[command(flatten)]
+    pub length: super::LengthArgs,
     #[command(flatten)]
     pub solve: SolveArgs,
     #[command(flatten)]
@@ -99,12 +109,23 @@ pub fn run(args: Args) -> Result<()> {
         b: &b,
         opts: &opts,
         c: &c,
+        unit: args.length.or_input(LengthUnit::Metre),
     };
     emit(args.common.output.as_deref(), |w| {
         write_report(w, args.common.format, &report)
     })?;
     if let Some(p) = &args.plot {
         crate::io::compare_plot::plot_comparison(p, &a.file, &b.file, &c)?;
+    }
+    if args.strict && c.verdict != Verdict::Pass {
+        bail!(
+            "compare --strict: verdict {} ({} of {} stations outside tolerance, {} compared of at least {})",
+            c.verdict.name(),
+            c.failed(),
+            c.stations.len(),
+            c.stations.len(),
+            opts.tolerances.min_stations
+        );
     }
     Ok(())
 }
@@ -134,9 +155,7 @@ fn options(args: &Args) -> Result<CompareOptions> {
         matching: args.matching,
         depth_tol_m: args.depth_tol_m,
         vertical_rad: args.solve.vertical_deg.to_radians(),
-        tie_in: args
-            .tie_in
-            .map(|t| t.in_unit(crate::io::stations_file::LengthUnit::Metre)),
+        tie_in: args.tie_in.map(|t| t.in_unit(args.length.or_input(LengthUnit::Metre))),
     })
 }
 
@@ -287,9 +306,11 @@ fn read_json(f: impl std::io::Read, file: &str) -> Result<Survey> {
             format!("not a JSON document: {e}"),
         )
     })?;
-    let (stations, prefix) = match (doc.get("stations"), doc.get("surveys")) {
-        (Some(s), _) => (s, "stations".to_string()),
-        (None, Some(serde_json::Value::Array(v))) if v.len() == 1 => (&v[0]["stations"], "surveys[0].stations".into()),
+    let (stations, prefix, head) = match (doc.get("stations"), doc.get("surveys")) {
+        (Some(s), _) => (s, "stations".to_string(), &doc),
+        (None, Some(serde_json::Value::Array(v))) if v.len() == 1 => {
+            (&v[0]["stations"], "surveys[0].stations".into(), &v[0])
+        }
         (None, Some(serde_json::Value::Array(v))) => {
             bail!("{file}: {} surveys; compare takes one survey per input", v.len())
         }
@@ -298,6 +319,16 @@ fn read_json(f: impl std::io::Read, file: &str) -> Result<Survey> {
     let rows = stations
         .as_array()
         .with_context(|| format!("{file}: `{prefix}` is not an array"))?;
+    // Azimuths are compared in true north: a listing in grid north is turned back by its
+    // convergence.
+    let to_true_rad = match head.get("north_reference").and_then(|v| v.as_str()) {
+        None | Some("true") => 0.0,
+        Some("grid") => match head.get("grid_convergence_deg").and_then(|v| v.as_f64()) {
+            Some(c) => c.to_radians(),
+            None => bail!("{file}: grid azimuths without `grid_convergence_deg`: their true azimuths are not known"),
+        },
+        Some(other) => bail!("{file}: north_reference `{other}` is neither `true` nor `grid`"),
+    };
     let mut points = Vec::new();
     let mut unsolved = 0;
     for (i, s) in rows.iter().enumerate() {
@@ -332,7 +363,7 @@ fn read_json(f: impl std::io::Read, file: &str) -> Result<Survey> {
         points.push(SurveyPoint {
             md_m,
             inclination_rad: inc_deg.to_radians(),
-            azimuth_rad: number("azimuth_deg")?.map(f64::to_radians),
+            azimuth_rad: number("azimuth_deg")?.map(|a| crate::units::wrap_2pi(a.to_radians() + to_true_rad)),
         });
     }
     if points.is_empty() {
@@ -353,13 +384,34 @@ struct Report<'a> {
     b: &'a Survey,
     opts: &'a CompareOptions,
     c: &'a Comparison,
+    /// The listing's length unit.
+    unit: LengthUnit,
+}
+
+/// A length of a compared station or the summary in the listing's unit: the key with the
+/// unit's suffix is written, the other is absent.
+type InUnit = Option<f64>;
+
+/// `x_m` as the (`_m`, `_ft`) pair of keys in `unit`.
+fn in_unit(x_m: f64, unit: LengthUnit) -> (InUnit, InUnit) {
+    let x = x_m / unit.metres();
+    match unit {
+        LengthUnit::Metre => (Some(x), None),
+        LengthUnit::Foot => (None, Some(x)),
+    }
 }
 
 /// One compared station in edge units (CSV columns and JSON keys, in this order).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, JsonSchema)]
 struct Row {
-    md_m: f64,
-    md_b_m: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    md_m: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    md_ft: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    md_b_m: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    md_b_ft: InUnit,
     inclination_a_deg: f64,
     inclination_b_deg: f64,
     d_inclination_deg: f64,
@@ -368,36 +420,55 @@ struct Row {
     azimuth_b_deg: Option<f64>,
     d_azimuth_deg: Option<f64>,
     azimuth_tol_deg: Option<f64>,
-    d_north_m: f64,
-    d_east_m: f64,
-    d_tvd_m: f64,
-    d_horizontal_m: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_north_m: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_north_ft: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_east_m: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_east_ft: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_tvd_m: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_tvd_ft: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_horizontal_m: InUnit,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    d_horizontal_ft: InUnit,
+    #[schemars(with = "String")]
     verdict: Verdict,
     /// The failed checks by name: `inclination`, `azimuth`.
     failed: Vec<&'static str>,
+    /// The numbers in [`columns`] order (CSV, table).
+    #[serde(skip)]
+    lengths: [f64; 6],
 }
 
-const COLUMNS: [&str; 16] = [
-    "md_m",
-    "md_b_m",
-    "inclination_a_deg",
-    "inclination_b_deg",
-    "d_inclination_deg",
-    "inclination_tol_deg",
-    "azimuth_a_deg",
-    "azimuth_b_deg",
-    "d_azimuth_deg",
-    "azimuth_tol_deg",
-    "d_north_m",
-    "d_east_m",
-    "d_tvd_m",
-    "d_horizontal_m",
-    "verdict",
-    "failed",
-];
+/// The CSV columns in `unit`.
+fn columns(unit: LengthUnit) -> Vec<String> {
+    let u = unit.suffix();
+    let mut c: Vec<String> = vec![format!("md_{u}"), format!("md_b_{u}")];
+    c.extend(
+        [
+            "inclination_a_deg",
+            "inclination_b_deg",
+            "d_inclination_deg",
+            "inclination_tol_deg",
+            "azimuth_a_deg",
+            "azimuth_b_deg",
+            "d_azimuth_deg",
+            "azimuth_tol_deg",
+        ]
+        .map(String::from),
+    );
+    c.extend(["d_north", "d_east", "d_tvd", "d_horizontal"].map(|k| format!("{k}_{u}")));
+    c.extend(["verdict", "failed"].map(String::from));
+    c
+}
 
-impl From<&StationDiff> for Row {
-    fn from(s: &StationDiff) -> Self {
+impl Row {
+    fn new(s: &StationDiff, unit: LengthUnit) -> Self {
         let deg = |x: Option<f64>| x.map(f64::to_degrees);
         let mut failed = Vec::new();
         if !s.inclination_ok() {
@@ -406,9 +477,18 @@ impl From<&StationDiff> for Row {
         if s.azimuth_ok() == Some(false) {
             failed.push("azimuth");
         }
+        let (md_m, md_ft) = in_unit(s.md_m, unit);
+        let (md_b_m, md_b_ft) = in_unit(s.md_b_m, unit);
+        let (d_north_m, d_north_ft) = in_unit(s.d_north_m, unit);
+        let (d_east_m, d_east_ft) = in_unit(s.d_east_m, unit);
+        let (d_tvd_m, d_tvd_ft) = in_unit(s.d_tvd_m, unit);
+        let (d_horizontal_m, d_horizontal_ft) = in_unit(s.d_horizontal_m(), unit);
+        let k = 1.0 / unit.metres();
         Row {
-            md_m: s.md_m,
-            md_b_m: s.md_b_m,
+            md_m,
+            md_ft,
+            md_b_m,
+            md_b_ft,
             inclination_a_deg: s.inclination_a_rad.to_degrees(),
             inclination_b_deg: s.inclination_b_rad.to_degrees(),
             d_inclination_deg: s.d_inclination_rad.to_degrees(),
@@ -417,12 +497,17 @@ impl From<&StationDiff> for Row {
             azimuth_b_deg: deg(s.azimuth_b_rad),
             d_azimuth_deg: deg(s.d_azimuth_rad),
             azimuth_tol_deg: deg(s.azimuth_tol_rad),
-            d_north_m: s.d_north_m,
-            d_east_m: s.d_east_m,
-            d_tvd_m: s.d_tvd_m,
-            d_horizontal_m: s.d_horizontal_m(),
+            d_north_m,
+            d_north_ft,
+            d_east_m,
+            d_east_ft,
+            d_tvd_m,
+            d_tvd_ft,
+            d_horizontal_m,
+            d_horizontal_ft,
             verdict: s.verdict(),
             failed,
+            lengths: [s.md_m, s.md_b_m, s.d_north_m, s.d_east_m, s.d_tvd_m, s.d_horizontal_m()].map(|x| x * k),
         }
     }
 }
@@ -436,8 +521,9 @@ fn largest(c: &Comparison, f: impl Fn(&StationDiff) -> Option<f64>) -> Option<(f
 }
 
 /// The summary of a comparison (JSON keys).
-#[derive(Serialize)]
+#[derive(Serialize, JsonSchema)]
 struct Summary {
+    #[schemars(with = "String")]
     verdict: Verdict,
     compared: usize,
     azimuth_compared: usize,
@@ -447,14 +533,24 @@ struct Summary {
     failed_azimuth: usize,
     max_abs_d_inclination_deg: Option<f64>,
     max_abs_d_azimuth_deg: Option<f64>,
-    max_d_horizontal_m: Option<f64>,
-    max_abs_d_tvd_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_d_horizontal_m: Option<Option<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_d_horizontal_ft: Option<Option<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_abs_d_tvd_m: Option<Option<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_abs_d_tvd_ft: Option<Option<f64>>,
     matching: &'static str,
     depth_tol_m: f64,
+    /// The listing's length unit: `m` or `ft`.
+    length_unit: &'static str,
+    /// Azimuths are compared and listed in true north (a grid listing is turned back).
+    north_reference: &'static str,
     tolerances: TolerancesDeg,
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, JsonSchema)]
 struct TolerancesDeg {
     inclination_deg: f64,
     azimuth_deg: f64,
@@ -467,6 +563,8 @@ fn summary(r: &Report) -> Summary {
     let c = r.c;
     let t = &r.opts.tolerances;
     let abs = |x: Option<(f64, f64)>| x.map(|(_, v)| v.abs());
+    let metres = r.unit == LengthUnit::Metre;
+    let k = 1.0 / r.unit.metres();
     Summary {
         verdict: c.verdict,
         compared: c.stations.len(),
@@ -477,10 +575,14 @@ fn summary(r: &Report) -> Summary {
         failed_azimuth: c.failed_azimuth(),
         max_abs_d_inclination_deg: abs(largest(c, |s| Some(s.d_inclination_rad.to_degrees()))),
         max_abs_d_azimuth_deg: abs(largest(c, |s| s.d_azimuth_rad.map(f64::to_degrees))),
-        max_d_horizontal_m: abs(largest(c, |s| Some(s.d_horizontal_m()))),
-        max_abs_d_tvd_m: abs(largest(c, |s| Some(s.d_tvd_m))),
+        max_d_horizontal_m: metres.then_some(abs(largest(c, |s| Some(s.d_horizontal_m()))).map(|x| x * k)),
+        max_d_horizontal_ft: (!metres).then_some(abs(largest(c, |s| Some(s.d_horizontal_m()))).map(|x| x * k)),
+        max_abs_d_tvd_m: metres.then_some(abs(largest(c, |s| Some(s.d_tvd_m))).map(|x| x * k)),
+        max_abs_d_tvd_ft: (!metres).then_some(abs(largest(c, |s| Some(s.d_tvd_m))).map(|x| x * k)),
         matching: r.opts.matching.name(),
         depth_tol_m: r.opts.depth_tol_m,
+        length_unit: r.unit.suffix(),
+        north_reference: "true",
         tolerances: TolerancesDeg {
             inclination_deg: t.inclination_rad.to_degrees(),
             azimuth_deg: t.azimuth_rad.to_degrees(),
@@ -492,7 +594,7 @@ fn summary(r: &Report) -> Summary {
 }
 
 /// An input as the JSON document names it.
-#[derive(Serialize)]
+#[derive(Serialize, JsonSchema)]
 struct Input<'a> {
     file: &'a str,
     kind: &'static str,
@@ -511,26 +613,27 @@ impl<'a> From<&'a Survey> for Input<'a> {
     }
 }
 
+/// `compare --format json` (docs/schema/compare.schema.json).
+#[derive(Serialize, JsonSchema)]
+pub struct CompareDoc<'a> {
+    a: Input<'a>,
+    b: Input<'a>,
+    #[serde(flatten)]
+    summary: Summary,
+    stations: Vec<Row>,
+}
+
 fn write_report(w: &mut dyn Write, format: Format, r: &Report) -> Result<()> {
-    let rows: Vec<Row> = r.c.stations.iter().map(Row::from).collect();
+    let rows: Vec<Row> = r.c.stations.iter().map(|s| Row::new(s, r.unit)).collect();
     match format {
         Format::Json => {
-            #[derive(Serialize)]
-            struct Doc<'a> {
-                a: Input<'a>,
-                b: Input<'a>,
-                #[serde(flatten)]
-                summary: Summary,
-                stations: &'a [Row],
-            }
-            let doc = Doc {
+            let doc = CompareDoc {
                 a: r.a.into(),
                 b: r.b.into(),
                 summary: summary(r),
-                stations: &rows,
+                stations: rows,
             };
-            serde_json::to_writer_pretty(&mut *w, &doc)?;
-            writeln!(w)?;
+            crate::io::json::write(w, &doc)?;
         }
         Format::Csv => {
             // The verdict and the settings as `# key = value` metadata before the header.
@@ -550,16 +653,18 @@ fn write_report(w: &mut dyn Write, format: Format, r: &Report) -> Result<()> {
                 ("azimuth_tol_low_deg", t.azimuth_low_deg.to_string()),
                 ("low_inclination_deg", t.low_inclination_deg.to_string()),
                 ("min_stations", t.min_stations.to_string()),
+                ("length_unit", r.unit.suffix().to_string()),
+                ("north_reference", "true".to_string()),
             ] {
                 writeln!(w, "# {k} = {v}")?;
             }
             let mut out = csv::Writer::from_writer(w);
-            out.write_record(COLUMNS)?;
+            out.write_record(columns(r.unit))?;
             let o = |x: Option<f64>| x.map(crate::io::number::plain).unwrap_or_default();
             for row in &rows {
                 let mut cells: Vec<String> = [
-                    row.md_m,
-                    row.md_b_m,
+                    row.lengths[0],
+                    row.lengths[1],
                     row.inclination_a_deg,
                     row.inclination_b_deg,
                     row.d_inclination_deg,
@@ -578,9 +683,7 @@ fn write_report(w: &mut dyn Write, format: Format, r: &Report) -> Result<()> {
                     ]
                     .map(o),
                 );
-                cells.extend(
-                    [row.d_north_m, row.d_east_m, row.d_tvd_m, row.d_horizontal_m].map(crate::io::number::plain),
-                );
+                cells.extend(row.lengths[2..].iter().map(|x| crate::io::number::plain(*x)));
                 cells.push(row.verdict.to_string());
                 cells.push(row.failed.join(";"));
                 out.write_record(&cells)?;
@@ -609,14 +712,32 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
             }
         )?;
     }
+    let u = r.unit.suffix();
+    let (md, d_n, d_e, d_tvd) = (
+        format!("md_{u}"),
+        format!("d_n_{u}"),
+        format!("d_e_{u}"),
+        format!("d_tvd_{u}"),
+    );
     let headers = [
-        "md_m", "inc_a", "inc_b", "d_inc", "azi_a", "azi_b", "d_azi", "azi_tol", "d_n_m", "d_e_m", "d_tvd_m", "verdict",
+        md.as_str(),
+        "inc_a",
+        "inc_b",
+        "d_inc",
+        "azi_a",
+        "azi_b",
+        "d_azi",
+        "azi_tol",
+        d_n.as_str(),
+        d_e.as_str(),
+        d_tvd.as_str(),
+        "verdict",
     ];
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|row| {
             vec![
-                crate::io::number::fixed(row.md_m, 2),
+                crate::io::number::fixed(row.lengths[0], 2),
                 crate::io::number::fixed(row.inclination_a_deg, 3),
                 crate::io::number::fixed(row.inclination_b_deg, 3),
                 crate::io::number::fixed(row.d_inclination_deg, 3),
@@ -624,9 +745,9 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
                 fmt_opt(row.azimuth_b_deg, 2),
                 fmt_opt(row.d_azimuth_deg, 2),
                 fmt_opt(row.azimuth_tol_deg, 1),
-                crate::io::number::fixed(row.d_north_m, 3),
-                crate::io::number::fixed(row.d_east_m, 3),
-                crate::io::number::fixed(row.d_tvd_m, 3),
+                crate::io::number::fixed(row.lengths[2], 3),
+                crate::io::number::fixed(row.lengths[3], 3),
+                crate::io::number::fixed(row.lengths[4], 3),
                 if row.failed.is_empty() {
                     "pass".into()
                 } else {
@@ -651,9 +772,10 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
         "Compared {} stations ({} for azimuth; {} of A without a common depth in B): {} fail inclination, {} fail azimuth",
         s.compared, s.azimuth_compared, s.unmatched, s.failed_inclination, s.failed_azimuth
     )?;
+    let k = 1.0 / r.unit.metres();
     let at = |x: Option<(f64, f64)>, unit: &str, digits: usize| {
         x.map_or("-".to_string(), |(md, v)| {
-            format!("{v:.digits$} {unit} at MD {md:.2} m")
+            format!("{v:.digits$} {unit} at MD {:.2} {u}", md * k)
         })
     };
     writeln!(
@@ -661,8 +783,8 @@ fn write_table(w: &mut dyn Write, r: &Report, rows: &[Row]) -> Result<()> {
         "Largest differences: inclination {}; azimuth {}; horizontal {}; TVD {}",
         at(largest(r.c, |s| Some(s.d_inclination_rad.to_degrees())), "deg", 3),
         at(largest(r.c, |s| s.d_azimuth_rad.map(f64::to_degrees)), "deg", 2),
-        at(largest(r.c, |s| Some(s.d_horizontal_m())), "m", 3),
-        at(largest(r.c, |s| Some(s.d_tvd_m)), "m", 3),
+        at(largest(r.c, |s| Some(s.d_horizontal_m() * k)), u, 3),
+        at(largest(r.c, |s| Some(s.d_tvd_m * k)), u, 3),
     )?;
     writeln!(w, "Verdict: {}", s.verdict.name().to_uppercase())?;
     Ok(())

@@ -17,6 +17,9 @@ pub struct Args {
 pub type Entry = (&'static str, &'static str, fn() -> serde_json::Value);
 
 pub const DOCUMENTS: &[Entry] = &[
+    ("compare", "gyrosurvey compare --format json", || {
+        crate::io::json::schema_of::<super::compare::CompareDoc<'static>>("gyrosurvey compare --format json")
+    }),
     ("compass", "gyrosurvey compass --format json", || {
         crate::io::json::schema_of::<super::compass::CompassDoc>("gyrosurvey compass --format json")
     }),

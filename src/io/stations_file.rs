@@ -98,8 +98,31 @@ pub struct StationsTable {
 /// decrease. Other columns are kept as text. One line a row ([`crate::io::text`]: a field
 /// may be quoted but not span lines, a line is at most 1 MiB); a column named twice is an
 /// error.
+///
+/// Azimuths are true north inside: a file whose metadata says `north_reference = grid` (a
+/// listing written with `--north grid`) has its azimuths turned back by its
+/// `grid_convergence_deg` (true = grid + convergence), which it must then give.
 pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTable, DataError> {
     let (metadata, meta_lines) = read_metadata(&mut reader, file)?;
+    let to_true_rad =
+        match metadata.get("north_reference").map(str::trim) {
+            None | Some("true") => 0.0,
+            Some("grid") => match metadata.get_f64("grid_convergence_deg", file)? {
+                Some(c) => c.to_radians(),
+                None => return Err(DataError::value(
+                    Location::file(file),
+                    "north_reference = grid",
+                    "grid azimuths without `grid_convergence_deg` in the metadata: their true azimuths are not known",
+                )),
+            },
+            Some(other) => {
+                return Err(DataError::value(
+                    Location::file(file),
+                    format!("north_reference = {other}"),
+                    "metadata north_reference must be `true` or `grid`",
+                ))
+            }
+        };
     let mut records = CsvRecords::new(reader, file, meta_lines);
     let no_header = || DataError::format(Location::file(file), "empty file: no header line");
     let headers = records.header()?.ok_or_else(no_header)?;
@@ -148,7 +171,7 @@ pub fn read_stations<R: BufRead>(mut reader: R, file: &str) -> Result<StationsTa
         let azimuth_rad = if blank_azimuth && inc_deg < VERTICAL_BELOW_DEG {
             None
         } else {
-            Some(crate::units::wrap_2pi(num(azi_col)?.to_radians()))
+            Some(crate::units::wrap_2pi(num(azi_col)?.to_radians() + to_true_rad))
         };
         if md < last_md {
             return Err(DataError::value(
@@ -241,6 +264,21 @@ mod tests {
         assert_eq!(s.extra_names, vec!["tvd_published_ft".to_string()]);
         assert_eq!(s.rows[1].extra, vec!["99.9".to_string()]);
         assert_eq!(s.metadata.get("well"), Some("2"));
+    }
+
+    #[test]
+    fn grid_azimuths_are_turned_to_true_north() {
+        let t = "# north_reference = grid\n# grid_convergence_deg = -1.5\nmd_m,inclination_deg,azimuth_deg\n0,0,0\n30,2,0.5\n";
+        let s = read_stations(t.as_bytes(), "g.csv").unwrap();
+        assert!((s.rows[1].azimuth_rad.to_degrees() - 359.0).abs() < 1e-9);
+        let e = read_stations(t.replace("# grid_convergence_deg = -1.5\n", "").as_bytes(), "g.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("grid_convergence_deg") && e.starts_with("g.csv"), "{e}");
+        let e = read_stations(t.replace("= grid", "= magnetic").as_bytes(), "g.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("magnetic"), "{e}");
     }
 
     #[test]
