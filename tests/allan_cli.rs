@@ -122,6 +122,13 @@ fn png_plot_and_csv_form() {
         y.iter().enumerate().map(|(k, v)| (k as f64 * 0.1, *v)),
         "gyro_dph",
     );
+    // A raw log's metadata block before the header.
+    let body = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(
+        &path,
+        format!("# gyrosurvey-log 1\n# latitude_deg = 61.2\n# well = A-1\n{body}"),
+    )
+    .unwrap();
     let png = dir.path().join("p.png");
     let out = common::bin()
         .args(["allan", &path, "--format", "csv", "--plot", png.to_str().unwrap()])
@@ -129,7 +136,36 @@ fn png_plot_and_csv_form() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.starts_with("tau_s,dev,ci_low,ci_high,n,edf,alpha\n"));
+    // The input's metadata (without its kind line), what the columns are and their
+    // rounding, then the header.
+    let (meta, lines) = gyrosurvey::io::meta::read_metadata(&mut text.as_bytes(), "allan.csv").unwrap();
+    assert_eq!(meta.kind, None, "{text}");
+    for (k, v) in [
+        ("latitude_deg", "61.2"),
+        ("well", "A-1"),
+        ("column", "gyro_dph"),
+        ("kind", "oadev"),
+        ("data", "rate"),
+        ("dev_unit", "dph"),
+        ("confidence", "0.683"),
+    ] {
+        assert_eq!(meta.get(k), Some(v), "{k}: {text}");
+    }
+    let tau0_s: f64 = meta.get("tau0_s").unwrap().parse().unwrap();
+    assert!((tau0_s - 0.1).abs() < 1e-12, "{text}");
+    assert!(meta.get("rounded").is_some_and(|r| r.contains("dev")), "{text}");
+    let rows: Vec<&str> = text.lines().skip(lines as usize).collect();
+    assert_eq!(rows[0], "tau_s,dev,ci_low,ci_high,n,edf,alpha", "{text}");
+    // The rows are the JSON's points to the 7 digits the CSV keeps.
+    let doc = common::json(&["allan", &path, "--format", "json", "-q"]);
+    let points = doc["points"].as_array().unwrap();
+    assert_eq!(rows.len() - 1, points.len());
+    for (row, p) in rows[1..].iter().zip(points) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[0].parse::<f64>().unwrap(), p["tau_s"].as_f64().unwrap(), "{row}");
+        let (dev, want) = (cells[1].parse::<f64>().unwrap(), p["dev"].as_f64().unwrap());
+        assert!((dev - want).abs() <= 5e-7 * want, "{row}: {want}");
+    }
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.len() > 1000 && bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
     common::bin().args(["allan", &path, "--plot", "x.gif"]).assert().code(1);

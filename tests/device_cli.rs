@@ -118,6 +118,31 @@ fn ok(args: &[&str]) -> String {
     text(&out.stdout)
 }
 
+/// `text` is a document of `gyrosurvey schema NAME` (tests/schema.rs lists this one as
+/// validated here): `schema_version` first, valid against the schema, no negative zero.
+fn assert_valid_document(name: &str, text: &str) {
+    assert!(text.starts_with("{\n  \"schema_version\": \"1.0\""), "{name}: {text}");
+    let doc: serde_json::Value = serde_json::from_str(text).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(&ok(&["schema", name])).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(&doc)
+        .take(5)
+        .map(|e| format!("{} at {}", e, e.instance_path()))
+        .collect();
+    assert!(errors.is_empty(), "{name} does not validate: {errors:#?}");
+    // A negative zero reads back as -0.0 (its sign bit set).
+    fn negative_zero(v: &serde_json::Value) -> bool {
+        match v {
+            serde_json::Value::Number(n) => n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()),
+            serde_json::Value::Array(a) => a.iter().any(negative_zero),
+            serde_json::Value::Object(m) => m.values().any(negative_zero),
+            _ => false,
+        }
+    }
+    assert!(!negative_zero(&doc), "{name}: a negative zero in {text}");
+}
+
 fn azimuth_error(station: &serde_json::Value, truth_deg: f64) -> (f64, f64) {
     let a = station["azimuth_deg"].as_f64().unwrap();
     let err = (a - truth_deg + 540.0) % 360.0 - 180.0;
@@ -145,11 +170,13 @@ fn a_station_through_the_binaries_and_its_log_reads_everywhere() {
     let port = emu.port();
     let info = device(&["info", "--port", &port, "--format", "json"]);
     assert!(info.status.success(), "{}", text(&info.stderr));
-    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let info_text = text(&info.stdout);
+    let info: serde_json::Value = serde_json::from_str(&info_text).unwrap();
     assert_eq!(info["serial"], "VRG-42-0017");
     assert_eq!(info["protocol_version"], 1);
     assert_eq!(info["port"], port.as_str());
     assert_eq!(info["depth_m"], 500.0);
+    assert_valid_document("device-info", &info_text);
 
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("st.csv");

@@ -339,10 +339,18 @@ fn summary_says_what_the_log_held() {
         .stdout
         .clone();
     let csv = String::from_utf8(csv).unwrap();
-    assert!(
-        csv.starts_with("station,md_m,positions,samples,qc,problems\n1,250.000,5,"),
-        "{csv}"
-    );
+    // The log's metadata first (without its kind line), so that a next command reads it;
+    // the rounding said; then the header and the rows.
+    let (meta, lines) = gyrosurvey::io::meta::read_metadata(&mut csv.as_bytes(), "summary").unwrap();
+    assert_eq!(meta.kind, None, "{csv}");
+    for (k, v) in META {
+        assert_eq!(meta.get(k), Some(v), "{k}: {csv}");
+    }
+    assert_eq!(meta.get("rounded"), Some("md_m to 3 decimals"), "{csv}");
+    let body: Vec<&str> = csv.lines().skip(lines as usize).collect();
+    assert_eq!(body[0], "station,md_m,positions,samples,qc,problems", "{csv}");
+    assert!(body[1].starts_with("1,250.000,5,"), "{csv}");
+    assert_eq!(body.len(), 3, "{csv}");
 }
 
 #[test]
@@ -456,4 +464,31 @@ fn an_impossible_latitude_in_the_metadata_is_refused_naming_the_key() {
         "{err}"
     );
     assert!(!out.exists(), "an output was written");
+}
+
+/// A value that rounds to zero is printed `0.000` in the table, never `-0.000`: a log whose
+/// first time stamp is just below zero.
+#[test]
+fn the_table_never_prints_a_negative_zero() {
+    let text = log_text(Form::Csv, &META);
+    let header = text.find("t_s,").unwrap();
+    let first_row = header + text[header..].find('\n').unwrap() + 1;
+    assert!(
+        text[first_row..].starts_with("0.00,"),
+        "{}",
+        &text[first_row..first_row + 40]
+    );
+    let shifted = format!("{}-0.0004,{}", &text[..first_row], &text[first_row + "0.00,".len()..]);
+    let (_dir, log) = well(&shifted);
+    let table = bin()
+        .arg("ingest")
+        .arg(&log)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let table = String::from_utf8(table).unwrap();
+    assert!(table.contains("time span       0.000 .. "), "{table}");
+    assert!(!table.contains("-0.0"), "{table}");
 }

@@ -11,7 +11,28 @@ mod common;
 use common::{bin, root, stdout};
 
 /// Each document and a command on the bundled data that writes it (from the root).
-const EXAMPLES: &[(&str, &[&str])] = &[("compass", &["compass", "data/demo-point.csv", "--format", "json", "-q"])];
+const EXAMPLES: &[(&str, &[&str])] = &[
+    ("compass", &["compass", "data/demo-point.csv", "--format", "json", "-q"]),
+    (
+        "allan",
+        &[
+            "allan",
+            "data/static.csv",
+            "--kind",
+            "oadev",
+            "--taus",
+            "octave",
+            "--format",
+            "json",
+            "-q",
+        ],
+    ),
+    ("ingest", &["ingest", "data/demo-point.csv", "--format", "json", "-q"]),
+];
+
+/// The documents no command on the bundled data writes, and the test file that validates
+/// each against its schema instead (`device info` needs a probe: the emulator).
+const VALIDATED_ELSEWHERE: &[(&str, &str)] = &[("device-info", "tests/device_cli.rs")];
 
 fn names() -> Vec<String> {
     stdout(&["schema"])
@@ -39,12 +60,25 @@ fn the_checked_in_schemas_are_the_generated_ones() {
             path.display()
         );
     }
-    // Every document has an example here, and every example names a document.
-    let mut examples: Vec<&str> = EXAMPLES.iter().map(|e| e.0).collect();
+    // Every document has an example here or a test elsewhere that validates it, and every
+    // example names a document.
+    let mut examples: Vec<&str> = EXAMPLES
+        .iter()
+        .map(|e| e.0)
+        .chain(VALIDATED_ELSEWHERE.iter().map(|e| e.0))
+        .collect();
     examples.sort_unstable();
     let mut sorted = names.clone();
     sorted.sort_unstable();
     assert_eq!(examples, sorted, "one example per document");
+    // The test named validates that document against its schema.
+    for (name, test) in VALIDATED_ELSEWHERE {
+        let text = std::fs::read_to_string(root().join(test)).unwrap();
+        assert!(
+            text.contains(&format!("\"{name}\"")) && text.contains("jsonschema::validator_for"),
+            "{test} does not validate `{name}` against `gyrosurvey schema {name}`"
+        );
+    }
 }
 
 /// Any `-0` number in JSON text: `-0`, `-0.0`, `-0.000`, `-0e0` not followed by a digit

@@ -7,9 +7,13 @@ use crate::core::allan::noise::{noise_terms, CurvePoint, NoiseTerms, Reading, Te
 use crate::core::allan::recommend::{recommend, Recommendation};
 use crate::core::allan::{self, analyse, averaging_factors, ChiSquare, CiOptions, Gaps, Kind, Point, TauSpec};
 use crate::io::column::{read_column_from, Column};
+use crate::io::meta::Metadata;
+use crate::io::number::{fixed, plain};
 use crate::io::output::{emit, render_table};
 use anyhow::{bail, Context, Result};
-use serde_json::{json, Value};
+use schemars::JsonSchema;
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -113,14 +117,14 @@ impl From<KindArg> for Kind {
     }
 }
 
-/// `--data`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// `--data`; in JSON `rate` or `phase`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
 pub enum DataArg {
     Rate,
     Phase,
 }
 
-/// `--gaps`.
 /// `--chi-square`, named as on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ChiSquareArg {
@@ -130,7 +134,9 @@ pub enum ChiSquareArg {
     Stable32,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// `--gaps`; in JSON `refuse`, `split` or `fill`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
 pub enum GapsArg {
     /// Report them and stop.
     Refuse,
@@ -352,7 +358,7 @@ pub fn run(args: Args) -> Result<()> {
         .check()?;
     let file = args.log.display().to_string();
     let reader = crate::io::text::open(&args.log).with_context(|| format!("cannot open {file}"))?;
-    let col = read_column_from(
+    let mut col = read_column_from(
         std::io::BufReader::with_capacity(1 << 20, reader),
         &args.log,
         &file,
@@ -363,6 +369,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(l) => Some(l),
         None => col.metadata.latitude_deg(&file)?,
     };
+    let input_metadata = std::mem::take(&mut col.metadata);
     let series = build_series(col, tau0_s, args.data, args.gaps, &file, common.quiet)?;
     let kind = Kind::from(args.kind);
     if kind == Kind::Totdev && series.gaps.is_some() {
@@ -430,15 +437,19 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::io::plot::plot_allan(p, &analysis_plot(&analysis))?;
     }
-    let gaps_doc = json!({
-        "gaps": series.gap_count, "nan_samples": series.nan_samples, "missing_samples": series.missing_samples,
-        "samples": series.samples_in, "samples_used": series.samples_used,
-        "mode": match args.gaps { GapsArg::Refuse => "refuse", GapsArg::Split => "split", GapsArg::Fill => "fill" },
-    });
+    let gaps = GapsRow {
+        gaps: series.gap_count,
+        nan_samples: series.nan_samples,
+        missing_samples: series.missing_samples,
+        samples: series.samples_in,
+        samples_used: series.samples_used,
+        mode: args.gaps,
+    };
     let budget = (args.station_budget_s, args.positions, args.turn_time_s);
+    let metadata = csv_metadata(&input_metadata, &analysis, args.confidence);
     emit(common.output.as_deref(), |w| match common.format {
-        Format::Json => write_json(w, &file, &analysis, gaps_doc, budget),
-        Format::Csv => write_csv(w, &analysis),
+        Format::Json => write_json(w, &file, &analysis, gaps, budget),
+        Format::Csv => write_csv(w, &analysis, &metadata),
         Format::Table => write_table(w, &analysis),
     })
 }
@@ -496,110 +507,363 @@ fn term_unit(t: Term, unit: &str) -> (String, f64) {
     }
 }
 
-fn reading_json(r: &Reading, unit: &str) -> Value {
-    let (u, k) = term_unit(r.term, unit);
-    json!({
-        "term": r.term.name(), "value": r.value.map(|v| v * k), "unit": u,
-        "tau_min_s": r.tau_range_s.map(|t| t.0), "tau_max_s": r.tau_range_s.map(|t| t.1),
-        "resolved": r.resolved, "note": r.note,
-    })
+/// `allan --format json` (docs/schema/allan.schema.json): the curve first (a `--taus all`
+/// curve has N/2 points, written as they are serialized), then the record and the readings.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct AllanDoc<'a> {
+    /// The curve asked for (`--kind`, `--taus`), in increasing tau.
+    #[serde(serialize_with = "point_rows")]
+    #[schemars(with = "Vec<PointRow>")]
+    pub points: &'a [Point],
+    /// The input as named on the command line.
+    pub file: &'a str,
+    /// The column analysed; its unit is the suffix of its name.
+    pub column: &'a str,
+    /// The estimator: `adev`, `oadev`, `mdev`, `hdev`, `ohdev`, `tdev`, `totdev`.
+    pub kind: &'static str,
+    pub data: DataArg,
+    /// The sample interval, s.
+    pub tau0_s: f64,
+    pub gaps: GapsRow,
+    pub noise: Noise,
+    pub noise_terms: NoiseTermsDoc,
+    /// The averaging time per position that minimises a point station's azimuth sigma;
+    /// null for a column that is not a gyro rate, for `--data phase`, or where no tau fits
+    /// the budget.
+    pub recommendation: Option<RecommendationRow>,
 }
 
-fn write_json(w: &mut dyn Write, file: &str, a: &Analysis, gaps: Value, budget: (f64, u32, f64)) -> Result<()> {
-    let unit = unit_of(&a.column);
-    // A term is reported only where its slope reading resolves it; otherwise null, with
-    // the highest line still touching the curve as `<key>_upper_bound` and the reason in
-    // `notes` (the same readings as `noise_terms.slope`).
-    let keys: [(Term, &str); 5] = if unit == "dph" {
-        [
-            (Term::AngleRandomWalk, "arw_dprh"),
-            (Term::BiasInstability, "bias_instability_dph"),
-            (Term::RateRandomWalk, "rrw_dph_rh"),
-            (Term::Quantization, "quantization"),
-            (Term::RateRamp, "rate_ramp"),
-        ]
-    } else {
-        [
-            (Term::AngleRandomWalk, "arw"),
-            (Term::BiasInstability, "bias_instability"),
-            (Term::RateRandomWalk, "rrw"),
-            (Term::Quantization, "quantization"),
-            (Term::RateRamp, "rate_ramp"),
-        ]
-    };
-    let mut noise = serde_json::Map::new();
-    let mut notes = serde_json::Map::new();
-    for (t, key) in keys {
+/// One tau of the curve, deviations in the column's unit (`tdev`: that unit times s).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct PointRow {
+    /// Averaging time, s.
+    pub tau_s: f64,
+    /// The deviation; null where it is not a number.
+    pub dev: Option<f64>,
+    /// The confidence interval's bounds (`--confidence`); null where the EDF is undefined.
+    pub ci_low: Option<f64>,
+    pub ci_high: Option<f64>,
+    /// Number of terms in the sum.
+    pub n: usize,
+    /// Equivalent degrees of freedom; null where undefined.
+    pub edf: Option<f64>,
+    /// The noise exponent used for the EDF (S_y ~ f^alpha), identified or `--alpha`.
+    pub alpha: i32,
+}
+
+impl From<&Point> for PointRow {
+    fn from(p: &Point) -> PointRow {
+        PointRow {
+            tau_s: p.tau_s,
+            dev: finite(p.dev),
+            ci_low: p.ci.and_then(|c| finite(c.0)),
+            ci_high: p.ci.and_then(|c| finite(c.1)),
+            n: p.n,
+            edf: finite(p.edf),
+            alpha: p.alpha,
+        }
+    }
+}
+
+/// The points as [`PointRow`]s, one at a time (the curve is never copied).
+fn point_rows<S: serde::Serializer>(points: &&[Point], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(points.iter().map(PointRow::from))
+}
+
+/// The record's gaps and what was done with them (`--gaps`).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct GapsRow {
+    /// Gaps found: runs of empty/NaN samples and steps in t_s over 1.5 tau0.
+    pub gaps: usize,
+    /// Empty or NaN samples.
+    pub nan_samples: usize,
+    /// Samples missing from t_s.
+    pub missing_samples: usize,
+    /// Samples read.
+    pub samples: usize,
+    /// Sample slots analysed (`split`: the longest gap-free run; `fill`: with the missing).
+    pub samples_used: usize,
+    pub mode: GapsArg,
+}
+
+/// A slope reading of one noise term as `noise` gives it: the value where the reading
+/// resolves the term; otherwise no value, the highest line still touching the curve as an
+/// upper bound (where there is one) and the reason.
+struct TermReport {
+    value: Option<f64>,
+    upper_bound: Option<f64>,
+    note: Option<String>,
+}
+
+impl TermReport {
+    fn of(a: &Analysis, t: Term, unit: &str) -> TermReport {
         let r = a.noise.slope.iter().find(|r| r.term == t);
         let v = r.and_then(|r| r.value).map(|v| v * term_unit(t, unit).1);
-        let resolved = r.is_some_and(|r| r.resolved);
-        noise.insert(key.into(), if resolved { json!(v) } else { Value::Null });
-        if !resolved {
-            if v.is_some() {
-                noise.insert(format!("{key}_upper_bound"), json!(v));
+        if r.is_some_and(|r| r.resolved) {
+            TermReport {
+                value: v,
+                upper_bound: None,
+                note: None,
             }
-            let why = r.and_then(|r| r.note.clone()).unwrap_or_else(|| "not resolved".into());
-            notes.insert(key.into(), json!(why));
+        } else {
+            TermReport {
+                value: None,
+                upper_bound: v,
+                note: Some(r.and_then(|r| r.note.clone()).unwrap_or_else(|| "not resolved".into())),
+            }
         }
     }
-    noise.insert("notes".into(), Value::Object(notes));
-    let noise = Value::Object(noise);
-    let rec = a.recommendation.map(|(r, lat)| {
-        json!({"tau_s": r.tau_s, "tau_max_s": r.tau_max_s,
-               "sigma_reading": r.sigma_reading_rps / rps_per_unit(&a.column).unwrap_or(1.0),
-               "sigma_azimuth_deg": r.sigma_azimuth_rad.to_degrees(), "latitude_deg": lat,
-               "station_budget_s": budget.0, "positions": budget.1, "turn_time_s": budget.2})
-    });
-    let doc = json!({
-        "file": file, "column": a.column, "kind": a.kind.name(),
-        "data": match a.data { DataArg::Rate => "rate", DataArg::Phase => "phase" },
-        "tau0_s": a.tau0_s, "gaps": gaps, "noise": noise,
-        "noise_terms": {
-            "slope": a.noise.slope.iter().map(|r| reading_json(r, unit)).collect::<Vec<_>>(),
-            "fit": a.noise.fit.iter().map(|r| reading_json(r, unit)).collect::<Vec<_>>(),
+}
+
+/// The `noise` object of one key set: each term's value (null where the slope reading does
+/// not resolve it), its `<key>_upper_bound` only where it is not resolved and a line still
+/// touches the curve, and `notes` (why, for each term not resolved).
+macro_rules! noise_object {
+    ($(#[$doc:meta])* $name:ident {
+        $arw:ident, $arw_ub:ident, $bi:ident, $bi_ub:ident, $rrw:ident, $rrw_ub:ident
+    }) => {
+        $(#[$doc])*
+        #[derive(Debug, Serialize, JsonSchema)]
+        // In the schema: no other key (the two key sets are told apart).
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// Angle random walk (null: not resolved).
+            pub $arw: Option<f64>,
+            /// Angle random walk, upper bound (only where not resolved).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub $arw_ub: Option<f64>,
+            /// Bias instability (null: not resolved).
+            pub $bi: Option<f64>,
+            /// Bias instability, upper bound (only where not resolved).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub $bi_ub: Option<f64>,
+            /// Rate random walk (null: not resolved).
+            pub $rrw: Option<f64>,
+            /// Rate random walk, upper bound (only where not resolved).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub $rrw_ub: Option<f64>,
+            /// Quantization noise (null: not resolved).
+            pub quantization: Option<f64>,
+            /// Quantization noise, upper bound (only where not resolved).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub quantization_upper_bound: Option<f64>,
+            /// Rate ramp (null: not resolved).
+            pub rate_ramp: Option<f64>,
+            /// Rate ramp, upper bound (only where not resolved).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub rate_ramp_upper_bound: Option<f64>,
+            /// Why each term that is not resolved is not, by its key.
+            pub notes: BTreeMap<&'static str, String>,
+        }
+
+        impl $name {
+            /// From the reports of angle random walk, bias instability, rate random walk,
+            /// quantization and rate ramp, in that order.
+            fn new(t: [TermReport; 5]) -> $name {
+                let [arw, bi, rrw, q, rr] = t;
+                let keys = [stringify!($arw), stringify!($bi), stringify!($rrw), "quantization", "rate_ramp"];
+                let notes = keys
+                    .iter()
+                    .zip([&arw, &bi, &rrw, &q, &rr])
+                    .filter_map(|(k, r)| r.note.clone().map(|n| (*k, n)))
+                    .collect();
+                $name {
+                    $arw: arw.value,
+                    $arw_ub: arw.upper_bound,
+                    $bi: bi.value,
+                    $bi_ub: bi.upper_bound,
+                    $rrw: rrw.value,
+                    $rrw_ub: rrw.upper_bound,
+                    quantization: q.value,
+                    quantization_upper_bound: q.upper_bound,
+                    rate_ramp: rr.value,
+                    rate_ramp_upper_bound: rr.upper_bound,
+                    notes,
+                }
+            }
+        }
+    };
+}
+
+noise_object! {
+    /// `noise` of a `_dph` column: `arw_dprh` deg/sqrt(h), `bias_instability_dph` deg/h,
+    /// `rrw_dph_rh` deg/h/sqrt(h), `quantization` deg, `rate_ramp` deg/h/h.
+    NoiseDph { arw_dprh, arw_dprh_upper_bound, bias_instability_dph, bias_instability_dph_upper_bound,
+               rrw_dph_rh, rrw_dph_rh_upper_bound }
+}
+
+noise_object! {
+    /// `noise` of any other column, in its unit u: `arw` u sqrt(s), `bias_instability` u,
+    /// `rrw` u/sqrt(s), `quantization` u s, `rate_ramp` u/s.
+    NoiseOther { arw, arw_upper_bound, bias_instability, bias_instability_upper_bound, rrw, rrw_upper_bound }
+}
+
+/// The IEEE 952 noise terms from the slope readings (`noise_terms.slope`), keyed by the
+/// column's unit.
+#[derive(Debug, Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum Noise {
+    Dph(NoiseDph),
+    Other(NoiseOther),
+}
+
+/// Every reading of the noise terms: by slope lines and by the weighted least-squares fit.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct NoiseTermsDoc {
+    pub slope: Vec<ReadingRow>,
+    pub fit: Vec<ReadingRow>,
+}
+
+/// One reading of one noise term.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct ReadingRow {
+    /// The term's name.
+    pub term: &'static str,
+    /// In `unit`; null where the reading gives none.
+    pub value: Option<f64>,
+    /// The value's unit (`dprh`, `dph`, `dph_rh`, `deg`, `dph_per_h`; another column's
+    /// unit with a suffix).
+    pub unit: String,
+    /// The taus the reading used, s (null: none).
+    pub tau_min_s: Option<f64>,
+    pub tau_max_s: Option<f64>,
+    pub resolved: bool,
+    /// Why it is not resolved, or what limits it.
+    pub note: Option<String>,
+}
+
+impl ReadingRow {
+    fn new(r: &Reading, unit: &str) -> ReadingRow {
+        let (u, k) = term_unit(r.term, unit);
+        ReadingRow {
+            term: r.term.name(),
+            value: r.value.map(|v| v * k),
+            unit: u,
+            tau_min_s: r.tau_range_s.map(|t| t.0),
+            tau_max_s: r.tau_range_s.map(|t| t.1),
+            resolved: r.resolved,
+            note: r.note.clone(),
+        }
+    }
+}
+
+/// The recommended averaging time per position and what it gives.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct RecommendationRow {
+    /// Averaging time per position, s.
+    pub tau_s: f64,
+    /// The longest the station budget allows, s.
+    pub tau_max_s: f64,
+    /// The predicted sigma of one position's reading, in the column's unit.
+    pub sigma_reading: f64,
+    /// The predicted azimuth sigma of the station, deg.
+    pub sigma_azimuth_deg: f64,
+    /// The latitude it is for, deg (`--latitude`, `latitude_deg`, else 0).
+    pub latitude_deg: f64,
+    /// `--station-budget-s`, `--positions`, `--turn-time-s`.
+    pub station_budget_s: f64,
+    pub positions: u32,
+    pub turn_time_s: f64,
+}
+
+fn write_json(w: &mut dyn Write, file: &str, a: &Analysis, gaps: GapsRow, budget: (f64, u32, f64)) -> Result<()> {
+    let unit = unit_of(&a.column);
+    let reports = [
+        Term::AngleRandomWalk,
+        Term::BiasInstability,
+        Term::RateRandomWalk,
+        Term::Quantization,
+        Term::RateRamp,
+    ]
+    .map(|t| TermReport::of(a, t, unit));
+    let noise = if unit == "dph" {
+        Noise::Dph(NoiseDph::new(reports))
+    } else {
+        Noise::Other(NoiseOther::new(reports))
+    };
+    let doc = AllanDoc {
+        points: &a.points,
+        file,
+        column: &a.column,
+        kind: a.kind.name(),
+        data: a.data,
+        tau0_s: a.tau0_s,
+        gaps,
+        noise,
+        noise_terms: NoiseTermsDoc {
+            slope: a.noise.slope.iter().map(|r| ReadingRow::new(r, unit)).collect(),
+            fit: a.noise.fit.iter().map(|r| ReadingRow::new(r, unit)).collect(),
         },
-        "recommendation": rec,
-    });
-    // The points stream one a line (a --taus all curve has N/2 of them); the rest follows.
-    writeln!(w, "{{\"points\": [")?;
-    for (k, p) in a.points.iter().enumerate() {
-        let v = json!({"tau_s": p.tau_s, "dev": p.dev, "ci_low": p.ci.map(|c| c.0), "ci_high": p.ci.map(|c| c.1),
-                       "n": p.n, "edf": finite(p.edf), "alpha": p.alpha});
-        writeln!(w, "  {v}{}", if k + 1 < a.points.len() { "," } else { "" })?;
-    }
-    write!(w, "]")?;
-    if let Value::Object(map) = doc {
-        for (k, v) in map {
-            write!(w, ",\n{}: {}", Value::String(k), serde_json::to_string_pretty(&v)?)?;
-        }
-    }
-    writeln!(w, "\n}}")?;
-    Ok(())
+        recommendation: a.recommendation.map(|(r, lat)| RecommendationRow {
+            tau_s: r.tau_s,
+            tau_max_s: r.tau_max_s,
+            sigma_reading: r.sigma_reading_rps / rps_per_unit(&a.column).unwrap_or(1.0),
+            sigma_azimuth_deg: r.sigma_azimuth_rad.to_degrees(),
+            latitude_deg: lat,
+            station_budget_s: budget.0,
+            positions: budget.1,
+            turn_time_s: budget.2,
+        }),
+    };
+    Ok(crate::io::json::write(w, &doc)?)
 }
 
 fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
+/// `x` to 7 significant digits (`1.234568e-3`; `+ 0.0`: never `-0.000000e0`), empty for
+/// none.
 fn fmt_g(x: Option<f64>) -> String {
-    x.map_or_else(String::new, |v| format!("{v:.6e}"))
+    x.map_or_else(String::new, |v| format!("{:.6e}", v + 0.0))
 }
 
 fn point_row(p: &Point) -> Vec<String> {
     vec![
-        format!("{}", p.tau_s),
-        format!("{:.6e}", p.dev),
+        plain(p.tau_s),
+        fmt_g(finite(p.dev)),
         fmt_g(p.ci.map(|c| c.0)),
         fmt_g(p.ci.map(|c| c.1)),
         p.n.to_string(),
-        finite(p.edf).map_or_else(String::new, |e| format!("{e:.1}")),
+        finite(p.edf).map_or_else(String::new, |e| fixed(e, 1)),
         p.alpha.to_string(),
     ]
 }
 
 const POINT_HEADERS: [&str; 7] = ["tau_s", "dev", "ci_low", "ci_high", "n", "edf", "alpha"];
 
-fn write_csv(w: &mut dyn Write, a: &Analysis) -> Result<()> {
+/// The block the CSV opens with: the input's metadata, then what the columns are and how
+/// they are rounded ([`point_row`]).
+fn csv_metadata(input: &Metadata, a: &Analysis, confidence: f64) -> Metadata {
+    let unit = unit_of(&a.column);
+    let dev_unit = if a.kind == Kind::Tdev {
+        format!("{unit} s").trim().to_string()
+    } else {
+        unit.to_string()
+    };
+    input.for_output(&[
+        ("column", a.column.clone()),
+        ("kind", a.kind.name().to_string()),
+        (
+            "data",
+            match a.data {
+                DataArg::Rate => "rate",
+                DataArg::Phase => "phase",
+            }
+            .to_string(),
+        ),
+        ("tau0_s", plain(a.tau0_s)),
+        ("dev_unit", dev_unit),
+        ("confidence", plain(confidence)),
+        (
+            "rounded",
+            "dev, ci_low and ci_high to 7 significant digits, edf to 1 decimal".to_string(),
+        ),
+    ])
+}
+
+fn write_csv(w: &mut dyn Write, a: &Analysis, metadata: &Metadata) -> Result<()> {
+    metadata.write_to(w)?;
     writeln!(w, "{}", POINT_HEADERS.join(","))?;
     for p in &a.points {
         writeln!(w, "{}", point_row(p).join(","))?;
@@ -651,7 +915,13 @@ fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
     } else {
         format!(" ({unit})")
     };
-    writeln!(w, "{} of {}{shown}, tau0 = {} s", a.kind.name(), a.column, a.tau0_s)?;
+    writeln!(
+        w,
+        "{} of {}{shown}, tau0 = {} s",
+        a.kind.name(),
+        a.column,
+        plain(a.tau0_s)
+    )?;
     stream_table(w, &POINT_HEADERS, &|| Box::new(a.points.iter().map(point_row)))?;
     writeln!(w)?;
     writeln!(w, "noise terms (IEEE 952) from the overlapping Allan deviation")?;
@@ -665,7 +935,7 @@ fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
                 fmt_g(r.value.map(|v| v * k)),
                 u,
                 r.tau_range_s
-                    .map_or_else(String::new, |t| format!("{:.4}-{:.4}", t.0, t.1)),
+                    .map_or_else(String::new, |t| format!("{}-{}", fixed(t.0, 4), fixed(t.1, 4))),
                 r.note.clone().unwrap_or_else(|| "resolved".into()),
             ]);
         }
@@ -675,14 +945,19 @@ fn write_table(w: &mut dyn Write, a: &Analysis) -> Result<()> {
         "{}",
         render_table(&["reading", "term", "value", "unit", "tau_range_s", "status"], &rows)
     )?;
+    writeln!(
+        w,
+        "(rounded for reading: deviations and values to 7 significant digits, edf to 1 decimal, tau ranges to 4 decimals; --format json has full precision)"
+    )?;
     if let Some((r, lat)) = a.recommendation {
         writeln!(w)?;
         writeln!(
             w,
-            "averaging time per position: {:.4} s (longest the budget allows: {:.4} s); predicted azimuth sigma {:.4} deg at latitude {lat} deg",
-            r.tau_s,
-            r.tau_max_s,
-            r.sigma_azimuth_rad.to_degrees()
+            "averaging time per position: {} s (longest the budget allows: {} s); predicted azimuth sigma {} deg at latitude {} deg",
+            fixed(r.tau_s, 4),
+            fixed(r.tau_max_s, 4),
+            fixed(r.sigma_azimuth_rad.to_degrees(), 4),
+            plain(lat)
         )?;
     }
     Ok(())

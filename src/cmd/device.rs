@@ -24,6 +24,8 @@ use crate::device::link::LinkOptions;
 use crate::io::output::{render_table, Guard};
 use crate::io::stations_file::read_stations;
 use anyhow::{Context, Result};
+use schemars::JsonSchema;
+use serde::Serialize;
 use serialport::TTYPort;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -258,71 +260,133 @@ fn interrupt_flag() -> Result<Arc<AtomicBool>> {
 fn run_info(a: InfoArgs) -> Result<()> {
     let mut s = connect(&a.link)?;
     let info = s.info()?;
-    let rows = info_rows(&info, &a.link, s.link.corrupted_frames(), s.link.stats().retries);
+    let doc = DeviceInfoDoc::new(&info, &a.link, s.link.corrupted_frames(), s.link.stats().retries);
     let mut out = std::io::stdout().lock();
     match a.format {
-        Format::Json => {
-            let map: serde_json::Map<String, serde_json::Value> =
-                rows.into_iter().map(|(k, v)| (k.into(), v)).collect();
-            serde_json::to_writer_pretty(&mut out, &map)?;
-            writeln!(out)?;
-        }
+        Format::Json => crate::io::json::write(&mut out, &doc)?,
         Format::Csv => {
+            let rows = doc.rows()?;
             let mut w = csv::Writer::from_writer(out);
-            w.write_record(rows.iter().map(|(k, _)| *k))?;
-            w.write_record(rows.iter().map(|(_, v)| plain(v)))?;
+            w.write_record(rows.iter().map(|(k, _)| k))?;
+            w.write_record(rows.iter().map(|(_, v)| v))?;
             w.flush()?;
         }
         Format::Table => {
-            let cells: Vec<Vec<String>> = rows.iter().map(|(k, v)| vec![k.to_string(), plain(v)]).collect();
+            let cells: Vec<Vec<String>> = doc.rows()?.into_iter().map(|(k, v)| vec![k, v]).collect();
             write!(out, "{}", render_table(&["key", "value"], &cells))?;
         }
     }
     Ok(())
 }
 
-/// A JSON value as plain text (strings without quotes).
-fn plain(v: &serde_json::Value) -> String {
-    match v {
-        serde_json::Value::String(s) => s.clone(),
-        serde_json::Value::Null => String::new(),
-        other => other.to_string(),
+/// `device info --format json` (docs/schema/device-info.schema.json): the facts about the
+/// probe, in the order the table and the CSV give them.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct DeviceInfoDoc {
+    /// The serial device, as given.
+    pub port: String,
+    /// The line's baud rate.
+    pub baud: u32,
+    pub serial: String,
+    pub firmware: String,
+    pub protocol_version: u16,
+    /// The calibration constants loaded in the probe.
+    pub calibration_id: String,
+    /// Boots since manufacture.
+    pub boot_count: u32,
+    /// Highest sample rate the probe can acquire, Hz.
+    pub max_rate_hz: u16,
+    /// The probe's clock, s.
+    pub probe_time_s: f64,
+    /// Frame angle and the motor's target, deg; null where the probe's value is not finite.
+    pub frame_deg: Option<f64>,
+    pub target_deg: Option<f64>,
+    /// `idle`, `moving` or `fault`.
+    pub motor: String,
+    /// Sample rate while sampling, Hz; 0 when not sampling.
+    pub sampling_hz: u16,
+    /// Temperature, degrees Celsius; null where not finite.
+    pub temp_c: Option<f64>,
+    /// Depth the probe was told, m; null where not finite.
+    pub depth_m: Option<f64>,
+    /// The probe's error bits (docs/PROTOCOL.md).
+    pub errors: u16,
+    /// Frames the probe received that were not good frames.
+    pub probe_rx_bad_frames: u32,
+    /// Frames this host received that were not good frames.
+    pub corrupted_frames: u64,
+    /// Commands this host sent again.
+    pub retries: u64,
+}
+
+impl DeviceInfoDoc {
+    fn new(i: &ProbeInfo, l: &LinkArgs, corrupted: u64, retries: u64) -> DeviceInfoDoc {
+        let (id, st) = (&i.identity, &i.status);
+        let num = |x: f32| Some(f64::from(x)).filter(|x| x.is_finite());
+        DeviceInfoDoc {
+            port: l.port.clone(),
+            baud: l.baud,
+            serial: id.serial.clone(),
+            firmware: id.firmware.clone(),
+            protocol_version: id.protocol_version,
+            calibration_id: id.calibration_id.clone(),
+            boot_count: id.boot_count,
+            max_rate_hz: id.max_rate_hz,
+            probe_time_s: st.probe_time_us as f64 * 1e-6,
+            frame_deg: num(st.frame_rad.to_degrees()),
+            target_deg: num(st.target_rad.to_degrees()),
+            motor: format!("{:?}", st.motor).to_lowercase(),
+            sampling_hz: st.sampling_hz,
+            temp_c: num(st.temp_c),
+            depth_m: num(st.depth_m),
+            errors: st.errors,
+            probe_rx_bad_frames: st.rx_bad_frames,
+            corrupted_frames: corrupted,
+            retries,
+        }
+    }
+
+    /// The keys and values as text, in the document's order (the table's and the CSV's
+    /// rows: the one list of keys is the struct's); a string without quotes, null empty.
+    fn rows(&self) -> Result<Vec<(String, String)>> {
+        let text = crate::io::json::to_text(self)?;
+        let fields: OrderedFields = serde_json::from_str(&text)?;
+        Ok(fields
+            .0
+            .into_iter()
+            .map(|(k, v)| {
+                let v = match v {
+                    serde_json::Value::String(s) => s,
+                    serde_json::Value::Null => String::new(),
+                    other => other.to_string(),
+                };
+                (k, v)
+            })
+            .collect())
     }
 }
 
-/// The facts `device info` prints, unit-suffixed keys.
-fn info_rows(i: &ProbeInfo, l: &LinkArgs, corrupted: u64, retries: u64) -> Vec<(&'static str, serde_json::Value)> {
-    use serde_json::json;
-    let (id, st) = (&i.identity, &i.status);
-    let num = |x: f32| {
-        let x = x as f64;
-        if x.is_finite() {
-            json!(x)
-        } else {
-            serde_json::Value::Null
+/// A JSON object's members in the order written (serde_json's map sorts its keys).
+struct OrderedFields(Vec<(String, serde_json::Value)>);
+
+impl<'de> serde::Deserialize<'de> for OrderedFields {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Members;
+        impl<'de> serde::de::Visitor<'de> for Members {
+            type Value = OrderedFields;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<OrderedFields, A::Error> {
+                let mut out = Vec::new();
+                while let Some(kv) = m.next_entry()? {
+                    out.push(kv);
+                }
+                Ok(OrderedFields(out))
+            }
         }
-    };
-    vec![
-        ("port", json!(l.port)),
-        ("baud", json!(l.baud)),
-        ("serial", json!(id.serial)),
-        ("firmware", json!(id.firmware)),
-        ("protocol_version", json!(id.protocol_version)),
-        ("calibration_id", json!(id.calibration_id)),
-        ("boot_count", json!(id.boot_count)),
-        ("max_rate_hz", json!(id.max_rate_hz)),
-        ("probe_time_s", json!(st.probe_time_us as f64 * 1e-6)),
-        ("frame_deg", num(st.frame_rad.to_degrees())),
-        ("target_deg", num(st.target_rad.to_degrees())),
-        ("motor", json!(format!("{:?}", st.motor).to_lowercase())),
-        ("sampling_hz", json!(st.sampling_hz)),
-        ("temp_c", num(st.temp_c)),
-        ("depth_m", num(st.depth_m)),
-        ("errors", json!(st.errors)),
-        ("probe_rx_bad_frames", json!(st.rx_bad_frames)),
-        ("corrupted_frames", json!(corrupted)),
-        ("retries", json!(retries)),
-    ]
+        d.deserialize_map(Members)
+    }
 }
 
 /// Checks what `station` and `stream` are given before any work.

@@ -15,12 +15,15 @@ use super::Common;
 use crate::cmd::Format;
 use crate::core::sample::StationPositions;
 use crate::core::stations::FinderOptions;
+use crate::io::number::fixed;
 use crate::io::output::{emit, fmt_opt, render_table};
 use crate::io::positions::write_positions;
 use crate::survey::ingest::{ingest, IngestOptions, Ingested};
 use crate::survey::Input;
 use crate::units::{mps2_to_g, rps_to_dph};
 use anyhow::{bail, Context, Result};
+use schemars::JsonSchema;
+use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -164,13 +167,13 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
                 (
                     "time span",
                     format!(
-                        "{:.3} .. {:.3} s ({:.1} s)",
-                        ing.t_first_s,
-                        ing.t_last_s,
-                        ing.t_last_s - ing.t_first_s
+                        "{} .. {} s ({} s)",
+                        fixed(ing.t_first_s, 3),
+                        fixed(ing.t_last_s, 3),
+                        fixed(ing.t_last_s - ing.t_first_s, 1)
                     ),
                 ),
-                ("sample rate", format!("{:.3} Hz", ing.sample_rate_hz)),
+                ("sample rate", format!("{} Hz", fixed(ing.sample_rate_hz, 3))),
                 ("calibration", cal.to_string()),
                 ("tau", fmt_opt(ing.tau_s, 1) + " s"),
                 ("stations found", ing.stations.len().to_string()),
@@ -185,7 +188,7 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
                     .map(|st| {
                         vec![
                             st.station.to_string(),
-                            format!("{:.2}", st.md_m),
+                            fixed(st.md_m, 2),
                             positions_list(st),
                             samples_of(st).to_string(),
                             problems_text(st),
@@ -195,8 +198,15 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
                 writeln!(w)?;
                 w.write_all(render_table(&["station", "md_m", "positions", "samples", "problems"], &rows).as_bytes())?;
             }
+            writeln!(
+                w,
+                "(rounded for reading: times and the sample rate to 3 decimals, md_m to 2; --format json has full precision)"
+            )?;
         }
         Format::Csv => {
+            ing.metadata
+                .for_output(&[("rounded", "md_m to 3 decimals".to_string())])
+                .write_to(w)?;
             writeln!(w, "station,md_m,positions,samples,qc,problems")?;
             for st in &ing.stations {
                 let qc: Vec<&str> = st.problems.iter().map(|p| p.qc_flag().name()).collect();
@@ -212,10 +222,7 @@ fn write_summary(w: &mut dyn Write, format: Format, ing: &Ingested) -> Result<()
                 )?;
             }
         }
-        Format::Json => {
-            serde_json::to_writer_pretty(&mut *w, &summary_json(ing))?;
-            writeln!(w)?;
-        }
+        Format::Json => crate::io::json::write(w, &IngestDoc::new(ing))?,
     }
     Ok(())
 }
@@ -229,50 +236,127 @@ fn csv_text(s: &str) -> String {
     }
 }
 
-fn summary_json(ing: &Ingested) -> serde_json::Value {
-    use serde_json::json;
-    let stations: Vec<serde_json::Value> = ing
-        .stations
-        .iter()
-        .map(|st| {
-            let positions: Vec<serde_json::Value> = st
-                .positions
-                .iter()
-                .map(|p| {
-                    let a = p.accel_mps2.map(mps2_to_g);
-                    json!({
-                        "position": p.position,
-                        "t_s": p.t_s,
-                        "frame_deg": p.frame_rad.map(f64::to_degrees),
-                        "gyro_dph": rps_to_dph(p.gyro_rps),
-                        "ax_g": a.x, "ay_g": a.y, "az_g": a.z,
-                        "samples": p.samples,
-                        "duration_s": p.duration_s,
+/// `ingest --format json` (docs/schema/ingest.schema.json).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct IngestDoc<'a> {
+    /// The log as named on the command line.
+    pub file: &'a str,
+    /// Samples read.
+    pub records: u64,
+    /// Rows skipped (`--skip-bad-rows`), and the messages of the first few.
+    pub rejected_rows: u64,
+    pub rejected: &'a [String],
+    /// The first and last time stamp, s.
+    pub t_first_s: f64,
+    pub t_last_s: f64,
+    /// From the time stamps: (records - 1) / (t_last - t_first); 0 with one record.
+    pub sample_rate_hz: f64,
+    /// Whether a calibration was applied.
+    pub calibrated: bool,
+    /// The averaging time each position was checked against, s; null: not checked.
+    pub tau_s: Option<f64>,
+    /// Samples averaged into the positions (outliers not counted).
+    pub samples_averaged: u64,
+    /// Samples without a frame angle (no frame sensor and the probe near the vertical).
+    pub samples_without_angle: u64,
+    /// Rests where the frame did not turn (not stations).
+    pub lone_rests: u64,
+    /// Rests not near a multiple of 90 deg from their station's first, left out.
+    pub unclassified_rests: u64,
+    pub stations: Vec<StationRow>,
+}
+
+/// One point station found.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct StationRow {
+    /// 1-based, in the order found.
+    pub station: usize,
+    /// Measured depth, m (0 where the log has none).
+    pub md_m: f64,
+    /// The positions found, in visiting order (up to five).
+    pub positions: Vec<PositionRow>,
+    pub problems: Vec<ProblemRow>,
+}
+
+/// One frame position's means.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct PositionRow {
+    /// 1 to 5, in the order visited.
+    pub position: u8,
+    /// Mid-time of the averaging window, s.
+    pub t_s: f64,
+    /// Mean frame angle, deg; null without a frame sensor.
+    pub frame_deg: Option<f64>,
+    /// Mean gyro rate, deg/h.
+    pub gyro_dph: f64,
+    /// Mean specific force, g (9.80665 m/s^2).
+    pub ax_g: f64,
+    pub ay_g: f64,
+    pub az_g: f64,
+    /// Samples averaged (outliers not counted).
+    pub samples: Option<usize>,
+    /// Length of the averaging window, s.
+    pub duration_s: Option<f64>,
+}
+
+/// A problem of a station: its QC name (docs/CLI.md "QC names") and what happened.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct ProblemRow {
+    pub qc: &'static str,
+    pub message: String,
+}
+
+impl<'a> IngestDoc<'a> {
+    fn new(ing: &'a Ingested) -> IngestDoc<'a> {
+        let stations = ing
+            .stations
+            .iter()
+            .map(|st| StationRow {
+                station: st.station,
+                md_m: st.md_m,
+                positions: st
+                    .positions
+                    .iter()
+                    .map(|p| {
+                        let a = p.accel_mps2.map(mps2_to_g);
+                        PositionRow {
+                            position: p.position,
+                            t_s: p.t_s,
+                            frame_deg: p.frame_rad.map(f64::to_degrees),
+                            gyro_dph: rps_to_dph(p.gyro_rps),
+                            ax_g: a.x,
+                            ay_g: a.y,
+                            az_g: a.z,
+                            samples: p.samples,
+                            duration_s: p.duration_s,
+                        }
                     })
-                })
-                .collect();
-            let problems: Vec<serde_json::Value> = st
-                .problems
-                .iter()
-                .map(|p| json!({"qc": p.qc_flag().name(), "message": p.to_string()}))
-                .collect();
-            json!({"station": st.station, "md_m": st.md_m, "positions": positions, "problems": problems})
-        })
-        .collect();
-    json!({
-        "file": ing.file,
-        "records": ing.records,
-        "rejected_rows": ing.rejected_rows,
-        "rejected": ing.rejected,
-        "t_first_s": ing.t_first_s,
-        "t_last_s": ing.t_last_s,
-        "sample_rate_hz": ing.sample_rate_hz,
-        "calibrated": ing.calibration().is_some(),
-        "tau_s": ing.tau_s,
-        "samples_averaged": ing.finder.averaged,
-        "samples_without_angle": ing.finder.no_angle,
-        "lone_rests": ing.finder.lone_rests,
-        "unclassified_rests": ing.finder.unclassified_rests,
-        "stations": stations,
-    })
+                    .collect(),
+                problems: st
+                    .problems
+                    .iter()
+                    .map(|p| ProblemRow {
+                        qc: p.qc_flag().name(),
+                        message: p.to_string(),
+                    })
+                    .collect(),
+            })
+            .collect();
+        IngestDoc {
+            file: &ing.file,
+            records: ing.records,
+            rejected_rows: ing.rejected_rows,
+            rejected: &ing.rejected,
+            t_first_s: ing.t_first_s,
+            t_last_s: ing.t_last_s,
+            sample_rate_hz: ing.sample_rate_hz,
+            calibrated: ing.calibration().is_some(),
+            tau_s: ing.tau_s,
+            samples_averaged: ing.finder.averaged,
+            samples_without_angle: ing.finder.no_angle,
+            lone_rests: ing.finder.lone_rests,
+            unclassified_rests: ing.finder.unclassified_rests,
+            stations,
+        }
+    }
 }

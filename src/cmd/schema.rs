@@ -13,10 +13,20 @@ pub struct Args {
 }
 
 /// Every document's name, what writes it, and its schema.
-pub const DOCUMENTS: &[(&str, &str, fn() -> serde_json::Value)] =
-    &[("compass", "gyrosurvey compass --format json", || {
+pub const DOCUMENTS: &[(&str, &str, fn() -> serde_json::Value)] = &[
+    ("compass", "gyrosurvey compass --format json", || {
         crate::io::json::schema_of::<super::compass::CompassDoc>("gyrosurvey compass --format json")
-    })];
+    }),
+    ("allan", "gyrosurvey allan --format json", || {
+        crate::io::json::schema_of::<super::allan::AllanDoc<'static>>("gyrosurvey allan --format json")
+    }),
+    ("ingest", "gyrosurvey ingest --format json", || {
+        crate::io::json::schema_of::<super::ingest::IngestDoc<'static>>("gyrosurvey ingest --format json")
+    }),
+    ("device-info", "gyrosurvey device info --format json", || {
+        crate::io::json::schema_of::<super::device::DeviceInfoDoc>("gyrosurvey device info --format json")
+    }),
+];
 
 pub fn run(args: Args) -> Result<()> {
     let text = match args.name {
