@@ -12,7 +12,6 @@ pub struct Args {
     pub name: Option<String>,
 }
 
-/// Every document's name, what writes it, and its schema.
 /// A document's name, what writes it, and the function that makes its schema.
 pub type Entry = (&'static str, &'static str, fn() -> serde_json::Value);
 
@@ -28,6 +27,15 @@ pub const DOCUMENTS: &[Entry] = &[
     }),
     ("trajectory", "gyrosurvey trajectory --format json", || {
         crate::io::json::schema_of::<super::trajectory::TrajectoryDoc>("gyrosurvey trajectory --format json")
+    }),
+    ("allan", "gyrosurvey allan --format json", || {
+        crate::io::json::schema_of::<super::allan::AllanDoc<'static>>("gyrosurvey allan --format json")
+    }),
+    ("ingest", "gyrosurvey ingest --format json", || {
+        crate::io::json::schema_of::<super::ingest::IngestDoc<'static>>("gyrosurvey ingest --format json")
+    }),
+    ("device-info", "gyrosurvey device info --format json", || {
+        crate::io::json::schema_of::<super::device::DeviceInfoDoc>("gyrosurvey device info --format json")
     }),
 ];
 
