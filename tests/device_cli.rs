@@ -123,14 +123,7 @@ fn ok(args: &[&str]) -> String {
 fn assert_valid_document(name: &str, text: &str) {
     assert!(text.starts_with("{\n  \"schema_version\": \"1.0\""), "{name}: {text}");
     let doc: serde_json::Value = serde_json::from_str(text).unwrap();
-    let schema: serde_json::Value = serde_json::from_str(&ok(&["schema", name])).unwrap();
-    let validator = jsonschema::validator_for(&schema).unwrap();
-    let errors: Vec<String> = validator
-        .iter_errors(&doc)
-        .take(5)
-        .map(|e| format!("{} at {}", e, e.instance_path()))
-        .collect();
-    assert!(errors.is_empty(), "{name} does not validate: {errors:#?}");
+    common::assert_schema_valid(name, &doc);
     // A negative zero reads back as -0.0 (its sign bit set).
     fn negative_zero(v: &serde_json::Value) -> bool {
         match v {

@@ -174,7 +174,7 @@ fn the_checked_in_schemas_are_the_generated_ones() {
     for (name, test) in VALIDATED_ELSEWHERE {
         let text = std::fs::read_to_string(root().join(test)).unwrap();
         assert!(
-            text.contains(&format!("\"{name}\"")) && text.contains("jsonschema::validator_for"),
+            text.contains(&format!("\"{name}\"")) && text.contains("assert_schema_valid"),
             "{test} does not validate `{name}` against `gyrosurvey schema {name}`"
         );
     }
@@ -228,14 +228,7 @@ fn every_json_output_validates_against_its_schema() {
         );
         let zeros = negative_zeros(&text);
         assert!(zeros.is_empty(), "{name}: negative zero in {zeros:?}");
-        let schema = schema(name);
-        let validator = jsonschema::validator_for(&schema).unwrap();
-        let errors: Vec<String> = validator
-            .iter_errors(&doc)
-            .take(5)
-            .map(|e| format!("{} at {}", e, e.instance_path()))
-            .collect();
-        assert!(errors.is_empty(), "{name} ({args:?}) does not validate: {errors:#?}");
+        common::assert_schema_valid(name, &doc);
     }
 }
 

@@ -20,6 +20,19 @@ pub fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&stdout(args)).unwrap()
 }
 
+/// Asserts that `doc` validates against the schema `gyrosurvey schema NAME` prints (the
+/// first errors listed where it does not).
+pub fn assert_schema_valid(name: &str, doc: &serde_json::Value) {
+    let schema: serde_json::Value = serde_json::from_str(&stdout(&["schema", name])).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(doc)
+        .take(5)
+        .map(|e| format!("{} at {}", e, e.instance_path()))
+        .collect();
+    assert!(errors.is_empty(), "{name} does not validate: {errors:#?}");
+}
+
 /// Runs the binary with `args`, asserts success and returns what it printed.
 pub fn stdout(args: &[&str]) -> String {
     let out = bin().args(args).output().unwrap();
