@@ -239,7 +239,13 @@ fn csv_and_table_forms() {
     let out = budget_cmd(1, 3, "60").args(["--format", "csv"]).output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    let mut lines = text.lines();
+    // The metadata block first: the latitude used, the unit, what is rounded.
+    let meta: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+    for line in ["# latitude_deg = 60", "# length_unit = m"] {
+        assert!(meta.contains(&line), "{line} in {meta:?}");
+    }
+    assert!(meta.iter().any(|l| l.starts_with("# rounded = ")), "{meta:?}");
+    let mut lines = text.lines().skip(meta.len());
     assert_eq!(
         lines.next().unwrap(),
         "md_m,inclination_deg,azimuth_deg,cov_nn_m2,cov_ne_m2,cov_nv_m2,cov_ee_m2,cov_ev_m2,cov_vv_m2,\
@@ -440,4 +446,86 @@ fn a_declared_frame_reading_error_enters_the_probe_covariance() {
 
 fn doc_has_no_left_out(doc: &Value) -> bool {
     doc.get("left_out").is_none()
+}
+
+/// `--length-unit ft` on a metres well: every length is the metres one / 0.3048 (the
+/// covariances / 0.3048^2), under `_ft` keys; angles and shares unchanged; the CSV says
+/// `length_unit = ft`. And `--length-unit m` on a feet well gives it back in metres.
+#[test]
+fn length_unit_ft_is_metres_over_0_3048() {
+    let st = common::root()
+        .join("data/demo-point.stations.csv")
+        .display()
+        .to_string();
+    let model = model(3);
+    let run = |unit: &str| budget(&["--stations", &st, "--model", &model, "--length-unit", unit]);
+    let (m, ft) = (run("m"), run("ft"));
+    let k = 0.3048;
+    let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{what}: {a} vs {b}");
+    let (sm, sf) = (m["stations"].as_array().unwrap(), ft["stations"].as_array().unwrap());
+    assert_eq!(sm.len(), sf.len());
+    for (a, b) in sm.iter().zip(sf) {
+        let (a, b) = (a.as_object().unwrap(), b.as_object().unwrap());
+        assert_eq!(a.len(), b.len());
+        for (key, v) in a {
+            let x = v.as_f64();
+            if let Some(stem) = key.strip_suffix("_m2") {
+                close(
+                    num(&Value::Object(b.clone()), &format!("{stem}_ft2")),
+                    x.unwrap() / (k * k),
+                    key,
+                );
+            } else if let Some(stem) = key.strip_suffix("_m") {
+                close(
+                    num(&Value::Object(b.clone()), &format!("{stem}_ft")),
+                    x.unwrap() / k,
+                    key,
+                );
+            } else {
+                assert_eq!(Some(v), b.get(key), "{key}");
+            }
+        }
+    }
+    let tm = &m["terms_at_td"][0];
+    close(
+        num(&ft["terms_at_td"][0], "horizontal_ft2"),
+        num(tm, "horizontal_m2") / (k * k),
+        "terms",
+    );
+    close(
+        num(&ft["terms_at_td"][0], "share_horizontal"),
+        num(tm, "share_horizontal"),
+        "share",
+    );
+    let csv = common::stdout(&[
+        "budget",
+        "--stations",
+        &st,
+        "--model",
+        &model,
+        "--length-unit",
+        "ft",
+        "--format",
+        "csv",
+    ]);
+    assert!(csv.lines().any(|l| l == "# length_unit = ft"), "{csv}");
+    assert!(
+        csv.lines().find(|l| !l.starts_with('#')).unwrap().starts_with("md_ft,"),
+        "{csv}"
+    );
+    // The feet well #2 in metres.
+    let w2 = budget(&[
+        "--stations",
+        &well(2),
+        "--model",
+        &model,
+        "--latitude",
+        "28",
+        "--length-unit",
+        "m",
+    ]);
+    let w2ft = budget(&["--stations", &well(2), "--model", &model, "--latitude", "28"]);
+    let (a, b) = (&w2["stations"][40], &w2ft["stations"][40]);
+    close(num(a, "md_m"), num(b, "md_ft") * k, "md");
+    close(num(a, "sigma_tvd_m"), num(b, "sigma_tvd_ft") * k, "sigma_tvd");
 }

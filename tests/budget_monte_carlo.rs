@@ -162,7 +162,7 @@ fn the_log_text_changes_nothing() {
         let mut through = base.to_vec();
         through.push("--through-log");
         assert_eq!(memory, run_text(&through, None), "{mode} {sensor}");
-        assert!(memory.lines().count() == 4, "{memory}");
+        assert!(memory.lines().filter(|l| !l.starts_with('#')).count() == 4, "{memory}");
     }
 }
 
@@ -238,9 +238,27 @@ fn json_and_csv_carry_the_documented_keys() {
     }
     let out = bin().args(with(&["--format", "csv"])).output().unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    let header = text.lines().next().unwrap();
+    // The stations file's metadata first, with the latitude used and the unit.
+    let meta: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+    assert!(
+        meta.contains(&"# latitude_deg = 45") && meta.contains(&"# length_unit = m"),
+        "{meta:?}"
+    );
+    let header = text.lines().nth(meta.len()).unwrap();
     assert!(header.starts_with("md_m,surveys,azimuth_median_deg,"), "{header}");
-    assert_eq!(text.lines().count(), 4);
+    assert_eq!(text.lines().count(), meta.len() + 4);
+    // JSON and CSV carry the same keys in the same order.
+    let keys: Vec<&str> = doc["stations"][0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let mut sorted: Vec<&str> = header.split(',').collect();
+    sorted.sort_unstable();
+    let mut k = keys.clone();
+    k.sort_unstable();
+    assert_eq!(k, sorted);
     // The table prints both tables and the TD summary.
     let out = bin().args(with(&[])).output().unwrap();
     let table = String::from_utf8(out.stdout).unwrap();
@@ -336,4 +354,43 @@ fn a_scale_dominated_probe_agrees_with_the_continuous_model() {
             assert!((0.85..1.15).contains(&r), "{what} ratio {r} at TD");
         }
     }
+}
+
+/// `--length-unit ft`: the lengths of the same surveys (same seed) are the metres ones /
+/// 0.3048 under `_ft` keys; angles, counts and ratios do not change.
+#[test]
+fn length_unit_ft_is_metres_over_0_3048() {
+    let f = Files::new();
+    let run = |unit: &str| {
+        json(&strs(&mc_args(
+            &f,
+            "3",
+            "w3.stations.csv",
+            "mems5.sensor.json",
+            &["--length-unit", unit, "--format", "json"],
+        )))
+    };
+    let (m, ft) = (run("m"), run("ft"));
+    let compare = |a: &Value, b: &Value| {
+        let (a, b) = (a.as_object().unwrap(), b.as_object().unwrap());
+        assert_eq!(a.len(), b.len());
+        let mut lengths = 0;
+        for (key, v) in a {
+            match key.strip_suffix("_m") {
+                Some(stem) => {
+                    let (x, y) = (v.as_f64().unwrap(), b[&format!("{stem}_ft")].as_f64().unwrap());
+                    assert!(
+                        (y - x / 0.3048).abs() <= 1e-9 * y.abs().max(1e-3),
+                        "{key}: {x} m, {y} ft"
+                    );
+                    lengths += 1;
+                }
+                None => assert_eq!(Some(v), b.get(key), "{key}"),
+            }
+        }
+        assert!(lengths >= 10, "{lengths}");
+    };
+    compare(&m["stations"][2], &ft["stations"][2]);
+    compare(&m["td"], &ft["td"]);
+    assert_eq!(m["speed_mps"], ft["speed_mps"]);
 }

@@ -13,7 +13,7 @@
 
 mod common;
 
-use common::{bin, json, root};
+use common::{bin, json, root, stdout};
 use gyrosurvey::core::budget::station::{measured_station_budget, BudgetOptions};
 use gyrosurvey::core::compass::sigma::Source;
 use gyrosurvey::core::compass::{solve_station, CompassOptions, Method};
@@ -314,7 +314,13 @@ fn csv_and_table_forms() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    let mut lines = text.lines();
+    // The stations file's metadata carried on, with the latitude used and the unit.
+    let meta: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+    for line in ["# latitude_deg = 61.2", "# length_unit = m"] {
+        assert!(meta.contains(&line), "{line} in {meta:?}");
+    }
+    assert!(meta.iter().any(|l| l.starts_with("# well = ")), "{meta:?}");
+    let mut lines = text.lines().skip(meta.len());
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     for key in [
         "station",
@@ -610,4 +616,110 @@ fn malformed_inputs_exit_1_naming_the_file() {
     assert!(!dir.path().join("x.json").exists());
     // The stations file was not touched.
     assert!(std::fs::read_to_string(&st).unwrap().contains("md_m"));
+}
+
+/// `--length-unit ft`: the depths are the metres ones / 0.3048 under `md_ft`; the sigmas
+/// (angles) do not change.
+#[test]
+fn length_unit_ft_gives_depths_in_feet() {
+    let m = json(&["budget", "--stations", &demo_stations(), "--format", "json"]);
+    let ft = json(&[
+        "budget",
+        "--stations",
+        &demo_stations(),
+        "--length-unit",
+        "ft",
+        "--format",
+        "json",
+    ]);
+    let (a, b) = (m["stations"].as_array().unwrap(), ft["stations"].as_array().unwrap());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        let want = f(x, "md_m") / 0.3048;
+        assert!((f(y, "md_ft") - want).abs() <= 1e-9 * want.max(1.0), "{y}");
+        assert!(y.get("md_m").is_none());
+        let (mut x, mut y) = (x.clone(), y.clone());
+        x.as_object_mut().unwrap().remove("md_m");
+        y.as_object_mut().unwrap().remove("md_ft");
+        assert_eq!(x, y);
+    }
+    // The log's depths too.
+    let log = json(&["budget", &demo_log(), "--length-unit", "ft", "--format", "json"]);
+    let logm = json(&["budget", &demo_log(), "--format", "json"]);
+    let (x, y) = (&logm["stations"][3], &log["stations"][3]);
+    assert!((f(y, "md_ft") - f(x, "md_m") / 0.3048).abs() < 1e-9);
+}
+
+/// A stations file as a chain gives it (compass's CSV: `# latitude_deg` and other metadata,
+/// more columns than a stations file has): the budget reads its latitude from the file, and
+/// its CSV carries the metadata on.
+#[test]
+fn a_compass_csv_is_budgeted_without_repeating_the_latitude() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("st.csv");
+    std::fs::write(
+        &p,
+        "# well = chain test\n# latitude_deg = 61.2\n# gravity_mps2 = 9.819\n# north_reference = true\n\
+         station,md_m,inclination_deg,azimuth_deg,toolface_deg,sigma_azimuth_deg,qc\n\
+         1,100,10,45,,0.5,ok\n2,200,20,50,,0.5,ok\n3,300,30,55,,0.5,ok\n",
+    )
+    .unwrap();
+    let st = p.to_str().unwrap();
+    let doc = json(&["budget", "--stations", st, "--format", "json"]);
+    assert_eq!(f(&doc, "latitude_deg"), 61.2);
+    assert_eq!(doc["stations"].as_array().unwrap().len(), 3);
+    let model = root().join("data/models/spe90408-example-3.model.json");
+    let cov = json(&[
+        "budget",
+        "--stations",
+        st,
+        "--model",
+        model.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(f(&cov, "latitude_deg"), 61.2);
+    let csv = stdout(&["budget", "--stations", st, "--format", "csv"]);
+    for line in [
+        "# well = chain test",
+        "# latitude_deg = 61.2",
+        "# gravity_mps2 = 9.819",
+        "# north_reference = true",
+        "# length_unit = m",
+    ] {
+        assert!(csv.lines().any(|l| l == line), "{line} in {csv}");
+    }
+    // The budget's CSV is itself a stations file the next command reads.
+    let again = dir.path().join("again.csv");
+    std::fs::write(&again, &csv).unwrap();
+    let doc2 = json(&["budget", "--stations", again.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(doc2["stations"], doc["stations"]);
+}
+
+/// Any `-0` number (`-0`, `-0.00`) in a text output, as a whole cell or word.
+fn negative_zeros(text: &str) -> Vec<&str> {
+    text.split(|c: char| c == ',' || c.is_whitespace() || c == '[' || c == ']' || c == '(' || c == ')')
+        .filter(|w| w.starts_with("-0") && w[1..].trim_start_matches(['0', '.']).is_empty())
+        .collect()
+}
+
+#[test]
+fn no_negative_zero_in_the_text_forms() {
+    assert_eq!(negative_zeros("a,-0,-0.00, -0.01,(-0.0) -10"), ["-0", "-0.00", "-0.0"]);
+    let model = root().join("data/models/spe90408-example-3.model.json");
+    let model = model.to_str().unwrap();
+    let st = demo_stations();
+    for args in [
+        vec!["budget", "--sweep"],
+        vec!["budget", "--sweep", "--latitude", "-30", "--azimuth-deg", "-45"],
+        vec!["budget", "--stations", &st],
+        vec!["budget", "--stations", &st, "--model", model],
+    ] {
+        for format in ["csv", "table"] {
+            let mut a = args.clone();
+            a.extend(["--format", format]);
+            let text = stdout(&a);
+            assert!(negative_zeros(&text).is_empty(), "{a:?}: {:?}", negative_zeros(&text));
+        }
+    }
 }

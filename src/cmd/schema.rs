@@ -17,6 +17,36 @@ pub struct Args {
 pub type Entry = (&'static str, &'static str, fn() -> serde_json::Value);
 
 pub const DOCUMENTS: &[Entry] = &[
+    (
+        "budget-covariance",
+        "gyrosurvey budget --stations FILE --model MODEL --format json",
+        || {
+            crate::io::json::schema_of::<super::budget::CovarianceDoc>(
+                "gyrosurvey budget --stations FILE --model MODEL --format json",
+            )
+        },
+    ),
+    (
+        "budget-monte-carlo",
+        "gyrosurvey budget --monte-carlo N --stations FILE --format json",
+        || {
+            crate::io::json::schema_of::<super::budget::MonteCarloDoc>(
+                "gyrosurvey budget --monte-carlo N --stations FILE --format json",
+            )
+        },
+    ),
+    (
+        "budget-station",
+        "gyrosurvey budget LOG|--stations FILE --format json",
+        || {
+            crate::io::json::schema_of::<super::budget::StationDoc>(
+                "gyrosurvey budget LOG|--stations FILE --format json",
+            )
+        },
+    ),
+    ("budget-sweep", "gyrosurvey budget --sweep --format json", || {
+        crate::io::json::schema_of::<super::budget::SweepDoc>("gyrosurvey budget --sweep --format json")
+    }),
     ("compare", "gyrosurvey compare --format json", || {
         crate::io::json::schema_of::<super::compare::CompareDoc<'static>>("gyrosurvey compare --format json")
     }),

@@ -6,9 +6,11 @@
 //! "stations": [{"md_m", "inclination_deg", "azimuth_deg", "cov_nn_m2", "cov_ne_m2",
 //! "cov_nv_m2", "cov_ee_m2", "cov_ev_m2", "cov_vv_m2", "sigma_tvd_m", "sigma_lateral_m",
 //! "sigma_highside_m", "ellipse_major_m", "ellipse_minor_m", "ellipse_azimuth_deg", "undefined"}],
-//! "terms_at_td": [{"name", "horizontal_m2", "vertical_m2", "share_horizontal"}]}` (`_ft`,
-//! `_ft2` for a feet stations file). Covariances and sigmas are 1 sigma; `--confidence P`
-//! scales the ellipse axes only, by `sqrt(-2 ln(1 - P))`.
+//! "terms_at_td": [{"name", "horizontal_m2", "vertical_m2", "share_horizontal"}]}` ([`CovarianceDoc`],
+//! full precision; `_ft`, `_ft2` in feet: `--length-unit`, default the stations
+//! file's unit). Covariances and sigmas are 1 sigma; `--confidence P` scales the ellipse
+//! axes only, by `sqrt(-2 ln(1 - P))`. The CSV rounds (its `# rounded` line says how) and
+//! opens with the stations file's metadata.
 //!
 //! A station whose covariance is not finite (a formula that is not a number there, a
 //! magnitude that overflows) is undefined: every covariance, sigma and ellipse figure of it
@@ -16,6 +18,7 @@
 //! (`undefined`), and the command, once the output is written, fails (exit status 1) with
 //! the reason.
 
+use super::units;
 use super::Args;
 use crate::cmd::Format;
 use crate::core::budget::ipm::{confidence_scale_2d, covariance_with_terms, CompiledModel, Covariances};
@@ -25,9 +28,12 @@ use crate::io::error_model::{
     covariance_names, covariance_values, first_implausible, implausible, load_model, probe_spec, sigma_names,
     sigma_values, site, undefined_error, undefined_reason, well_latitude,
 };
+use crate::io::meta::Metadata;
 use crate::io::output::{emit, render_table};
 use crate::io::stations_file::{read_stations, LengthUnit};
 use anyhow::{bail, Context, Result};
+use schemars::JsonSchema;
+use serde::Serialize;
 use std::io::Write;
 
 /// The factor on the 1-sigma ellipse axes for `--confidence`.
@@ -59,6 +65,7 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     let name = stations_path.display().to_string();
     let file = crate::io::text::open(stations_path).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(file, &name)?;
+    let unit = args.length.or_input(table.unit);
     let latitude_deg = well_latitude(&table, &name, common.latitude)?;
     let stations: Vec<SurveyStation> = table.rows.iter().map(SurveyStation::from).collect();
     let site = site(latitude_deg, &model);
@@ -67,7 +74,7 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     // exit status 1 once the output is written (below).
     let undefined = cov.first_undefined().map(|(k, u)| {
         let count = cov.undefined.iter().filter(|u| u.is_some()).count();
-        undefined_error(u, cov.stations[k].md_m, count, table.unit)
+        undefined_error(u, cov.stations[k].md_m, count, unit)
     });
     if let Some(k) = first_implausible(&cov.stations) {
         let md = cov.stations[k].md_m;
@@ -82,8 +89,8 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
             format!(
                 "from MD {} {} on the covariance is larger than the hole is long: the weighting of \
                  {} is singular there (the figures mean nothing)",
-                md / table.unit.metres(),
-                table.unit.suffix(),
+                md / unit.metres(),
+                unit.suffix(),
                 if terms.is_empty() {
                     "the model".to_string()
                 } else {
@@ -129,8 +136,8 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
                 "{n} stations, the first at MD {} {}, lie beyond the linear model's validity (near the \
                  horizontal {}): the covariance there understates the error; `linear_model` marks \
                  them, and `budget --monte-carlo` gives the distribution",
-                stations[k].md_m / table.unit.metres(),
-                table.unit.suffix(),
+                stations[k].md_m / unit.metres(),
+                unit.suffix(),
                 validity[k].and_then(LinearValidity::why).unwrap_or_default()
             ),
         );
@@ -138,7 +145,8 @@ pub fn run(args: &Args, answer: super::Answer) -> Result<()> {
     let report = CovReport {
         validity: &validity,
         model: &model,
-        unit: table.unit,
+        metadata: &table.metadata,
+        unit,
         latitude_deg,
         gravity_mps2: site.gravity_mps2,
         confidence: args.confidence,
@@ -161,6 +169,9 @@ struct CovReport<'a> {
     /// Per station, whether the probe's linearised model holds there (`--model probe`).
     validity: &'a [Option<LinearValidity>],
     model: &'a CompiledModel,
+    /// The stations file's metadata (the CSV carries it on).
+    metadata: &'a Metadata,
+    /// The output's length unit (`--length-unit`, else the stations file's).
     unit: LengthUnit,
     latitude_deg: f64,
     gravity_mps2: f64,
@@ -216,7 +227,8 @@ impl CovReport<'_> {
     }
 }
 
-/// A number for CSV: `decimals` places, trailing zeros dropped; empty when not finite.
+/// A number for CSV: `decimals` places, trailing zeros dropped, no negative zero; empty
+/// when not finite.
 fn csv_number(x: f64, decimals: usize) -> String {
     if !x.is_finite() {
         return String::new();
@@ -224,8 +236,8 @@ fn csv_number(x: f64, decimals: usize) -> String {
     crate::io::number::trimmed(x, decimals, 0)
 }
 
-/// Decimals of the CSV and JSON numbers: covariances to 1e-6 of the unit squared, lengths
-/// to 0.1 mm, angles to 1e-6 deg.
+/// Decimals of the CSV numbers (JSON has them in full): covariances to 1e-6 of the unit
+/// squared, lengths to 1e-4 of the unit, angles to 1e-6 deg.
 const COV_DECIMALS: usize = 6;
 const LENGTH_DECIMALS: usize = 4;
 const ANGLE_DECIMALS: usize = 6;
@@ -247,6 +259,12 @@ fn head_values(c: &crate::core::budget::ipm::StationCovariance, unit: LengthUnit
 }
 
 fn write_csv(w: &mut dyn Write, r: &CovReport) -> Result<()> {
+    let u = r.unit.suffix();
+    let rounded = format!(
+        "covariances to 1e-{COV_DECIMALS} {u}2, lengths to 1e-{LENGTH_DECIMALS} {u}, angles to \
+         1e-{ANGLE_DECIMALS} deg (--format json: full precision)"
+    );
+    units::csv_metadata(r.metadata, Some(r.latitude_deg), Some(r.unit), Some(&rounded)).write_to(w)?;
     let mut header: Vec<String> = r.head_names().to_vec();
     header.extend(covariance_names(r.unit));
     writeln!(w, "{}", header.join(","))?;
@@ -267,68 +285,131 @@ fn write_csv(w: &mut dyn Write, r: &CovReport) -> Result<()> {
     Ok(())
 }
 
-/// A JSON number rounded to `decimals` places; `null` when not finite.
-fn json_number(x: f64, decimals: usize) -> serde_json::Value {
-    crate::io::number::parse_f64(&csv_number(x, decimals))
-        .and_then(serde_json::Number::from_f64)
-        .map_or(serde_json::Value::Null, serde_json::Value::Number)
+units::unit_row! {
+    /// One station of `budget --model` (docs/COVARIANCE.md): its depth and direction, the
+    /// NEV covariance (1 sigma, the unit squared), sigma TVD, lateral and high side, and the
+    /// horizontal ellipse (axes times `ellipse_scale`; azimuth of the major axis in [0,
+    /// 180) deg). Null where the covariance is undefined (`undefined` says why).
+    pub enum CovStation { CovStationM, CovStationFt } {
+        md as "md_m" | "md_ft": f64,
+        inclination_deg: f64,
+        azimuth_deg: f64,
+        cov_nn as "cov_nn_m2" | "cov_nn_ft2": Option<f64>,
+        cov_ne as "cov_ne_m2" | "cov_ne_ft2": Option<f64>,
+        cov_nv as "cov_nv_m2" | "cov_nv_ft2": Option<f64>,
+        cov_ee as "cov_ee_m2" | "cov_ee_ft2": Option<f64>,
+        cov_ev as "cov_ev_m2" | "cov_ev_ft2": Option<f64>,
+        cov_vv as "cov_vv_m2" | "cov_vv_ft2": Option<f64>,
+        sigma_tvd as "sigma_tvd_m" | "sigma_tvd_ft": Option<f64>,
+        sigma_lateral as "sigma_lateral_m" | "sigma_lateral_ft": Option<f64>,
+        sigma_highside as "sigma_highside_m" | "sigma_highside_ft": Option<f64>,
+        ellipse_major as "ellipse_major_m" | "ellipse_major_ft": Option<f64>,
+        ellipse_minor as "ellipse_minor_m" | "ellipse_minor_ft": Option<f64>,
+        ellipse_azimuth_deg: Option<f64>,
+        /// `--model probe`: whether the probe's linear model holds here (`holds`,
+        /// `nonlinear`, `ambiguous`); absent with a model file.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        linear_model: Option<&'static str>,
+        /// Why the covariance is undefined here; absent where it is defined.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        undefined: Option<String>,
+    }
 }
 
-fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
-    use serde_json::{json, Map, Value};
-    let u = r.unit.suffix();
-    let head = r.head_names();
-    let names = covariance_names(r.unit);
-    let stations: Vec<Value> = r
+units::unit_row! {
+    /// One term of the model at TD: its horizontal (NN + EE) and vertical (VV) variance,
+    /// the unit squared, and its share of the total horizontal variance.
+    pub enum TermAtTd { TermAtTdM, TermAtTdFt } {
+        name: String,
+        horizontal as "horizontal_m2" | "horizontal_ft2": Option<f64>,
+        vertical as "vertical_m2" | "vertical_ft2": Option<f64>,
+        share_horizontal: Option<f64>,
+    }
+}
+
+/// `budget --stations FILE --model MODEL --format json` (docs/schema/budget-covariance.schema.json).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct CovarianceDoc {
+    /// The model's name.
+    pub model: String,
+    pub latitude_deg: f64,
+    pub gravity_mps2: f64,
+    /// `--confidence`: the ellipses' probability content (null: 1-sigma axes).
+    pub confidence: Option<f64>,
+    /// The factor on the 1-sigma ellipse axes, `sqrt(-2 ln(1 - confidence))` (1 without).
+    pub ellipse_scale: f64,
+    pub stations: Vec<CovStation>,
+    /// The terms at the last station, largest horizontal variance first.
+    pub terms_at_td: Vec<TermAtTd>,
+}
+
+fn document(r: &CovReport) -> CovarianceDoc {
+    let stations = r
         .cov
         .stations
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let mut m = Map::new();
-            for ((k, x), d) in
-                head.iter()
-                    .zip(head_values(c, r.unit))
-                    .zip([LENGTH_DECIMALS, ANGLE_DECIMALS, ANGLE_DECIMALS])
-            {
-                m.insert(k.clone(), json_number(x, d));
-            }
-            for (j, (k, x)) in names.iter().zip(covariance_values(c, r.unit, r.scale)).enumerate() {
-                m.insert(k.clone(), json_number(x, decimals(j)));
-            }
-            if let Some(Some(v)) = r.validity.get(i) {
-                m.insert("linear_model".into(), json!(v.name()));
-            }
-            if let Some(Some(u)) = r.cov.undefined.get(i) {
-                m.insert("undefined".into(), json!(undefined_reason(u, r.unit)));
-            }
-            Value::Object(m)
+            let [md, inclination_deg, azimuth_deg] = head_values(c, r.unit);
+            let v: Vec<Option<f64>> = covariance_values(c, r.unit, r.scale)
+                .into_iter()
+                .map(units::finite)
+                .collect();
+            let row = CovStationM {
+                md,
+                inclination_deg,
+                azimuth_deg,
+                cov_nn: v[0],
+                cov_ne: v[1],
+                cov_nv: v[2],
+                cov_ee: v[3],
+                cov_ev: v[4],
+                cov_vv: v[5],
+                sigma_tvd: v[6],
+                sigma_lateral: v[7],
+                sigma_highside: v[8],
+                ellipse_major: v[9],
+                ellipse_minor: v[10],
+                ellipse_azimuth_deg: v[11],
+                linear_model: r.validity.get(i).copied().flatten().map(LinearValidity::name),
+                undefined: r
+                    .cov
+                    .undefined
+                    .get(i)
+                    .and_then(Option::as_ref)
+                    .map(|u| undefined_reason(u, r.unit)),
+            };
+            CovStation::new(r.unit, row)
         })
         .collect();
-    let terms: Vec<Value> = r
+    let terms_at_td = r
         .shares()
         .iter()
         .map(|s| {
-            json!({
-                "name": s.name,
-                format!("horizontal_{u}2"): json_number(s.horizontal, COV_DECIMALS),
-                format!("vertical_{u}2"): json_number(s.vertical, COV_DECIMALS),
-                "share_horizontal": json_number(s.share, 6),
-            })
+            TermAtTd::new(
+                r.unit,
+                TermAtTdM {
+                    name: s.name.to_string(),
+                    horizontal: units::finite(s.horizontal),
+                    vertical: units::finite(s.vertical),
+                    share_horizontal: units::finite(s.share),
+                },
+            )
         })
         .collect();
-    let doc = json!({
-        "model": r.model.name,
-        "latitude_deg": r.latitude_deg,
-        "gravity_mps2": json_number(r.gravity_mps2, 6),
-        "confidence": r.confidence,
-        "ellipse_scale": json_number(r.scale, 6),
-        "stations": stations,
-        "terms_at_td": terms,
-    });
-    serde_json::to_writer(&mut *w, &doc)?;
-    writeln!(w)?;
-    Ok(())
+    CovarianceDoc {
+        model: r.model.name.clone(),
+        latitude_deg: r.latitude_deg,
+        gravity_mps2: r.gravity_mps2,
+        confidence: r.confidence,
+        ellipse_scale: r.scale,
+        stations,
+        terms_at_td,
+    }
+}
+
+fn write_json(w: &mut dyn Write, r: &CovReport) -> Result<()> {
+    Ok(crate::io::json::write(w, &document(r))?)
 }
 
 fn write_table(w: &mut dyn Write, r: &CovReport) -> Result<()> {
@@ -336,7 +417,7 @@ fn write_table(w: &mut dyn Write, r: &CovReport) -> Result<()> {
     headers.extend(sigma_names(r.unit));
     let cell = |x: f64| {
         if x.is_finite() {
-            format!("{x:.2}")
+            crate::io::number::fixed(x, 2)
         } else {
             "undefined".into()
         }
@@ -370,7 +451,8 @@ fn write_table(w: &mut dyn Write, r: &CovReport) -> Result<()> {
     };
     writeln!(
         w,
-        "\nmodel {}, latitude {:.4} deg, gravity {:.5} m/s2; {what}",
+        "\nmodel {}, latitude {:.4} deg, gravity {:.5} m/s2; {what}; rounded to 0.01 (--format json: \
+         full precision)",
         r.model.name, r.latitude_deg, r.gravity_mps2
     )?;
     let shares = r.shares();

@@ -16,6 +16,11 @@ mod covariance;
 mod monte_carlo;
 mod plot;
 mod station;
+mod units;
+
+pub use covariance::CovarianceDoc;
+pub use monte_carlo::MonteCarloDoc;
+pub use station::{StationDoc, SweepDoc};
 
 use crate::io::output::Guard;
 use std::path::PathBuf;
@@ -88,6 +93,11 @@ pub struct Args {
     /// Also draw the sigmas against measured depth to FILE (.svg or .png).
     #[arg(long, value_name = "FILE", value_parser = super::values::file_output)]
     pub plot: Option<PathBuf>,
+    /// `--length-unit m|ft`: every length printed (depths, sigmas, ellipse axes,
+    /// covariances in the unit squared); default: the stations file's unit (metres for a
+    /// log).
+    #[command(flatten)]
+    pub length: super::LengthArgs,
     #[command(flatten)]
     pub common: super::Common,
 }

@@ -12,6 +12,7 @@
 //! output is the same for a seed whatever the number of threads. How one survey is
 //! simulated and processed, and what `--through-log` changes: [`crate::survey::monte_carlo`].
 
+use super::units;
 use super::Args;
 use crate::cmd::Format;
 use crate::core::budget::ipm::{covariance, sigma_of_variance, CompiledModel, Ellipse};
@@ -24,15 +25,18 @@ use crate::core::budget::station::{linear_validity, station_budget, BudgetOption
 use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::trajectory::SurveyStation;
+use crate::io::meta::Metadata;
 use crate::io::output::{emit, fmt_opt, render_table};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
 use crate::io::stations_file::read_stations;
+use crate::io::stations_file::LengthUnit;
 use crate::survey::monte_carlo::{truth_trajectory, CalibrationSource, Mode, Setup};
 use crate::survey::CompassSettings;
 use anyhow::{bail, Context, Result};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
-use serde::ser::{Serialize, SerializeMap, Serializer};
+use schemars::JsonSchema;
+use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
@@ -61,7 +65,8 @@ pub fn run(args: &Args) -> Result<()> {
     if args.log.is_some() {
         bail!("--monte-carlo simulates its surveys: give --stations FILE, not a LOG");
     }
-    let setup = setup(args, mode, stations_path)?;
+    let (setup, input) = setup(args, mode, stations_path)?;
+    let unit = args.length.or_input(input.unit);
     let (model, analytic) = analytic(&setup)?;
     if setup.mode == Mode::Point && setup.solve.method != Method::Lsq {
         super::super::note(
@@ -96,7 +101,7 @@ pub fn run(args: &Args) -> Result<()> {
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
     let stats = stats_by_station(&surveys);
-    disagreements(&setup, &stats, &analytic, args.common.quiet);
+    disagreements(&setup, &stats, &analytic, unit, args.common.quiet);
     let report = Report {
         file: stations_path.display().to_string(),
         setup: &setup,
@@ -105,6 +110,8 @@ pub fn run(args: &Args) -> Result<()> {
         stats,
         model,
         analytic,
+        metadata: &input.metadata,
+        unit,
     };
     emit(args.common.output.as_deref(), |w| report.write(w, args.common.format))
 }
@@ -112,7 +119,7 @@ pub fn run(args: &Args) -> Result<()> {
 /// Says where the Monte Carlo's azimuth sigma and the analytic one differ by more than
 /// 20 %, and why where it can: near the horizontal the linear model of
 /// point compassing does not hold (`core::budget::station::linear_validity`).
-fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Analytic], quiet: bool) {
+fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Analytic], unit: LengthUnit, quiet: bool) {
     let opts = BudgetOptions {
         spec: setup.spec.clone(),
         acquisition: setup.acquisition.clone(),
@@ -143,15 +150,17 @@ fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Anal
         let why = beyond.map_or("not explained".to_string(), |w| format!("beyond the linear model: {w}"));
         lines.push(if a.is_finite() {
             format!(
-                "MD {:.1} m: Monte Carlo azimuth sigma {:.3} deg, analytic {:.3} deg: ratio {ratio:.3} ({why})",
-                truth.md_m,
+                "MD {:.1} {}: Monte Carlo azimuth sigma {:.3} deg, analytic {:.3} deg: ratio {ratio:.3} ({why})",
+                truth.md_m / unit.metres(),
+                unit.suffix(),
                 mc.to_degrees(),
                 a.to_degrees()
             )
         } else {
             format!(
-                "MD {:.1} m: Monte Carlo azimuth sigma {:.3} deg, the analytic one unbounded ({why})",
-                truth.md_m,
+                "MD {:.1} {}: Monte Carlo azimuth sigma {:.3} deg, the analytic one unbounded ({why})",
+                truth.md_m / unit.metres(),
+                unit.suffix(),
                 mc.to_degrees()
             )
         });
@@ -168,8 +177,14 @@ fn disagreements(setup: &Setup, stats: &[Option<StationStats>], analytic: &[Anal
     }
 }
 
+/// What the output keeps of the stations file: its metadata and its length unit.
+struct StationsInput {
+    metadata: Metadata,
+    unit: LengthUnit,
+}
+
 /// Everything the surveys share, from the arguments and files; checked before any work.
-fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
+fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<(Setup, StationsInput)> {
     let name = stations_path.display().to_string();
     let f = crate::io::text::open(stations_path).with_context(|| format!("cannot open {name}"))?;
     let table = read_stations(f, &name)?;
@@ -252,7 +267,11 @@ fn setup(args: &Args, mode: Mode, stations_path: &Path) -> Result<Setup> {
             }
         }
     }
-    Ok(setup)
+    let input = StationsInput {
+        metadata: table.metadata,
+        unit: table.unit,
+    };
+    Ok((setup, input))
 }
 
 /// The analytic side: this probe's error model (point: [`point_model`] without the depth
@@ -317,47 +336,191 @@ struct Report<'a> {
     /// The analytic model's name and its answer per station.
     model: String,
     analytic: Vec<Analytic>,
+    /// The stations file's metadata (the CSV carries it on).
+    metadata: &'a Metadata,
+    /// The output's length unit (`--length-unit`, else the stations file's).
+    unit: LengthUnit,
 }
 
-/// An ordered list of named values (a CSV row, or a JSON object in this order).
-struct Fields(Vec<(String, Option<f64>)>);
+/// One error's spread over the surveys, in the output's unit: the median, the 68 % and
+/// 95 % bands, the mean, the Monte Carlo sigma, and the analytic 1 sigma.
+struct SpreadCells {
+    median: Option<f64>,
+    lo68: Option<f64>,
+    hi68: Option<f64>,
+    lo95: Option<f64>,
+    hi95: Option<f64>,
+    mean: Option<f64>,
+    mc_sigma: Option<f64>,
+    analytic_sigma: Option<f64>,
+}
 
-impl Fields {
-    fn push(&mut self, name: impl Into<String>, v: Option<f64>) {
-        self.0.push((name.into(), v));
-    }
-
-    /// `name_median_unit`, `name_lo68_unit`, ..., `name_mean_unit`, `mc_sigma_name_unit`,
-    /// `analytic_sigma_name_unit` of one error (scaled by `k` into the unit).
-    fn spread(&mut self, name: &str, unit: &str, s: Option<&Spread>, k: f64, analytic: Option<f64>) {
-        let b = s.map(|s| s.band);
-        for (what, v) in [
-            ("median", b.map(|b| b.median)),
-            ("lo68", b.map(|b| b.lo68)),
-            ("hi68", b.map(|b| b.hi68)),
-            ("lo95", b.map(|b| b.lo95)),
-            ("hi95", b.map(|b| b.hi95)),
-            ("mean", s.map(|s| s.mean)),
-        ] {
-            self.push(format!("{name}_{what}_{unit}"), v.map(|x| x * k));
-        }
-        self.push(format!("mc_sigma_{name}_{unit}"), s.map(|s| s.sigma * k));
-        self.push(format!("analytic_sigma_{name}_{unit}"), analytic.map(|x| x * k));
+/// `s` and `analytic` scaled by `k` into the output's unit.
+fn spread(s: Option<&Spread>, k: f64, analytic: Option<f64>) -> SpreadCells {
+    let b = s.map(|s| s.band);
+    let f = |x: Option<f64>| x.map(|x| x * k).filter(|x| x.is_finite());
+    SpreadCells {
+        median: f(b.map(|b| b.median)),
+        lo68: f(b.map(|b| b.lo68)),
+        hi68: f(b.map(|b| b.hi68)),
+        lo95: f(b.map(|b| b.lo95)),
+        hi95: f(b.map(|b| b.hi95)),
+        mean: f(s.map(|s| s.mean)),
+        mc_sigma: f(s.map(|s| s.sigma)),
+        analytic_sigma: f(analytic),
     }
 }
 
-impl Serialize for Fields {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            if k == "surveys" {
-                // A count: an integer in JSON.
-                m.serialize_entry(k, &v.map(|x| x as u64))?;
-            } else {
-                m.serialize_entry(k, v)?;
+units::unit_row! {
+    /// One station of the Monte Carlo (docs/MONTE_CARLO.md): the surveys that solved it,
+    /// and for the azimuth and inclination (deg) and the north, east and TVD errors (the
+    /// output's unit) against truth their median, 68 % and 95 % bands, mean, Monte Carlo
+    /// sigma and the analytic 1 sigma; the horizontal error's median and 68 % / 95 %
+    /// radii; the ellipse axes (1 sigma) of the surveys' covariance and of the analytic
+    /// one. Null where no survey solved the station, or the analytic side has no value.
+    pub enum McStation { McStationM, McStationFt } {
+        md as "md_m" | "md_ft": f64,
+        surveys: usize,
+        azimuth_median_deg: Option<f64>,
+        azimuth_lo68_deg: Option<f64>,
+        azimuth_hi68_deg: Option<f64>,
+        azimuth_lo95_deg: Option<f64>,
+        azimuth_hi95_deg: Option<f64>,
+        azimuth_mean_deg: Option<f64>,
+        mc_sigma_azimuth_deg: Option<f64>,
+        analytic_sigma_azimuth_deg: Option<f64>,
+        inclination_median_deg: Option<f64>,
+        inclination_lo68_deg: Option<f64>,
+        inclination_hi68_deg: Option<f64>,
+        inclination_lo95_deg: Option<f64>,
+        inclination_hi95_deg: Option<f64>,
+        inclination_mean_deg: Option<f64>,
+        mc_sigma_inclination_deg: Option<f64>,
+        analytic_sigma_inclination_deg: Option<f64>,
+        north_median as "north_median_m" | "north_median_ft": Option<f64>,
+        north_lo68 as "north_lo68_m" | "north_lo68_ft": Option<f64>,
+        north_hi68 as "north_hi68_m" | "north_hi68_ft": Option<f64>,
+        north_lo95 as "north_lo95_m" | "north_lo95_ft": Option<f64>,
+        north_hi95 as "north_hi95_m" | "north_hi95_ft": Option<f64>,
+        north_mean as "north_mean_m" | "north_mean_ft": Option<f64>,
+        mc_sigma_north as "mc_sigma_north_m" | "mc_sigma_north_ft": Option<f64>,
+        analytic_sigma_north as "analytic_sigma_north_m" | "analytic_sigma_north_ft": Option<f64>,
+        east_median as "east_median_m" | "east_median_ft": Option<f64>,
+        east_lo68 as "east_lo68_m" | "east_lo68_ft": Option<f64>,
+        east_hi68 as "east_hi68_m" | "east_hi68_ft": Option<f64>,
+        east_lo95 as "east_lo95_m" | "east_lo95_ft": Option<f64>,
+        east_hi95 as "east_hi95_m" | "east_hi95_ft": Option<f64>,
+        east_mean as "east_mean_m" | "east_mean_ft": Option<f64>,
+        mc_sigma_east as "mc_sigma_east_m" | "mc_sigma_east_ft": Option<f64>,
+        analytic_sigma_east as "analytic_sigma_east_m" | "analytic_sigma_east_ft": Option<f64>,
+        tvd_median as "tvd_median_m" | "tvd_median_ft": Option<f64>,
+        tvd_lo68 as "tvd_lo68_m" | "tvd_lo68_ft": Option<f64>,
+        tvd_hi68 as "tvd_hi68_m" | "tvd_hi68_ft": Option<f64>,
+        tvd_lo95 as "tvd_lo95_m" | "tvd_lo95_ft": Option<f64>,
+        tvd_hi95 as "tvd_hi95_m" | "tvd_hi95_ft": Option<f64>,
+        tvd_mean as "tvd_mean_m" | "tvd_mean_ft": Option<f64>,
+        mc_sigma_tvd as "mc_sigma_tvd_m" | "mc_sigma_tvd_ft": Option<f64>,
+        analytic_sigma_tvd as "analytic_sigma_tvd_m" | "analytic_sigma_tvd_ft": Option<f64>,
+        horizontal_median as "horizontal_median_m" | "horizontal_median_ft": Option<f64>,
+        horizontal_p68 as "horizontal_p68_m" | "horizontal_p68_ft": Option<f64>,
+        horizontal_p95 as "horizontal_p95_m" | "horizontal_p95_ft": Option<f64>,
+        mc_ellipse_major as "mc_ellipse_major_m" | "mc_ellipse_major_ft": Option<f64>,
+        analytic_ellipse_major as "analytic_ellipse_major_m" | "analytic_ellipse_major_ft": Option<f64>,
+        mc_ellipse_minor as "mc_ellipse_minor_m" | "mc_ellipse_minor_ft": Option<f64>,
+        analytic_ellipse_minor as "analytic_ellipse_minor_m" | "analytic_ellipse_minor_ft": Option<f64>,
+    }
+}
+
+units::unit_row! {
+    /// The deepest station any survey solved: the Monte Carlo's 1 sigma against the
+    /// analytic one for north, east, TVD and the ellipse axes (the output's unit), their
+    /// ratios, the horizontal 95 % radius, and how far a Monte Carlo sigma strays by
+    /// chance (1 sigma, relative).
+    pub enum McTd { McTdM, McTdFt } {
+        md as "md_m" | "md_ft": f64,
+        surveys: usize,
+        mc_sigma_north as "mc_sigma_north_m" | "mc_sigma_north_ft": Option<f64>,
+        analytic_sigma_north as "analytic_sigma_north_m" | "analytic_sigma_north_ft": Option<f64>,
+        ratio_north: Option<f64>,
+        mc_sigma_east as "mc_sigma_east_m" | "mc_sigma_east_ft": Option<f64>,
+        analytic_sigma_east as "analytic_sigma_east_m" | "analytic_sigma_east_ft": Option<f64>,
+        ratio_east: Option<f64>,
+        mc_sigma_tvd as "mc_sigma_tvd_m" | "mc_sigma_tvd_ft": Option<f64>,
+        analytic_sigma_tvd as "analytic_sigma_tvd_m" | "analytic_sigma_tvd_ft": Option<f64>,
+        ratio_tvd: Option<f64>,
+        mc_sigma_ellipse_major as "mc_sigma_ellipse_major_m" | "mc_sigma_ellipse_major_ft": Option<f64>,
+        analytic_sigma_ellipse_major as "analytic_sigma_ellipse_major_m" | "analytic_sigma_ellipse_major_ft": Option<f64>,
+        ratio_ellipse_major: Option<f64>,
+        mc_sigma_ellipse_minor as "mc_sigma_ellipse_minor_m" | "mc_sigma_ellipse_minor_ft": Option<f64>,
+        analytic_sigma_ellipse_minor as "analytic_sigma_ellipse_minor_m" | "analytic_sigma_ellipse_minor_ft": Option<f64>,
+        ratio_ellipse_minor: Option<f64>,
+        horizontal_p95 as "horizontal_p95_m" | "horizontal_p95_ft": Option<f64>,
+        ratio_sampling_error: Option<f64>,
+    }
+}
+
+/// `budget --monte-carlo N --format json` (docs/schema/budget-monte-carlo.schema.json).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct MonteCarloDoc {
+    pub stations_file: String,
+    /// `point` or `continuous`.
+    pub mode: &'static str,
+    pub surveys: usize,
+    pub seed: u64,
+    pub method: &'static str,
+    pub latitude_deg: f64,
+    pub sample_rate_hz: f64,
+    pub tau_s: f64,
+    /// `--speed`, m/s.
+    pub speed_mps: f64,
+    /// The analytic side's error model.
+    pub model: String,
+    pub stations: Vec<McStation>,
+    /// Null where no survey solved any station.
+    pub td: Option<McTd>,
+}
+
+/// A JSON object's entries in their written order (the CSV columns and the table's
+/// lookups come from the JSON rows, so the three forms cannot disagree).
+struct Entries(Vec<(String, serde_json::Value)>);
+
+impl<'de> serde::Deserialize<'de> for Entries {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Entries;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Entries, A::Error> {
+                let mut v = Vec::new();
+                while let Some(e) = m.next_entry()? {
+                    v.push(e);
+                }
+                Ok(Entries(v))
             }
         }
-        m.end()
+        d.deserialize_map(V)
+    }
+}
+
+impl Entries {
+    fn of<T: Serialize>(row: &T) -> Result<Entries> {
+        Ok(serde_json::from_str(&serde_json::to_string(row)?)?)
+    }
+
+    fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(k, _)| k == name).and_then(|(_, v)| v.as_f64())
+    }
+
+    /// The CSV cells: numbers in full precision (no negative zero), null empty.
+    fn cells(&self) -> impl Iterator<Item = String> + '_ {
+        self.0.iter().map(|(_, v)| match v {
+            serde_json::Value::Null => String::new(),
+            serde_json::Value::Number(n) if n.is_f64() => units::csv_cell(n.as_f64()),
+            serde_json::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        })
     }
 }
 
@@ -384,128 +547,167 @@ impl Report<'_> {
         self.analytic.get(i)
     }
 
-    /// One row per station (the CSV columns and the JSON objects).
-    fn station_fields(&self, i: usize) -> Fields {
+    /// Metres to the output's unit.
+    fn k(&self) -> f64 {
+        1.0 / self.unit.metres()
+    }
+
+    /// One row per station (the JSON objects and the CSV columns), in the output's unit.
+    fn station_row(&self, i: usize) -> McStation {
         let st = self.stats.get(i).and_then(Option::as_ref);
         let an = self.analytic_at(i);
-        let deg = 1f64.to_degrees();
-        let mut f = Fields(Vec::new());
-        f.push("md_m", self.setup.stations.get(i).map(|s| s.md_m));
-        f.push("surveys", Some(st.map_or(0, |s| s.surveys) as f64));
-        f.spread(
-            "azimuth",
-            "deg",
+        let (deg, k) = (1f64.to_degrees(), self.k());
+        let az = spread(
             st.and_then(|s| s.azimuth.as_ref()),
             deg,
             an.and_then(|a| a.sigma_azimuth_rad),
         );
-        f.spread(
-            "inclination",
-            "deg",
+        let inc = spread(
             st.map(|s| &s.inclination),
             deg,
             an.and_then(|a| a.sigma_inclination_rad),
         );
         let an_sig = an.map(|a| sigmas(&a.cov_nev_m2));
-        for (k, (name, pick)) in [
-            ("north", (|s: &StationStats| &s.north) as fn(&StationStats) -> &Spread),
-            ("east", |s| &s.east),
-            ("tvd", |s| &s.tvd),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            f.spread(name, "m", st.map(pick), 1.0, an_sig.map(|a| a[k]));
-        }
-        f.push("horizontal_median_m", st.map(|s| s.horizontal.band.median));
-        f.push("horizontal_p68_m", st.map(|s| s.horizontal_p68_m));
-        f.push("horizontal_p95_m", st.map(|s| s.horizontal_p95_m));
+        let nev = |pick: fn(&StationStats) -> &Spread, j: usize| spread(st.map(pick), k, an_sig.map(|a| a[j]));
+        let (n, e, t) = (nev(|s| &s.north, 0), nev(|s| &s.east, 1), nev(|s| &s.tvd, 2));
         let mc_sig = st.map(|s| sigmas(&s.cov_nev_m2));
-        for k in 3..5 {
-            f.push(format!("mc_{}_m", SIGMA_NAMES[k]), mc_sig.map(|a| a[k]));
-            f.push(format!("analytic_{}_m", SIGMA_NAMES[k]), an_sig.map(|a| a[k]));
-        }
-        f
+        let len = |x: Option<f64>| x.map(|x| x * k).filter(|x| x.is_finite());
+        let row = McStationM {
+            md: self.setup.stations.get(i).map_or(f64::NAN, |s| s.md_m) * k,
+            surveys: st.map_or(0, |s| s.surveys),
+            azimuth_median_deg: az.median,
+            azimuth_lo68_deg: az.lo68,
+            azimuth_hi68_deg: az.hi68,
+            azimuth_lo95_deg: az.lo95,
+            azimuth_hi95_deg: az.hi95,
+            azimuth_mean_deg: az.mean,
+            mc_sigma_azimuth_deg: az.mc_sigma,
+            analytic_sigma_azimuth_deg: az.analytic_sigma,
+            inclination_median_deg: inc.median,
+            inclination_lo68_deg: inc.lo68,
+            inclination_hi68_deg: inc.hi68,
+            inclination_lo95_deg: inc.lo95,
+            inclination_hi95_deg: inc.hi95,
+            inclination_mean_deg: inc.mean,
+            mc_sigma_inclination_deg: inc.mc_sigma,
+            analytic_sigma_inclination_deg: inc.analytic_sigma,
+            north_median: n.median,
+            north_lo68: n.lo68,
+            north_hi68: n.hi68,
+            north_lo95: n.lo95,
+            north_hi95: n.hi95,
+            north_mean: n.mean,
+            mc_sigma_north: n.mc_sigma,
+            analytic_sigma_north: n.analytic_sigma,
+            east_median: e.median,
+            east_lo68: e.lo68,
+            east_hi68: e.hi68,
+            east_lo95: e.lo95,
+            east_hi95: e.hi95,
+            east_mean: e.mean,
+            mc_sigma_east: e.mc_sigma,
+            analytic_sigma_east: e.analytic_sigma,
+            tvd_median: t.median,
+            tvd_lo68: t.lo68,
+            tvd_hi68: t.hi68,
+            tvd_lo95: t.lo95,
+            tvd_hi95: t.hi95,
+            tvd_mean: t.mean,
+            mc_sigma_tvd: t.mc_sigma,
+            analytic_sigma_tvd: t.analytic_sigma,
+            horizontal_median: len(st.map(|s| s.horizontal.band.median)),
+            horizontal_p68: len(st.map(|s| s.horizontal_p68_m)),
+            horizontal_p95: len(st.map(|s| s.horizontal_p95_m)),
+            mc_ellipse_major: len(mc_sig.map(|a| a[3])),
+            analytic_ellipse_major: len(an_sig.map(|a| a[3])),
+            mc_ellipse_minor: len(mc_sig.map(|a| a[4])),
+            analytic_ellipse_minor: len(an_sig.map(|a| a[4])),
+        };
+        McStation::new(self.unit, row)
     }
 
     /// The deepest station any survey solved: Monte Carlo against analytic sigmas.
-    fn td_fields(&self) -> Option<Fields> {
+    fn td_row(&self) -> Option<McTd> {
         let i = self.stats.iter().rposition(Option::is_some)?;
         let st = self.stats[i].as_ref()?;
+        let k = self.k();
         let mc = sigmas(&st.cov_nev_m2);
         let an = self.analytic_at(i).map(|a| sigmas(&a.cov_nev_m2));
-        let mut f = Fields(Vec::new());
-        f.push("md_m", Some(self.setup.stations[i].md_m));
-        f.push("surveys", Some(st.surveys as f64));
-        for (k, name) in SIGMA_NAMES.iter().enumerate() {
-            f.push(format!("mc_sigma_{name}_m"), Some(mc[k]));
-            f.push(format!("analytic_sigma_{name}_m"), an.map(|a| a[k]));
-            f.push(
-                format!("ratio_{name}"),
-                an.map(|a| mc[k] / a[k]).filter(|r| r.is_finite()),
-            );
+        let len = |x: f64| Some(x * k).filter(|x| x.is_finite());
+        let an_len = |j: usize| an.and_then(|a| len(a[j]));
+        let ratio = |j: usize| an.map(|a| mc[j] / a[j]).filter(|r| r.is_finite());
+        let row = McTdM {
+            md: self.setup.stations[i].md_m * k,
+            surveys: st.surveys,
+            mc_sigma_north: len(mc[0]),
+            analytic_sigma_north: an_len(0),
+            ratio_north: ratio(0),
+            mc_sigma_east: len(mc[1]),
+            analytic_sigma_east: an_len(1),
+            ratio_east: ratio(1),
+            mc_sigma_tvd: len(mc[2]),
+            analytic_sigma_tvd: an_len(2),
+            ratio_tvd: ratio(2),
+            mc_sigma_ellipse_major: len(mc[3]),
+            analytic_sigma_ellipse_major: an_len(3),
+            ratio_ellipse_major: ratio(3),
+            mc_sigma_ellipse_minor: len(mc[4]),
+            analytic_sigma_ellipse_minor: an_len(4),
+            ratio_ellipse_minor: ratio(4),
+            horizontal_p95: len(st.horizontal_p95_m),
+            // How far a Monte Carlo sigma strays by chance (1 sigma, relative).
+            ratio_sampling_error: units::finite(sigma_relative_error(st.surveys)),
+        };
+        Some(McTd::new(self.unit, row))
+    }
+
+    fn document(&self) -> MonteCarloDoc {
+        let s = self.setup;
+        MonteCarloDoc {
+            stations_file: self.file.clone(),
+            mode: s.mode.name(),
+            surveys: self.surveys,
+            seed: self.seed,
+            method: s.solve.method.name(),
+            latitude_deg: s.latitude_deg,
+            sample_rate_hz: s.acquisition.sample_rate_hz,
+            tau_s: s.acquisition.tau_s,
+            speed_mps: s.speed_mps,
+            model: self.model.clone(),
+            stations: (0..s.stations.len()).map(|i| self.station_row(i)).collect(),
+            td: self.td_row(),
         }
-        f.push("horizontal_p95_m", Some(st.horizontal_p95_m));
-        // How far a Monte Carlo sigma strays by chance (1 sigma, relative).
-        f.push("ratio_sampling_error", Some(sigma_relative_error(st.surveys)));
-        Some(f)
     }
 
     fn write(&self, w: &mut dyn Write, format: Format) -> Result<()> {
-        let rows: Vec<Fields> = (0..self.setup.stations.len()).map(|i| self.station_fields(i)).collect();
+        let doc = self.document();
         match format {
-            Format::Json => {
-                /// The document, keys in this order (docs/CLI.md).
-                #[derive(serde::Serialize)]
-                struct Doc<'a> {
-                    stations_file: &'a str,
-                    mode: &'static str,
-                    surveys: usize,
-                    seed: u64,
-                    method: &'static str,
-                    latitude_deg: f64,
-                    sample_rate_hz: f64,
-                    tau_s: f64,
-                    speed_mps: f64,
-                    model: &'a str,
-                    stations: &'a [Fields],
-                    td: Option<Fields>,
-                }
-                let s = self.setup;
-                let doc = Doc {
-                    stations_file: &self.file,
-                    mode: s.mode.name(),
-                    surveys: self.surveys,
-                    seed: self.seed,
-                    method: s.solve.method.name(),
-                    latitude_deg: s.latitude_deg,
-                    sample_rate_hz: s.acquisition.sample_rate_hz,
-                    tau_s: s.acquisition.tau_s,
-                    speed_mps: s.speed_mps,
-                    model: &self.model,
-                    stations: &rows,
-                    td: self.td_fields(),
-                };
-                serde_json::to_writer_pretty(&mut *w, &doc)?;
-                writeln!(w)?;
-            }
+            Format::Json => crate::io::json::write(w, &doc)?,
             Format::Csv => {
+                let meta = units::csv_metadata(self.metadata, Some(self.setup.latitude_deg), Some(self.unit), None);
+                meta.write_to(w)?;
+                let rows = doc.stations.iter().map(Entries::of).collect::<Result<Vec<_>>>()?;
                 let mut out = csv::Writer::from_writer(w);
                 if let Some(first) = rows.first() {
                     out.write_record(first.0.iter().map(|(k, _)| k.as_str()))?;
                 }
                 for r in &rows {
-                    out.write_record(r.0.iter().map(|(_, v)| v.map(|x| x.to_string()).unwrap_or_default()))?;
+                    out.write_record(r.cells())?;
                 }
                 out.flush()?;
             }
-            Format::Table => self.write_table(w, &rows)?,
+            Format::Table => {
+                let rows = doc.stations.iter().map(Entries::of).collect::<Result<Vec<_>>>()?;
+                let td = doc.td.as_ref().map(Entries::of).transpose()?;
+                self.write_table(w, &rows, td.as_ref())?
+            }
         }
         Ok(())
     }
 
-    fn write_table(&self, w: &mut dyn Write, rows: &[Fields]) -> Result<()> {
+    fn write_table(&self, w: &mut dyn Write, rows: &[Entries], td: Option<&Entries>) -> Result<()> {
         let s = self.setup;
+        let u = self.unit.suffix();
         writeln!(
             w,
             "Monte Carlo of {} {} surveys along {} ({} stations), seed {}, method {}, latitude {} deg, \
@@ -521,9 +723,8 @@ impl Report<'_> {
             s.acquisition.tau_s
         )?;
         writeln!(w, "Errors against truth: median [68 % band] [95 % band]")?;
-        let get = |r: &Fields, name: &str| r.0.iter().find(|(k, _)| k == name).and_then(|(_, v)| *v);
-        let band = |r: &Fields, q: &str, unit: &str, d: usize| {
-            let v = |what: &str| fmt_opt(get(r, &format!("{q}_{what}_{unit}")), d);
+        let band = |r: &Entries, q: &str, unit: &str, d: usize| {
+            let v = |what: &str| fmt_opt(r.get(&format!("{q}_{what}_{unit}")), d);
             format!(
                 "{} [{}, {}] [{}, {}]",
                 v("median"),
@@ -536,85 +737,76 @@ impl Report<'_> {
         let quantities = [
             ("azimuth", "deg", 3),
             ("inclination", "deg", 4),
-            ("north", "m", 2),
-            ("east", "m", 2),
-            ("tvd", "m", 3),
+            ("north", u, 2),
+            ("east", u, 2),
+            ("tvd", u, 3),
         ];
-        let mut headers = vec!["md_m", "surveys"];
-        headers.extend([
-            "azimuth_deg",
-            "inclination_deg",
-            "north_m",
-            "east_m",
-            "tvd_m",
-            "horizontal_m (p68, p95)",
-        ]);
+        let md = format!("md_{u}");
+        let names = |qs: &[&str]| -> Vec<String> { qs.iter().map(|q| format!("{q}_{u}")).collect() };
+        let mut headers: Vec<String> = vec![md.clone(), "surveys".into()];
+        headers.extend(["azimuth_deg".into(), "inclination_deg".into()]);
+        headers.extend(names(&["north", "east", "tvd"]));
+        headers.push(format!("horizontal_{u} (p68, p95)"));
         let cells: Vec<Vec<String>> = rows
             .iter()
             .map(|r| {
-                let mut c = vec![fmt_opt(get(r, "md_m"), 2), fmt_opt(get(r, "surveys"), 0)];
-                c.extend(quantities.iter().map(|(q, u, d)| band(r, q, u, *d)));
+                let mut c = vec![fmt_opt(r.get(&md), 2), fmt_opt(r.get("surveys"), 0)];
+                c.extend(quantities.iter().map(|(q, un, d)| band(r, q, un, *d)));
                 c.push(format!(
                     "{} ({}, {})",
-                    fmt_opt(get(r, "horizontal_median_m"), 2),
-                    fmt_opt(get(r, "horizontal_p68_m"), 2),
-                    fmt_opt(get(r, "horizontal_p95_m"), 2)
+                    fmt_opt(r.get(&format!("horizontal_median_{u}")), 2),
+                    fmt_opt(r.get(&format!("horizontal_p68_{u}")), 2),
+                    fmt_opt(r.get(&format!("horizontal_p95_{u}")), 2)
                 ));
                 c
             })
             .collect();
-        write!(w, "{}", render_table(&headers, &cells))?;
+        let h: Vec<&str> = headers.iter().map(String::as_str).collect();
+        write!(w, "{}", render_table(&h, &cells))?;
         writeln!(w)?;
         writeln!(w, "1 sigma: Monte Carlo / analytic ({})", self.model)?;
-        let headers = [
-            "md_m",
-            "azimuth_deg",
-            "inclination_deg",
-            "north_m",
-            "east_m",
-            "tvd_m",
-            "ellipse_major_m",
-            "ellipse_minor_m",
-        ];
+        let mut headers: Vec<String> = vec![md.clone(), "azimuth_deg".into(), "inclination_deg".into()];
+        headers.extend(names(&["north", "east", "tvd", "ellipse_major", "ellipse_minor"]));
         let cells: Vec<Vec<String>> = rows
             .iter()
             .map(|r| {
                 let pair =
-                    |mc: &str, an: &str, d: usize| format!("{} / {}", fmt_opt(get(r, mc), d), fmt_opt(get(r, an), d));
-                let mut c = vec![fmt_opt(get(r, "md_m"), 2)];
-                for (q, u, d) in quantities {
+                    |mc: &str, an: &str, d: usize| format!("{} / {}", fmt_opt(r.get(mc), d), fmt_opt(r.get(an), d));
+                let mut c = vec![fmt_opt(r.get(&md), 2)];
+                for (q, un, d) in quantities {
                     c.push(pair(
-                        &format!("mc_sigma_{q}_{u}"),
-                        &format!("analytic_sigma_{q}_{u}"),
+                        &format!("mc_sigma_{q}_{un}"),
+                        &format!("analytic_sigma_{q}_{un}"),
                         d,
                     ));
                 }
                 for e in ["ellipse_major", "ellipse_minor"] {
-                    c.push(pair(&format!("mc_{e}_m"), &format!("analytic_{e}_m"), 2));
+                    c.push(pair(&format!("mc_{e}_{u}"), &format!("analytic_{e}_{u}"), 2));
                 }
                 c
             })
             .collect();
-        write!(w, "{}", render_table(&headers, &cells))?;
-        if let Some(td) = self.td_fields() {
-            let g = |name: &str| get(&td, name);
+        let h: Vec<&str> = headers.iter().map(String::as_str).collect();
+        write!(w, "{}", render_table(&h, &cells))?;
+        if let Some(td) = td {
             writeln!(
                 w,
-                "At TD (md {} m, {} surveys; a Monte Carlo sigma strays by {:.1} % (1 sigma) by chance):",
-                fmt_opt(g("md_m"), 2),
-                fmt_opt(g("surveys"), 0),
-                100.0 * g("ratio_sampling_error").unwrap_or(f64::NAN)
+                "At TD (md {} {u}, {} surveys; a Monte Carlo sigma strays by {:.1} % (1 sigma) by chance):",
+                fmt_opt(td.get(&md), 2),
+                fmt_opt(td.get("surveys"), 0),
+                100.0 * td.get("ratio_sampling_error").unwrap_or(f64::NAN)
             )?;
             for name in SIGMA_NAMES {
                 writeln!(
                     w,
-                    "  {name:<14} Monte Carlo {} m, analytic {} m, ratio {}",
-                    fmt_opt(g(&format!("mc_sigma_{name}_m")), 3),
-                    fmt_opt(g(&format!("analytic_sigma_{name}_m")), 3),
-                    fmt_opt(g(&format!("ratio_{name}")), 3)
+                    "  {name:<14} Monte Carlo {} {u}, analytic {} {u}, ratio {}",
+                    fmt_opt(td.get(&format!("mc_sigma_{name}_{u}")), 3),
+                    fmt_opt(td.get(&format!("analytic_sigma_{name}_{u}")), 3),
+                    fmt_opt(td.get(&format!("ratio_{name}")), 3)
                 )?;
             }
         }
+        writeln!(w, "(rounded for reading; --format json: full precision)")?;
         Ok(())
     }
 }

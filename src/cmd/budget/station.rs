@@ -11,6 +11,7 @@
 //! `<source>_inclination_deg` (at a vertical station the `_azimuth_deg` shares split the
 //! heading's sigma). 1 sigma, degrees.
 
+use super::units;
 use super::Args;
 use crate::cmd::compass::{load_stations, site_of, SolveArgs};
 use crate::cmd::Format;
@@ -25,11 +26,14 @@ use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::sensor::{Acquisition, SensorSpec};
 use crate::error::{DataError, Location};
+use crate::io::meta::Metadata;
 use crate::io::output::{emit, render_table, Guard};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
+use crate::io::stations_file::LengthUnit;
 use crate::units::{dph_to_rps, rps_to_dph, wrap_360};
 use anyhow::{bail, Context, Result};
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use std::io::Write;
 use std::path::Path;
@@ -246,35 +250,165 @@ fn noise_line(setup: &Setup) -> String {
     }
 }
 
-fn noise_json(setup: &Setup) -> Value {
+/// `gyro_noise` of the JSON forms: the gyro sigma of one position at `tau_s`, and where
+/// it came from.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct GyroNoiseDoc {
+    pub tau_s: f64,
+    /// 1 sigma, deg/h.
+    pub sigma_dph: f64,
+    /// `sensor` (the specification) or `allan` (an Allan deviation at tau).
+    pub from: &'static str,
+    /// `from` = `allan`: the result it was interpolated from (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub allan: Option<AllanSourceDoc>,
+}
+
+/// The Allan result a budget's gyro noise came from.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct AllanSourceDoc {
+    pub file: String,
+    pub kind: String,
+    pub column: String,
+    /// The taus the deviation was interpolated between (log-log), s.
+    pub tau_low_s: f64,
+    pub tau_high_s: f64,
+}
+
+fn noise_json(setup: &Setup) -> GyroNoiseDoc {
     let tau = setup.opts.acquisition.tau_s;
-    let mut v = json!({
-        "tau_s": tau,
-        "sigma_dph": rps_to_dph(setup.opts.spec.gyro_position_sigma_rps(tau)),
-        "from": "sensor",
-    });
-    if let GyroNoise::Allan(a) = &setup.noise {
-        v["from"] = json!("allan");
-        v["allan"] = json!({"file": a.file, "kind": a.kind, "column": a.column,
-                            "tau_low_s": a.between_s.0, "tau_high_s": a.between_s.1});
-    }
-    v
-}
-
-/// An ordered row of named cells (CSV and JSON keep the order).
-type Row = Vec<(String, Value)>;
-
-fn num(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
+    let allan = match &setup.noise {
+        GyroNoise::Spec => None,
+        GyroNoise::Allan(a) => Some(AllanSourceDoc {
+            file: a.file.clone(),
+            kind: a.kind.clone(),
+            column: a.column.clone(),
+            tau_low_s: a.between_s.0,
+            tau_high_s: a.between_s.1,
+        }),
+    };
+    GyroNoiseDoc {
+        tau_s: tau,
+        sigma_dph: rps_to_dph(setup.opts.spec.gyro_position_sigma_rps(tau)),
+        from: if allan.is_some() { "allan" } else { "sensor" },
+        allan,
     }
 }
 
-/// The sigma cells of a budget: totals, then each source's azimuth and inclination share.
-fn budget_cells(b: Option<&StationBudget>) -> Row {
-    let deg = |f: &dyn Fn(&StationBudget) -> f64| b.map_or(Value::Null, |b| num(f(b).to_degrees()));
+/// Each source's share of the azimuth (a vertical station: of the heading) and of the
+/// inclination, deg, 1 sigma, in the order of [`Source::ALL`]; written as the keys
+/// `<source>_azimuth_deg`, `<source>_inclination_deg` (null where the station has no
+/// budget).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BySource(Vec<(Option<f64>, Option<f64>)>);
+
+impl BySource {
+    /// The key names, in order.
+    fn names() -> Vec<String> {
+        Source::ALL
+            .iter()
+            .flat_map(|s| {
+                [
+                    format!("{}_azimuth_deg", s.name()),
+                    format!("{}_inclination_deg", s.name()),
+                ]
+            })
+            .collect()
+    }
+
+    fn values(&self) -> impl Iterator<Item = Option<f64>> + '_ {
+        self.0.iter().flat_map(|(a, i)| [*a, *i])
+    }
+
+    /// Source `s`'s share of `angle` (`azimuth` or `inclination`).
+    fn share(&self, s: Source, angle: &str) -> Option<f64> {
+        let k = Source::ALL.iter().position(|x| *x == s)?;
+        let (a, i) = self.0.get(k)?;
+        if angle == "azimuth" {
+            *a
+        } else {
+            *i
+        }
+    }
+}
+
+impl Serialize for BySource {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = ser.serialize_map(Some(2 * self.0.len()))?;
+        for (k, v) in Self::names().iter().zip(self.values()) {
+            m.serialize_entry(k, &v)?;
+        }
+        m.end()
+    }
+}
+
+impl JsonSchema for BySource {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "BySource".into()
+    }
+
+    /// The keys of [`Source::ALL`], each a number or null, all present.
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let names = Self::names();
+        let properties: serde_json::Map<String, Value> = names
+            .iter()
+            .map(|k| (k.clone(), json!({"type": ["number", "null"], "format": "double"})))
+            .collect();
+        schemars::json_schema!({"type": "object", "properties": properties, "required": names})
+    }
+}
+
+/// The sigmas of one station's budget (1 sigma, deg, propagated through the method): the
+/// totals, then each source's share. All null where the station has no budget.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct Sigmas {
+    /// Whether the station is vertical (its azimuth is undefined: the gyro gives the
+    /// frame's heading).
+    pub vertical: Option<bool>,
+    /// Null at a vertical station, or where the azimuth is unbounded.
+    pub sigma_azimuth_deg: Option<f64>,
+    pub sigma_inclination_deg: Option<f64>,
+    /// A vertical station's heading; null elsewhere.
+    pub sigma_heading_deg: Option<f64>,
+    /// `<source>_azimuth_deg`, `<source>_inclination_deg` for each source.
+    #[serde(flatten)]
+    pub by_source: BySource,
+}
+
+impl Sigmas {
+    fn names() -> Vec<String> {
+        let mut v: Vec<String> = [
+            "vertical",
+            "sigma_azimuth_deg",
+            "sigma_inclination_deg",
+            "sigma_heading_deg",
+        ]
+        .map(String::from)
+        .to_vec();
+        v.extend(BySource::names());
+        v
+    }
+
+    fn csv_cells(&self) -> Vec<String> {
+        let mut v = vec![self.vertical.map_or(String::new(), |b| b.to_string())];
+        v.extend(
+            [
+                self.sigma_azimuth_deg,
+                self.sigma_inclination_deg,
+                self.sigma_heading_deg,
+            ]
+            .into_iter()
+            .chain(self.by_source.values())
+            .map(units::csv_cell),
+        );
+        v
+    }
+}
+
+/// The sigmas of a budget: totals, then each source's azimuth and inclination share.
+fn budget_cells(b: Option<&StationBudget>) -> Sigmas {
+    let deg = |x: f64| units::finite(x.to_degrees());
     // The gyro's answer of a vertical station is its heading.
     let answer = |b: &StationBudget, s: crate::core::compass::sigma::Sigmas| {
         if b.vertical {
@@ -283,159 +417,169 @@ fn budget_cells(b: Option<&StationBudget>) -> Row {
             s.azimuth_rad
         }
     };
-    let mut row: Row = vec![
-        ("vertical".into(), b.map_or(Value::Null, |b| json!(b.vertical))),
-        (
-            "sigma_azimuth_deg".into(),
-            match b {
-                Some(b) if !b.vertical => num(b.total().azimuth_rad.to_degrees()),
-                _ => Value::Null,
-            },
-        ),
-        ("sigma_inclination_deg".into(), deg(&|b| b.total().inclination_rad)),
-        (
-            "sigma_heading_deg".into(),
-            match b {
-                Some(b) if b.vertical => num(b.total().heading_rad.to_degrees()),
-                _ => Value::Null,
-            },
-        ),
-    ];
-    for s in Source::ALL {
-        row.push((format!("{}_azimuth_deg", s.name()), deg(&|b| answer(b, b.of(s)))));
-        row.push((
-            format!("{}_inclination_deg", s.name()),
-            deg(&|b| b.of(s).inclination_rad),
-        ));
+    let by_source = BySource(
+        Source::ALL
+            .iter()
+            .map(|s| match b {
+                Some(b) => (deg(answer(b, b.of(*s))), deg(b.of(*s).inclination_rad)),
+                None => (None, None),
+            })
+            .collect(),
+    );
+    Sigmas {
+        vertical: b.map(|b| b.vertical),
+        sigma_azimuth_deg: b.filter(|b| !b.vertical).and_then(|b| deg(b.total().azimuth_rad)),
+        sigma_inclination_deg: b.and_then(|b| deg(b.total().inclination_rad)),
+        sigma_heading_deg: b.filter(|b| b.vertical).and_then(|b| deg(b.total().heading_rad)),
+        by_source,
     }
-    row
 }
 
-/// Writes rows as CSV (header from the first row's names).
-fn write_csv(w: &mut dyn Write, rows: &[Row]) -> Result<()> {
-    let mut out = csv::Writer::from_writer(w);
-    if let Some(first) = rows.first() {
-        out.write_record(first.iter().map(|(k, _)| k.as_str()))?;
+units::unit_row! {
+    /// One station of the per-station budget (docs/BUDGET.md): its depth (in the output's
+    /// unit) and direction, deg (the toolface null where unknown: the budget is then the
+    /// RMS over toolface), and its sigmas.
+    pub enum StationRow { StationRowM, StationRowFt } {
+        station: usize,
+        md as "md_m" | "md_ft": f64,
+        inclination_deg: Option<f64>,
+        azimuth_deg: Option<f64>,
+        toolface_deg: Option<f64>,
+        #[serde(flatten)]
+        sigmas: Sigmas,
     }
-    for r in rows {
-        out.write_record(r.iter().map(|(_, v)| match v {
-            Value::Null => String::new(),
-            Value::String(s) => s.clone(),
-            other => other.to_string(),
-        }))?;
+}
+
+/// `budget --stations FILE` or `budget LOG` `--format json`
+/// (docs/schema/budget-station.schema.json).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct StationDoc {
+    /// The input as named on the command line.
+    pub file: String,
+    pub latitude_deg: f64,
+    /// The compassing method budgeted: `paper`, `closed`, `lsq`.
+    pub method: &'static str,
+    pub gyro_noise: GyroNoiseDoc,
+    pub stations: Vec<StationRow>,
+}
+
+/// One point of `--sweep`: which axis it lies on, its attitude and latitude, deg (whole
+/// degrees of the grid), and its sigmas.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct SweepRow {
+    /// `inclination`, `azimuth` or `latitude`.
+    pub axis: &'static str,
+    pub inclination_deg: f64,
+    pub azimuth_deg: f64,
+    pub latitude_deg: f64,
+    /// Null: unknown, the RMS over toolface.
+    pub toolface_deg: Option<f64>,
+    #[serde(flatten)]
+    pub sigmas: Sigmas,
+}
+
+/// The base point of a sweep, deg.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct SweepBase {
+    pub inclination_deg: f64,
+    pub azimuth_deg: f64,
+    /// Null: unknown, the RMS over toolface.
+    pub toolface_deg: Option<f64>,
+    pub latitude_deg: f64,
+}
+
+/// `budget --sweep --format json` (docs/schema/budget-sweep.schema.json).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct SweepDoc {
+    pub method: &'static str,
+    pub gyro_noise: GyroNoiseDoc,
+    pub base: SweepBase,
+    pub points: Vec<SweepRow>,
+}
+
+/// A table's leading cell: 2 decimals, `-` where absent.
+fn lead_cell(x: Option<f64>) -> String {
+    crate::io::output::fmt_opt(x, 2)
+}
+
+/// Writes a CSV: `meta` (None: no block), the header `lead` + the sigma names, and per
+/// row its leading cells and its sigmas.
+fn write_csv(w: &mut dyn Write, meta: Option<&Metadata>, lead: &[&str], rows: &[(Vec<String>, &Sigmas)]) -> Result<()> {
+    if let Some(m) = meta {
+        m.write_to(w)?;
+    }
+    let mut out = csv::Writer::from_writer(w);
+    let mut header: Vec<String> = lead.iter().map(|s| s.to_string()).collect();
+    header.extend(Sigmas::names());
+    out.write_record(&header)?;
+    for (cells, sigmas) in rows {
+        out.write_record(cells.iter().cloned().chain(sigmas.csv_cells()))?;
     }
     out.flush()?;
-    Ok(())
-}
-
-/// A JSON object of a row, keys in order.
-fn row_json(r: &Row) -> String {
-    let cells: Vec<String> = r
-        .iter()
-        .map(|(k, v)| format!("{}: {v}", Value::String(k.clone())))
-        .collect();
-    format!("{{{}}}", cells.join(", "))
-}
-
-/// Writes `{head..., "<list>": [rows]}`, one row a line.
-fn write_json(w: &mut dyn Write, head: &Value, list: &str, rows: &[Row]) -> Result<()> {
-    writeln!(w, "{{")?;
-    if let Value::Object(map) = head {
-        for (k, v) in map {
-            writeln!(w, "  {}: {},", Value::String(k.clone()), v)?;
-        }
-    }
-    writeln!(w, "  {}: [", Value::String(list.into()))?;
-    for (i, r) in rows.iter().enumerate() {
-        writeln!(w, "    {}{}", row_json(r), if i + 1 < rows.len() { "," } else { "" })?;
-    }
-    writeln!(w, "  ]\n}}")?;
     Ok(())
 }
 
 /// Shares below this are rounding, not error, deg.
 const ZERO_DEG: f64 = 1e-9;
 
-/// A number for people: three significant digits, `-` where absent, `inf` where unbounded.
-fn sig3(v: &Value) -> String {
-    match v.as_f64() {
-        None if v.is_string() => v.as_str().unwrap_or("").to_string(),
+/// A number for people: three significant digits, `-` where absent, no negative zero.
+fn sig3(v: Option<f64>) -> String {
+    match v {
         None => "-".into(),
         Some(x) if x.abs() < ZERO_DEG => "0".into(),
         Some(x) => {
             let digits = (2 - x.abs().log10().floor() as i32).clamp(0, 9) as usize;
-            format!("{x:.digits$}")
+            crate::io::number::fixed(x, digits)
         }
     }
 }
 
-fn cell<'a>(r: &'a Row, key: &str) -> &'a Value {
-    r.iter().find(|(k, _)| k == key).map_or(&Value::Null, |(_, v)| v)
-}
-
-/// The table form: the leading columns `lead`, then the sources' shares of the azimuth and
-/// of the inclination in two blocks; sources that are zero everywhere are named below.
-fn write_table(w: &mut dyn Write, rows: &[Row], lead: &[(&str, &str)]) -> Result<()> {
-    let zero = |key: &str| {
+/// The table form: the leading columns (`headers`, each row's cells), then the sources'
+/// shares of the azimuth and of the inclination in two blocks; sources that are zero
+/// everywhere are named below.
+fn write_table(w: &mut dyn Write, headers: &[&str], rows: &[(Vec<String>, &Sigmas)]) -> Result<()> {
+    let zero = |s: Source, angle: &str| {
         rows.iter()
-            .all(|r| cell(r, key).as_f64().map_or(true, |x| x.abs() < ZERO_DEG))
+            .all(|(_, r)| r.by_source.share(s, angle).map_or(true, |x| x.abs() < ZERO_DEG))
     };
-    for (angle, total, title) in [
-        (
-            "azimuth",
-            "sigma_azimuth_deg",
-            "azimuth (a vertical station: its heading, H), deg",
-        ),
-        ("inclination", "sigma_inclination_deg", "inclination, deg"),
+    for (angle, title) in [
+        ("azimuth", "azimuth (a vertical station: its heading, H), deg"),
+        ("inclination", "inclination, deg"),
     ] {
-        let sources: Vec<Source> = Source::ALL
-            .into_iter()
-            .filter(|s| !zero(&format!("{}_{angle}_deg", s.name())))
-            .collect();
-        let mut headers: Vec<&str> = lead.iter().map(|(h, _)| *h).collect();
-        headers.push("sigma");
-        headers.extend(sources.iter().map(|s| s.name()));
+        let sources: Vec<Source> = Source::ALL.into_iter().filter(|s| !zero(*s, angle)).collect();
+        let mut h: Vec<&str> = headers.to_vec();
+        h.push("sigma");
+        h.extend(sources.iter().map(|s| s.name()));
         let cells: Vec<Vec<String>> = rows
             .iter()
-            .map(|r| {
-                let mut c: Vec<String> = lead
-                    .iter()
-                    .map(|(_, k)| match cell(r, k) {
-                        Value::Null => "-".into(),
-                        Value::String(s) => s.clone(),
-                        Value::Number(n) if n.is_u64() => n.to_string(),
-                        Value::Number(n) => format!("{:.2}", n.as_f64().unwrap_or(f64::NAN)),
-                        v => v.to_string(),
-                    })
-                    .collect();
-                let sigma = match (angle, cell(r, total)) {
-                    ("azimuth", Value::Null) if !cell(r, "sigma_heading_deg").is_null() => {
-                        format!("H{}", sig3(cell(r, "sigma_heading_deg")))
-                    }
-                    (_, v) => sig3(v),
-                };
-                c.push(sigma);
-                c.extend(
-                    sources
-                        .iter()
-                        .map(|s| sig3(cell(r, &format!("{}_{angle}_deg", s.name())))),
-                );
+            .map(|(lead, r)| {
+                let mut c = lead.clone();
+                c.push(match (angle, r.sigma_azimuth_deg, r.sigma_heading_deg) {
+                    ("azimuth", None, Some(h)) => format!("H{}", sig3(Some(h))),
+                    ("azimuth", a, _) => sig3(a),
+                    _ => sig3(r.sigma_inclination_deg),
+                });
+                c.extend(sources.iter().map(|s| sig3(r.by_source.share(*s, angle))));
                 c
             })
             .collect();
         writeln!(w, "\n1-sigma {title}, by source:")?;
-        write!(w, "{}", render_table(&headers, &cells))?;
+        write!(w, "{}", render_table(&h, &cells))?;
     }
     // A source is named as zero where both its shares are zero everywhere.
     let unused: Vec<&str> = Source::ALL
         .into_iter()
-        .filter(|s| zero(&format!("{}_azimuth_deg", s.name())) && zero(&format!("{}_inclination_deg", s.name())))
+        .filter(|s| zero(*s, "azimuth") && zero(*s, "inclination"))
         .map(|s| s.name())
         .collect();
     if !unused.is_empty() {
         writeln!(w, "zero everywhere: {}", unused.join(", "))?;
     }
-    writeln!(w, "(-: undefined or unbounded; 1 sigma, propagated through the method)")?;
+    writeln!(
+        w,
+        "(-: undefined or unbounded; 1 sigma, propagated through the method; rounded to 3 \
+         significant digits, --format json: full precision)"
+    )?;
     Ok(())
 }
 
@@ -447,9 +591,47 @@ fn toolface_note(any_unknown: bool) -> String {
     }
 }
 
+/// What the per-station form computed: the input, its metadata, the latitude used (deg, as
+/// given), the setup, the rows (lengths in `unit`).
+struct Budgeted {
+    file: String,
+    metadata: Metadata,
+    latitude_deg: f64,
+    setup: Setup,
+    rows: Vec<StationRowM>,
+    unit: LengthUnit,
+}
+
+impl Budgeted {
+    fn document(&self) -> StationDoc {
+        StationDoc {
+            file: self.file.clone(),
+            latitude_deg: self.latitude_deg,
+            method: self.setup.opts.method.name(),
+            gyro_noise: noise_json(&self.setup),
+            stations: self
+                .rows
+                .iter()
+                .map(|r| StationRow::new(self.unit, r.clone()))
+                .collect(),
+        }
+    }
+}
+
+/// The latitude a site was made at, deg, as given (`--latitude`, else the input's
+/// `latitude_deg`): the number written, not its radians' degrees.
+fn given_latitude_deg(flag: Option<f64>, meta: &Metadata, file: &str, site: &Site) -> Result<f64> {
+    Ok(match flag {
+        Some(l) => l,
+        None => meta
+            .latitude_deg(file)?
+            .unwrap_or_else(|| site.latitude_rad.to_degrees()),
+    })
+}
+
 /// `budget --stations FILE` or `budget LOG`: the per-station budget.
 pub fn run(args: &Args, guard: &mut Guard, answer: super::Answer) -> Result<()> {
-    let (file, site, setup, rows, unit) = match (&args.log, &args.stations) {
+    let b = match (&args.log, &args.stations) {
         (Some(_), Some(_)) => bail!("budget: give a raw LOG or --stations FILE, not both"),
         (None, None) => bail!(
             "budget: nothing to budget: give a raw LOG, --stations FILE (add --model for the covariance), --sweep or --write-model"
@@ -457,39 +639,58 @@ pub fn run(args: &Args, guard: &mut Guard, answer: super::Answer) -> Result<()> 
         (Some(log), None) => from_log(args, log, guard)?,
         (None, Some(st)) => from_stations(args, st)?,
     };
-    let method = setup.opts.method.name();
-    let head = json!({"file": file, "latitude_deg": site.latitude_rad.to_degrees(), "method": method,
-                      "gyro_noise": noise_json(&setup)});
+    let method = b.setup.opts.method.name();
+    let md = format!("md_{}", b.unit.suffix());
+    let lead = |r: &StationRowM| {
+        vec![
+            r.station.to_string(),
+            crate::io::number::plain(r.md),
+            units::csv_cell(r.inclination_deg),
+            units::csv_cell(r.azimuth_deg),
+            units::csv_cell(r.toolface_deg),
+        ]
+    };
     emit(args.common.output.as_deref(), |w| match args.common.format {
-        Format::Json => write_json(w, &head, "stations", &rows),
-        Format::Csv => write_csv(w, &rows),
-        Format::Table => {
-            let unknown = rows.iter().any(|r| cell(r, "toolface_deg").is_null());
-            writeln!(
+        Format::Json => Ok(crate::io::json::write(w, &b.document())?),
+        Format::Csv => {
+            let meta = units::csv_metadata(&b.metadata, Some(b.latitude_deg), Some(b.unit), None);
+            let rows: Vec<(Vec<String>, &Sigmas)> = b.rows.iter().map(|r| (lead(r), &r.sigmas)).collect();
+            write_csv(
                 w,
-                "{file}: {} stations, method {method}, latitude {:.4} deg{}",
-                rows.len(),
-                site.latitude_rad.to_degrees(),
-                toolface_note(unknown)
-            )?;
-            writeln!(w, "{}", noise_line(&setup))?;
-            let md = format!("md_{unit}");
-            write_table(
-                w,
+                Some(&meta),
+                &["station", md.as_str(), "inclination_deg", "azimuth_deg", "toolface_deg"],
                 &rows,
-                &[
-                    ("stn", "station"),
-                    (&md, &md),
-                    ("inc_deg", "inclination_deg"),
-                    ("azi_deg", "azimuth_deg"),
-                ],
             )
         }
+        Format::Table => {
+            let unknown = b.rows.iter().any(|r| r.toolface_deg.is_none());
+            writeln!(
+                w,
+                "{}: {} stations, method {method}, latitude {:.4} deg{}",
+                b.file,
+                b.rows.len(),
+                b.latitude_deg,
+                toolface_note(unknown)
+            )?;
+            writeln!(w, "{}", noise_line(&b.setup))?;
+            let rows: Vec<(Vec<String>, &Sigmas)> = b
+                .rows
+                .iter()
+                .map(|r| {
+                    let cells = vec![
+                        r.station.to_string(),
+                        lead_cell(Some(r.md)),
+                        lead_cell(r.inclination_deg),
+                        lead_cell(r.azimuth_deg),
+                    ];
+                    (cells, &r.sigmas)
+                })
+                .collect();
+            write_table(w, &["stn", md.as_str(), "inc_deg", "azi_deg"], &rows)
+        }
     })?;
-    super::keep_answer(answer, |w| write_json(w, &head, "stations", &rows))
+    super::keep_answer(answer, |w| Ok(crate::io::json::write(w, &b.document())?))
 }
-
-type Budgeted = (String, Site, Setup, Vec<Row>, &'static str);
 
 /// The well of a stations file: md, inclination, azimuth, and the toolface where given.
 fn from_stations(args: &Args, path: &Path) -> Result<Budgeted> {
@@ -498,9 +699,9 @@ fn from_stations(args: &Args, path: &Path) -> Result<Budgeted> {
     let f = crate::io::text::open(path).with_context(|| format!("cannot open {name}"))?;
     let table = crate::io::stations_file::read_stations(f, &name)?;
     let site = site_of(&table.metadata, args.common.latitude, &name)?;
+    let latitude_deg = given_latitude_deg(args.common.latitude, &table.metadata, &name, &site)?;
     let setup = setup(args, table.metadata.get_f64("tau_s", &name)?)?;
-    let unit = table.unit;
-    let md_key = format!("md_{}", unit.suffix());
+    let unit = args.length.or_input(table.unit);
     let rows = table
         .rows
         .par_iter()
@@ -512,21 +713,24 @@ fn from_stations(args: &Args, path: &Path) -> Result<Budgeted> {
                 toolface_rad: r.toolface_rad,
             };
             let b = station_budget(&att, &site, &setup.opts);
-            let mut row: Row = vec![
-                ("station".into(), json!(i + 1)),
-                (md_key.clone(), num(r.md_m / unit.metres())),
-                ("inclination_deg".into(), num(r.inclination_rad.to_degrees())),
-                ("azimuth_deg".into(), num(wrap_360(r.azimuth_rad.to_degrees()))),
-                (
-                    "toolface_deg".into(),
-                    r.toolface_rad.map_or(Value::Null, |t| num(wrap_360(t.to_degrees()))),
-                ),
-            ];
-            row.extend(budget_cells(b.as_ref()));
-            row
+            StationRowM {
+                station: i + 1,
+                md: r.md_m / unit.metres(),
+                inclination_deg: units::finite(r.inclination_rad.to_degrees()),
+                azimuth_deg: units::finite(wrap_360(r.azimuth_rad.to_degrees())),
+                toolface_deg: r.toolface_rad.and_then(|t| units::finite(wrap_360(t.to_degrees()))),
+                sigmas: budget_cells(b.as_ref()),
+            }
         })
         .collect();
-    Ok((name, site, setup, rows, unit.suffix()))
+    Ok(Budgeted {
+        file: name,
+        metadata: table.metadata,
+        latitude_deg,
+        setup,
+        rows,
+        unit,
+    })
 }
 
 /// A raw log (or a position summary): read and calibrated as `compass` does, each station
@@ -547,7 +751,10 @@ fn from_log(args: &Args, path: &Path, guard: &mut Guard) -> Result<Budgeted> {
     crate::cmd::guard_metadata_calibration(guard, &loaded.applied, &loaded.file);
     guard.check()?;
     let site = site_of(&loaded.metadata, args.common.latitude, &loaded.file)?;
+    let latitude_deg = given_latitude_deg(args.common.latitude, &loaded.metadata, &loaded.file, &site)?;
     let setup = setup(args, loaded.metadata.get_f64("tau_s", &loaded.file)?)?;
+    // A log's depths are metres.
+    let unit = args.length.or_input(LengthUnit::Metre);
     let gyro_axis = loaded
         .calibration()
         .map_or_else(nalgebra::Vector3::x, |c| c.gyro_axis());
@@ -556,25 +763,28 @@ fn from_log(args: &Args, path: &Path, guard: &mut Guard) -> Result<Budgeted> {
         .par_iter()
         .map(|st| {
             let solved = measured_station_budget(&st.positions, &site, &setup.opts, gyro_axis);
-            let deg = |x: Option<f64>| x.map_or(Value::Null, |v| num(v.to_degrees()));
-            let wrapped = |x: Option<f64>| x.map_or(Value::Null, |v| num(wrap_360(v.to_degrees())));
+            let deg = |x: Option<f64>| x.and_then(|v| units::finite(v.to_degrees()));
+            let wrapped = |x: Option<f64>| x.and_then(|v| units::finite(wrap_360(v.to_degrees())));
             let att = solved.as_ref().map(|s| s.0);
             let vertical = solved.as_ref().is_some_and(|s| s.1.vertical);
-            let mut row: Row = vec![
-                ("station".into(), json!(st.station)),
-                ("md_m".into(), num(st.md_m)),
-                ("inclination_deg".into(), deg(att.map(|a| a.inclination_rad))),
-                (
-                    "azimuth_deg".into(),
-                    wrapped(att.filter(|_| !vertical).map(|a| a.azimuth_rad)),
-                ),
-                ("toolface_deg".into(), wrapped(att.and_then(|a| a.toolface_rad))),
-            ];
-            row.extend(budget_cells(solved.as_ref().map(|s| &s.1)));
-            row
+            StationRowM {
+                station: st.station,
+                md: st.md_m / unit.metres(),
+                inclination_deg: deg(att.map(|a| a.inclination_rad)),
+                azimuth_deg: wrapped(att.filter(|_| !vertical).map(|a| a.azimuth_rad)),
+                toolface_deg: wrapped(att.and_then(|a| a.toolface_rad)),
+                sigmas: budget_cells(solved.as_ref().map(|s| &s.1)),
+            }
         })
         .collect();
-    Ok((loaded.file.clone(), site, setup, rows, "m"))
+    Ok(Budgeted {
+        file: loaded.file.clone(),
+        metadata: loaded.metadata.clone(),
+        latitude_deg,
+        setup,
+        rows,
+        unit,
+    })
 }
 
 /// `budget --sweep`: the budget against inclination, azimuth and latitude around a base point.
@@ -601,16 +811,41 @@ pub fn run_sweep(args: &Args) -> Result<()> {
         toolface_rad: tf_deg.map(f64::to_radians),
     };
     let points = sweep(&base, lat_deg.to_radians(), &setup.opts);
-    let rows: Vec<Row> = points.iter().map(sweep_row).collect();
+    let rows: Vec<SweepRow> = points.iter().map(sweep_row).collect();
     let method = setup.opts.method.name();
+    let lead = |r: &SweepRow| {
+        vec![
+            r.axis.to_string(),
+            crate::io::number::plain(r.inclination_deg),
+            crate::io::number::plain(r.azimuth_deg),
+            crate::io::number::plain(r.latitude_deg),
+            units::csv_cell(r.toolface_deg),
+        ]
+    };
     emit(args.common.output.as_deref(), |w| match args.common.format {
         Format::Json => {
-            let head = json!({"method": method, "gyro_noise": noise_json(&setup),
-                              "base": {"inclination_deg": inc_deg, "azimuth_deg": az_deg,
-                                       "toolface_deg": tf_deg, "latitude_deg": lat_deg}});
-            write_json(w, &head, "points", &rows)
+            let doc = SweepDoc {
+                method,
+                gyro_noise: noise_json(&setup),
+                base: SweepBase {
+                    inclination_deg: inc_deg,
+                    azimuth_deg: az_deg,
+                    toolface_deg: tf_deg,
+                    latitude_deg: lat_deg,
+                },
+                points: rows.clone(),
+            };
+            Ok(crate::io::json::write(w, &doc)?)
         }
-        Format::Csv => write_csv(w, &rows),
+        Format::Csv => {
+            let cells: Vec<(Vec<String>, &Sigmas)> = rows.iter().map(|r| (lead(r), &r.sigmas)).collect();
+            write_csv(
+                w,
+                None,
+                &["axis", "inclination_deg", "azimuth_deg", "latitude_deg", "toolface_deg"],
+                &cells,
+            )
+        }
         Format::Table => {
             writeln!(
                 w,
@@ -622,33 +857,39 @@ pub fn run_sweep(args: &Args) -> Result<()> {
             )?;
             writeln!(w, "{}", noise_line(&setup))?;
             for axis in ["inclination", "azimuth", "latitude"] {
-                let part: Vec<Row> = rows.iter().filter(|r| cell(r, "axis") == axis).cloned().collect();
                 let key = format!("{axis}_deg");
+                let part: Vec<(Vec<String>, &Sigmas)> = rows
+                    .iter()
+                    .filter(|r| r.axis == axis)
+                    .map(|r| {
+                        let x = match axis {
+                            "inclination" => r.inclination_deg,
+                            "azimuth" => r.azimuth_deg,
+                            _ => r.latitude_deg,
+                        };
+                        (vec![lead_cell(Some(x))], &r.sigmas)
+                    })
+                    .collect();
                 writeln!(w, "\nagainst {axis}:")?;
-                write_table(w, &part, &[(&key, &key)])?;
+                write_table(w, &[key.as_str()], &part)?;
             }
             Ok(())
         }
     })
 }
 
-fn sweep_row(p: &SweepPoint) -> Row {
-    // The grid is in whole degrees: give them back without the radians' rounding.
-    let d = |rad: f64| num((rad.to_degrees() * 1e9).round() / 1e9);
-    let mut row: Row = vec![
-        ("axis".into(), json!(p.axis.name())),
-        ("inclination_deg".into(), d(p.attitude.inclination_rad)),
-        ("azimuth_deg".into(), d(crate::units::wrap_2pi(p.attitude.azimuth_rad))),
-        ("latitude_deg".into(), d(p.latitude_rad)),
-        (
-            "toolface_deg".into(),
-            p.attitude
-                .toolface_rad
-                .map_or(Value::Null, |t| d(crate::units::wrap_2pi(t))),
-        ),
-    ];
-    row.extend(budget_cells(p.budget.as_ref()));
-    row
+fn sweep_row(p: &SweepPoint) -> SweepRow {
+    // The grid is in whole degrees: give them back without the radians' rounding (and
+    // without a negative zero).
+    let d = |rad: f64| (rad.to_degrees() * 1e9).round() / 1e9 + 0.0;
+    SweepRow {
+        axis: p.axis.name(),
+        inclination_deg: d(p.attitude.inclination_rad),
+        azimuth_deg: d(crate::units::wrap_2pi(p.attitude.azimuth_rad)),
+        latitude_deg: d(p.latitude_rad),
+        toolface_deg: p.attitude.toolface_rad.map(|t| d(crate::units::wrap_2pi(t))),
+        sigmas: budget_cells(p.budget.as_ref()),
+    }
 }
 
 /// The probe's model as written by `--write-model`: [`point_model`] plus the sensor
