@@ -303,7 +303,7 @@ fn trajectory_budget_adds_the_sigma_columns() {
         String::from_utf8(out.stdout).unwrap()
     };
     let with = csv(&["--budget", &model(5), "--latitude", "-40"]);
-    assert!(with.lines().next().unwrap().ends_with(
+    assert!(with.lines().find(|l| !l.starts_with('#')).unwrap().ends_with(
         "closure_direction_deg,azimuth_source,sigma_tvd_m,sigma_lateral_m,sigma_highside_m,ellipse_major_m,ellipse_minor_m,ellipse_azimuth_deg"
     ));
     assert!(!csv(&[]).contains("sigma_tvd_m"));

@@ -74,7 +74,10 @@ const EXAMPLES: &[(&str, &[&str])] = &[
             "-q",
         ],
     ),
-    ("budget-station", &["budget", "data/demo-point.csv", "--format", "json", "-q"]),
+    (
+        "budget-station",
+        &["budget", "data/demo-point.csv", "--format", "json", "-q"],
+    ),
     (
         "budget-station",
         &[

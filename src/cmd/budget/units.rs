@@ -134,8 +134,10 @@ mod tests {
         assert_eq!(csv_cell(Some(f64::NAN)), "");
         assert_eq!(csv_cell(None), "");
         assert_eq!(csv_cell(Some(0.1 + 0.2)), "0.30000000000000004");
-        let mut input = Metadata::default();
-        input.kind = Some("gyrosurvey-stations 1".into());
+        let mut input = Metadata {
+            kind: Some("gyrosurvey-stations 1".into()),
+            ..Metadata::default()
+        };
         input.set("well", "w");
         input.set("latitude_deg", "10");
         let m = csv_metadata(&input, Some(61.2), Some(LengthUnit::Foot), Some("x"));
