@@ -105,10 +105,11 @@ fn assert_budget_undefined(formula: &str, value: &str, why: &str) {
     args.extend(["--format", "csv", "-q"]);
     let (code, out, _) = run(&args);
     assert_eq!(code, 1);
-    let mut lines = out.lines();
+    // After the metadata block: the header, then the rows.
+    let mut lines = out.lines().skip_while(|l| l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let sigma = header.iter().position(|h| *h == "sigma_tvd_m").unwrap();
-    let row: Vec<&str> = out.lines().nth(2).unwrap().split(',').collect();
+    let row: Vec<&str> = lines.nth(1).unwrap().split(',').collect();
     assert_eq!(row[0], "60");
     assert!(row[3..].iter().all(|c| c.is_empty()), "{row:?}");
     assert_eq!(row[sigma], "");
