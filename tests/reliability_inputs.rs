@@ -108,7 +108,9 @@ fn unclosed_quote_in_a_stations_file_is_refused_naming_its_line() {
     write(dir.path(), "ok.stations.csv", hundred_stations("10,1,1,\"x, y\""));
     let r = run_in(dir.path(), &["trajectory", "ok.stations.csv", "--format", "csv"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    assert_eq!(String::from_utf8_lossy(&r.stdout).lines().count(), 101);
+    // The header and the 100 stations after the `#` block.
+    let out = String::from_utf8_lossy(&r.stdout).into_owned();
+    assert_eq!(out.lines().filter(|l| !l.starts_with('#')).count(), 101, "{out}");
 }
 
 #[test]

@@ -333,7 +333,11 @@ fn a_symlink_planted_at_the_old_temporary_name_is_not_followed() {
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious\n");
     let meta = std::fs::symlink_metadata(&out).unwrap();
     assert!(meta.file_type().is_file(), "the output is a regular file, not a link");
-    assert!(std::fs::read_to_string(&out).unwrap().starts_with("station,"));
+    assert!(std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .find(|l| !l.starts_with('#'))
+        .is_some_and(|header| header.starts_with("station,")));
     // The planted link is left as it was; nothing else is.
     assert!(std::fs::symlink_metadata(&planted).unwrap().file_type().is_symlink());
     let mut want = vec![

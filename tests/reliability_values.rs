@@ -167,7 +167,7 @@ fn trajectory_budget_with_an_undefined_term_prints_undefined_and_fails() {
                 assert!(r["tvd_m"].as_f64().unwrap() > 59.9);
             }
             "csv" => {
-                let row = out.lines().nth(2).unwrap();
+                let row = out.lines().filter(|l| !l.starts_with('#')).nth(2).unwrap();
                 assert!(row.ends_with(",,,,,,"), "{row}");
             }
             _ => assert!(out.contains("undefined"), "{out}"),

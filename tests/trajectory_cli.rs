@@ -166,8 +166,9 @@ fn csv_keeps_the_input_columns_and_feet_stay_feet() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     // The input's metadata and the listing's conventions first, then the header.
+    let block: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
     assert!(
-        text.contains("\n# length_unit = ft\n# north_reference = true\n"),
+        block.contains(&"# length_unit = ft") && block.contains(&"# north_reference = true"),
         "{text}"
     );
     let mut lines = text.lines().skip_while(|l| l.starts_with('#'));
@@ -206,7 +207,7 @@ fn csv_keeps_the_input_columns_and_feet_stay_feet() {
         .output()
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
     assert!(
         lines[0].starts_with("md_m,inclination_deg,azimuth_deg,toolface_deg,note,north_m,"),
         "{text}"
@@ -382,7 +383,7 @@ fn a_full_tie_on_reaches_the_published_td_of_iscwsa_1() {
         assert!((num(first, "dls_deg_30m") - want_dls).abs() < 1e-3, "{first}");
         // CSV and the table list it first too.
         let csv = common::stdout(&["trajectory", path, "--tie-in", tie, "--format", "csv"]);
-        let mut csv_lines = csv.lines();
+        let mut csv_lines = csv.lines().skip_while(|l| l.starts_with('#'));
         assert!(csv_lines.next().unwrap().ends_with(",tie_in"));
         let row0 = csv_lines.next().unwrap();
         // The input's extra column (tvd_published_m) is empty on the tie-in row.
