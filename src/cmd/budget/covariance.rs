@@ -264,7 +264,7 @@ fn write_csv(w: &mut dyn Write, r: &CovReport) -> Result<()> {
         "covariances to 1e-{COV_DECIMALS} {u}2, lengths to 1e-{LENGTH_DECIMALS} {u}, angles to \
          1e-{ANGLE_DECIMALS} deg (--format json: full precision)"
     );
-    units::csv_metadata(r.metadata, Some(r.latitude_deg), Some(r.unit), Some(&rounded)).write_to(w)?;
+    units::csv_metadata(r.metadata, r.latitude_deg, r.unit, Some(&rounded)).write_to(w)?;
     let mut header: Vec<String> = r.head_names().to_vec();
     header.extend(covariance_names(r.unit));
     writeln!(w, "{}", header.join(","))?;
@@ -338,6 +338,8 @@ pub struct CovarianceDoc {
     pub confidence: Option<f64>,
     /// The factor on the 1-sigma ellipse axes, `sqrt(-2 ln(1 - confidence))` (1 without).
     pub ellipse_scale: f64,
+    /// The north the azimuths refer to: always `true` (the error models take true azimuths).
+    pub north_reference: &'static str,
     pub stations: Vec<CovStation>,
     /// The terms at the last station, largest horizontal variance first.
     pub terms_at_td: Vec<TermAtTd>,
@@ -402,6 +404,7 @@ fn document(r: &CovReport) -> CovarianceDoc {
         latitude_deg: r.latitude_deg,
         gravity_mps2: r.gravity_mps2,
         confidence: r.confidence,
+        north_reference: "true",
         ellipse_scale: r.scale,
         stations,
         terms_at_td,

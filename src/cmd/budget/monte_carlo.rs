@@ -468,6 +468,8 @@ pub struct MonteCarloDoc {
     pub surveys: usize,
     pub seed: u64,
     pub method: &'static str,
+    /// The north the azimuths refer to: always `true` (the error models take true azimuths).
+    pub north_reference: &'static str,
     pub latitude_deg: f64,
     pub sample_rate_hz: f64,
     pub tau_s: f64,
@@ -669,6 +671,7 @@ impl Report<'_> {
             surveys: self.surveys,
             seed: self.seed,
             method: s.solve.method.name(),
+            north_reference: "true",
             latitude_deg: s.latitude_deg,
             sample_rate_hz: s.acquisition.sample_rate_hz,
             tau_s: s.acquisition.tau_s,
@@ -684,7 +687,7 @@ impl Report<'_> {
         match format {
             Format::Json => crate::io::json::write(w, &doc)?,
             Format::Csv => {
-                let meta = units::csv_metadata(self.metadata, Some(self.setup.latitude_deg), Some(self.unit), None);
+                let meta = units::csv_metadata(self.metadata, self.setup.latitude_deg, self.unit, None);
                 meta.write_to(w)?;
                 let rows = doc.stations.iter().map(Entries::of).collect::<Result<Vec<_>>>()?;
                 let mut out = csv::Writer::from_writer(w);

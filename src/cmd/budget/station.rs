@@ -459,6 +459,8 @@ pub struct StationDoc {
     pub latitude_deg: f64,
     /// The compassing method budgeted: `paper`, `closed`, `lsq`.
     pub method: &'static str,
+    /// The north the azimuths refer to: always `true` (the error models take true azimuths).
+    pub north_reference: &'static str,
     pub gyro_noise: GyroNoiseDoc,
     pub stations: Vec<StationRow>,
 }
@@ -608,6 +610,7 @@ impl Budgeted {
             file: self.file.clone(),
             latitude_deg: self.latitude_deg,
             method: self.setup.opts.method.name(),
+            north_reference: "true",
             gyro_noise: noise_json(&self.setup),
             stations: self
                 .rows
@@ -653,7 +656,7 @@ pub fn run(args: &Args, guard: &mut Guard, answer: super::Answer) -> Result<()> 
     emit(args.common.output.as_deref(), |w| match args.common.format {
         Format::Json => Ok(crate::io::json::write(w, &b.document())?),
         Format::Csv => {
-            let meta = units::csv_metadata(&b.metadata, Some(b.latitude_deg), Some(b.unit), None);
+            let meta = units::csv_metadata(&b.metadata, b.latitude_deg, b.unit, None);
             let rows: Vec<(Vec<String>, &Sigmas)> = b.rows.iter().map(|r| (lead(r), &r.sigmas)).collect();
             write_csv(
                 w,

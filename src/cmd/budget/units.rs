@@ -68,26 +68,14 @@ macro_rules! unit_row {
 }
 pub(crate) use unit_row;
 
-/// The block a budget CSV opens with: the input's metadata (`input`, none for a sweep),
-/// then `latitude_deg` (the latitude used, where there is one), `length_unit` (where the
-/// output has lengths) and `rounded` (what the CSV rounds, where it does).
-pub fn csv_metadata(
-    input: &Metadata,
-    latitude_deg: Option<f64>,
-    unit: Option<LengthUnit>,
-    rounded: Option<&str>,
-) -> Metadata {
-    let mut set: Vec<(&str, String)> = Vec::new();
-    if let Some(l) = latitude_deg {
-        set.push(("latitude_deg", crate::io::number::plain(l)));
-    }
-    if let Some(u) = unit {
-        set.push(("length_unit", u.suffix().into()));
-    }
-    if let Some(r) = rounded {
-        set.push(("rounded", r.into()));
-    }
-    input.for_output(&set)
+/// The block a budget CSV opens with ([`crate::cmd::listing::csv_metadata`]): the input's
+/// metadata, then `latitude_deg` (the latitude used), `length_unit`, `north_reference =
+/// true` (a budget is in true north: the error models take true azimuths) and `rounded`
+/// (what the CSV rounds, where it does).
+pub fn csv_metadata(input: &Metadata, latitude_deg: f64, unit: LengthUnit, rounded: Option<&str>) -> Metadata {
+    let north = crate::cmd::north::North::true_north();
+    let edge = crate::cmd::listing::Edge { unit, north: &north };
+    crate::cmd::listing::csv_metadata(input, Some(latitude_deg), &edge, None, rounded)
 }
 
 /// A CSV cell of a number in full precision (the shortest text that reads back to it, a
@@ -140,11 +128,12 @@ mod tests {
         };
         input.set("well", "w");
         input.set("latitude_deg", "10");
-        let m = csv_metadata(&input, Some(61.2), Some(LengthUnit::Foot), Some("x"));
+        let m = csv_metadata(&input, 61.2, LengthUnit::Foot, Some("x"));
         assert_eq!(m.kind, None);
         assert_eq!(m.get("well"), Some("w"));
         assert_eq!(m.get("latitude_deg"), Some("61.2"));
         assert_eq!(m.get("length_unit"), Some("ft"));
         assert_eq!(m.get("rounded"), Some("x"));
+        assert_eq!(m.get("north_reference"), Some("true"));
     }
 }
