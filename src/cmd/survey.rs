@@ -270,13 +270,12 @@ impl Listing<'_> {
         v
     }
 
-    /// Point `p` (None: a station without a point) as [`Coordinates`].
-    fn coordinates(&self, p: Option<&TrajectoryPoint>) -> Coordinates {
-        let v = p.map(|p| self.values(p));
+    /// A point's [`Listing::values`] (None: a station without a point) as [`Coordinates`].
+    fn coordinates(&self, v: Option<&[f64]>) -> Coordinates {
         let feet = self.edge.unit == LengthUnit::Foot;
         let mut k = 0;
         let mut next = || {
-            let x = v.as_ref().map(|v| v[k]);
+            let x = v.map(|v| v[k]);
             k += 1;
             x
         };
@@ -338,17 +337,20 @@ fn rows(s: &Survey, listing: &Listing) -> Vec<Row> {
         .solutions
         .iter()
         .zip(&s.survey.points)
-        .map(|(sol, p)| Row {
-            solution: SolutionRow::new(sol, &listing.edge),
-            coordinates: listing.coordinates(p.as_ref()),
-            azimuth_source: p.map(|_| {
-                if sol.azimuth_rad.is_some() {
-                    "measured"
-                } else {
-                    "borrowed"
-                }
-            }),
-            values: p.as_ref().map(|p| listing.values(p)),
+        .map(|(sol, p)| {
+            let values = p.as_ref().map(|p| listing.values(p));
+            Row {
+                solution: SolutionRow::new(sol, &listing.edge),
+                coordinates: listing.coordinates(values.as_deref()),
+                azimuth_source: p.map(|_| {
+                    if sol.azimuth_rad.is_some() {
+                        "measured"
+                    } else {
+                        "borrowed"
+                    }
+                }),
+                values,
+            }
         })
         .collect()
 }
@@ -397,16 +399,17 @@ fn tie_row(s: &Survey, settings: &Settings, listing: &Listing) -> Option<TieRow>
     // The tie-in point has no course above it: DLS and the rates are 0.
     let md = listing.edge.length(p.md_m);
     let feet = listing.edge.unit == LengthUnit::Foot;
+    let values = listing.values(&p);
     Some(TieRow {
         tie_in: true,
         md_m: (!feet).then_some(md),
         md_ft: feet.then_some(md),
         inclination_deg: p.inclination_rad.to_degrees(),
         azimuth_deg: listing.edge.azimuth_deg(p.azimuth_rad),
-        coordinates: listing.coordinates(Some(&p)),
+        coordinates: listing.coordinates(Some(&values)),
         azimuth_source: "tie-in",
         md,
-        values: listing.values(&p),
+        values,
     })
 }
 
