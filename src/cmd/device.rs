@@ -349,9 +349,7 @@ impl DeviceInfoDoc {
     /// The keys and values as text, in the document's order (the table's and the CSV's
     /// rows: the one list of keys is the struct's); a string without quotes, null empty.
     fn rows(&self) -> Result<Vec<(String, String)>> {
-        let text = crate::io::json::to_text(self)?;
-        let fields: OrderedFields = serde_json::from_str(&text)?;
-        Ok(fields
+        Ok(crate::io::json::JsonObject::of(self)?
             .0
             .into_iter()
             .map(|(k, v)| {
@@ -363,29 +361,6 @@ impl DeviceInfoDoc {
                 (k, v)
             })
             .collect())
-    }
-}
-
-/// A JSON object's members in the order written (serde_json's map sorts its keys).
-struct OrderedFields(Vec<(String, serde_json::Value)>);
-
-impl<'de> serde::Deserialize<'de> for OrderedFields {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Members;
-        impl<'de> serde::de::Visitor<'de> for Members {
-            type Value = OrderedFields;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a JSON object")
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<OrderedFields, A::Error> {
-                let mut out = Vec::new();
-                while let Some(kv) = m.next_entry()? {
-                    out.push(kv);
-                }
-                Ok(OrderedFields(out))
-            }
-        }
-        d.deserialize_map(Members)
     }
 }
 

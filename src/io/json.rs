@@ -63,6 +63,39 @@ pub fn to_text<T: Serialize + ?Sized>(value: &T) -> io::Result<String> {
     String::from_utf8(out).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))
 }
 
+/// A JSON object with its members in the order written (serde_json's own map sorts its
+/// keys): a JSON Lines log's row, or a document's row read back so that the CSV and table
+/// forms take their columns from the one JSON shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JsonObject(pub Vec<(String, serde_json::Value)>);
+
+impl JsonObject {
+    /// `value` as written by [`to_text`] (full precision, no `-0`), read back in order.
+    pub fn of<T: Serialize + ?Sized>(value: &T) -> io::Result<JsonObject> {
+        serde_json::from_str(&to_text(value)?).map_err(io::Error::from)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for JsonObject {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Members;
+        impl<'de> serde::de::Visitor<'de> for Members {
+            type Value = JsonObject;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<JsonObject, A::Error> {
+                let mut members = Vec::new();
+                while let Some(kv) = m.next_entry()? {
+                    members.push(kv);
+                }
+                Ok(JsonObject(members))
+            }
+        }
+        d.deserialize_map(Members)
+    }
+}
+
 /// The JSON Schema (draft 2020-12) of the [`Document`] whose body is a `T`, titled `title`.
 pub fn schema_of<T: JsonSchema>(title: &str) -> serde_json::Value {
     let mut schema = schemars::schema_for!(Document<T>).to_value();
@@ -149,6 +182,15 @@ mod tests {
         assert!(t.contains("-1e-300"), "{t}");
         assert_eq!(v["b"][2], serde_json::Value::Null);
         assert_eq!(to_text(&[-0.0f64, 2.5]).unwrap(), "[0.0,2.5]");
+        let o = JsonObject::of(&Body {
+            a_m: -0.0,
+            b: vec![],
+            c: None,
+        })
+        .unwrap();
+        let keys: Vec<&str> = o.0.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(keys, ["a_m", "b", "c"]);
+        assert_eq!(o.0[0].1.as_f64().map(f64::is_sign_negative), Some(false));
     }
 
     #[test]

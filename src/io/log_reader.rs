@@ -37,6 +37,7 @@
 
 use crate::core::sample::Sample;
 use crate::error::{DataError, Location, Short};
+use crate::io::json::JsonObject;
 use crate::io::meta::{read_metadata, Metadata};
 use crate::io::number;
 use crate::io::text::{split_csv_line, LineSpan, Lines};
@@ -829,29 +830,6 @@ pub fn open_log(path: &Path, opts: ReadOptions) -> Result<LogReader<crate::io::t
         None => LogFormat::sniff(reader.fill_buf().map_err(|e| DataError::io(Location::file(&file), e))?),
     };
     LogReader::new(reader, &file, format, opts)
-}
-
-/// A JSON object with its keys in the order written.
-struct JsonObject(Vec<(String, serde_json::Value)>);
-
-impl<'de> serde::Deserialize<'de> for JsonObject {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Visit;
-        impl<'de> serde::de::Visitor<'de> for Visit {
-            type Value = JsonObject;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a JSON object, one per line")
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<JsonObject, A::Error> {
-                let mut v = Vec::new();
-                while let Some(entry) = map.next_entry()? {
-                    v.push(entry);
-                }
-                Ok(JsonObject(v))
-            }
-        }
-        d.deserialize_map(Visit)
-    }
 }
 
 /// One line's object; a key given twice in it is an error (JSON leaves it undefined).

@@ -25,6 +25,7 @@ use crate::core::budget::station::{linear_validity, station_budget, BudgetOption
 use crate::core::compass::Method;
 use crate::core::earth::Site;
 use crate::core::trajectory::SurveyStation;
+use crate::io::json::JsonObject;
 use crate::io::meta::Metadata;
 use crate::io::output::{emit, fmt_opt, render_table};
 use crate::io::sensor_file::{read_sensor_file, SensorFile};
@@ -482,42 +483,22 @@ pub struct MonteCarloDoc {
     pub td: Option<McTd>,
 }
 
-/// A JSON object's entries in their written order (the CSV columns and the table's
+/// A document row's members in their written order (the CSV columns and the table's
 /// lookups come from the JSON rows, so the three forms cannot disagree).
-struct Entries(Vec<(String, serde_json::Value)>);
-
-impl<'de> serde::Deserialize<'de> for Entries {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = Entries;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("an object")
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Entries, A::Error> {
-                let mut v = Vec::new();
-                while let Some(e) = m.next_entry()? {
-                    v.push(e);
-                }
-                Ok(Entries(v))
-            }
-        }
-        d.deserialize_map(V)
-    }
-}
+struct Entries(JsonObject);
 
 impl Entries {
     fn of<T: Serialize>(row: &T) -> Result<Entries> {
-        Ok(serde_json::from_str(&serde_json::to_string(row)?)?)
+        Ok(Entries(JsonObject::of(row)?))
     }
 
     fn get(&self, name: &str) -> Option<f64> {
-        self.0.iter().find(|(k, _)| k == name).and_then(|(_, v)| v.as_f64())
+        self.0 .0.iter().find(|(k, _)| k == name).and_then(|(_, v)| v.as_f64())
     }
 
     /// The CSV cells: numbers in full precision (no negative zero), null empty.
     fn cells(&self) -> impl Iterator<Item = String> + '_ {
-        self.0.iter().map(|(_, v)| match v {
+        self.0 .0.iter().map(|(_, v)| match v {
             serde_json::Value::Null => String::new(),
             serde_json::Value::Number(n) if n.is_f64() => units::csv_cell(n.as_f64()),
             serde_json::Value::String(s) => s.clone(),
@@ -692,7 +673,7 @@ impl Report<'_> {
                 let rows = doc.stations.iter().map(Entries::of).collect::<Result<Vec<_>>>()?;
                 let mut out = csv::Writer::from_writer(w);
                 if let Some(first) = rows.first() {
-                    out.write_record(first.0.iter().map(|(k, _)| k.as_str()))?;
+                    out.write_record(first.0 .0.iter().map(|(k, _)| k.as_str()))?;
                 }
                 for r in &rows {
                     out.write_record(r.cells())?;
