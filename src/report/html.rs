@@ -138,29 +138,8 @@ pub fn page(title: &str, body: &str) -> String {
     )
 }
 
-const STYLE: &str = "\
-body { font-family: 'DejaVu Sans', Verdana, sans-serif; font-size: 13px; color: #111; margin: 1.5em auto; max-width: 1180px; padding: 0 1em; }
-h1 { font-size: 22px; margin-bottom: 0.2em; }
-h2 { font-size: 18px; border-bottom: 2px solid #036; padding-bottom: 0.2em; margin-top: 2em; }
-h3 { font-size: 15px; color: #036; margin: 1.4em 0 0.4em; }
-p.sub { color: #444; margin-top: 0; }
-table { border-collapse: collapse; margin: 0.4em 0 0.8em; }
-th, td { border: 1px solid #bbb; padding: 2px 6px; text-align: left; vertical-align: top; }
-thead th { background: #e8eef4; position: sticky; top: 0; }
-td.n { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
-table.facts th { background: #f3f5f7; font-weight: normal; color: #333; white-space: nowrap; }
-tr.fail td { background: #fde2e2; }
-tr.td td { font-weight: bold; background: #eef6e8; }
-.pass { color: #05631b; font-weight: bold; }
-.failed { color: #b00000; font-weight: bold; }
-.note { color: #444; font-size: 12px; }
-nav ul { columns: 3; margin: 0.3em 0; }
-figure { margin: 0.5em 0; }
-figcaption { color: #333; font-size: 12px; margin-top: 0.3em; max-width: 900px; }
-svg.plot { display: block; width: 100%; max-width: 900px; height: auto; border: 1px solid #ddd; }
-.scroll { max-height: 640px; overflow: auto; display: inline-block; }
-@media print { .scroll { max-height: none; overflow: visible; } section.plot { break-inside: avoid; } h2 { break-before: page; } }
-";
+/// The page's one style sheet (screen and print rules), inlined in its `<style>`.
+const STYLE: &str = include_str!("report.css");
 
 #[cfg(test)]
 mod tests {
