@@ -11,8 +11,8 @@
 //! [`Edge`] converts a value from the inside to the listing's convention; [`csv_metadata`]
 //! states the convention in a CSV's `# key = value` block, so the next command reads it.
 
+pub use crate::core::trajectory::Datum;
 use super::north::North;
-use crate::core::north::NorthReference;
 use crate::io::meta::Metadata;
 use crate::io::stations_file::LengthUnit;
 use anyhow::Result;
@@ -56,16 +56,6 @@ pub struct DatumArgs {
     pub depth_reference: Option<String>,
 }
 
-/// The depth reference of a listing: `tvdss = tvd - elevation` (TVD below mean sea level).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Datum {
-    /// What the depths are measured from (RKB, DF, GL ...), when stated.
-    pub reference: Option<String>,
-    /// # Units
-    /// Metres above mean sea level.
-    pub elevation_m: f64,
-}
-
 impl DatumArgs {
     /// The datum from the options, else from the input's metadata; None where no elevation
     /// is known (a listing then has no TVDSS).
@@ -105,18 +95,12 @@ impl Edge<'_> {
 
     /// A true azimuth (rad) in the listing's north, deg in [0, 360).
     pub fn azimuth_deg(&self, true_rad: f64) -> f64 {
-        crate::units::wrap_360((true_rad - self.north.reference.offset_rad()).to_degrees())
+        self.north.reference.azimuth_deg(true_rad)
     }
 
     /// True north and east offsets (m) in the listing's north and unit.
     pub fn north_east(&self, north_m: f64, east_m: f64) -> (f64, f64) {
-        let (n, e) = match self.north.reference {
-            NorthReference::True => (north_m, east_m),
-            NorthReference::Grid { convergence_rad: c } => {
-                let (s, k) = c.sin_cos();
-                (north_m * k + east_m * s, east_m * k - north_m * s)
-            }
-        };
+        let (n, e) = self.north.reference.north_east(north_m, east_m);
         (self.length(n), self.length(e))
     }
 
@@ -132,15 +116,7 @@ impl Edge<'_> {
 
     /// The north reference and the convergence, in the words a table's header states them.
     pub fn north_text(&self) -> String {
-        match (self.north.reference, self.north.convergence_rad) {
-            (NorthReference::True, None) => "true north".into(),
-            (NorthReference::True, Some(c)) => format!("true north (grid convergence {:.4} deg)", c.to_degrees()),
-            (NorthReference::Grid { convergence_rad }, _) => format!(
-                "grid north (convergence {:.4} deg, {})",
-                convergence_rad.to_degrees(),
-                self.north.source.as_deref().unwrap_or("")
-            ),
-        }
+        self.north.describe()
     }
 }
 
@@ -191,6 +167,7 @@ pub fn latitude_deg(latitude_rad: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::north::NorthReference;
 
     fn grid(c_deg: f64) -> North {
         North {

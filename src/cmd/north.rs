@@ -4,6 +4,7 @@
 //! the longitude's standard zone; the latitude as the command takes it), else metadata
 //! `grid_convergence_deg`.
 
+pub use crate::core::north::North;
 use crate::core::north::{utm_convergence_rad, utm_zone_of, NorthReference};
 use crate::io::meta::Metadata;
 use anyhow::Result;
@@ -30,27 +31,6 @@ pub struct NorthArgs {
 pub enum NorthArg {
     True,
     Grid,
-}
-
-/// The resolved north reference and how the convergence was found.
-#[derive(Debug, Clone, PartialEq)]
-pub struct North {
-    pub reference: NorthReference,
-    /// The grid convergence, rad, where one is known (also under true north, stated).
-    pub convergence_rad: Option<f64>,
-    /// Where it came from (`--grid-convergence-deg`, `UTM zone 31 at 60.0 N, 3.5 E`, ...).
-    pub source: Option<String>,
-}
-
-impl North {
-    /// True north with no convergence known (a listing that offers no `--north`).
-    pub fn true_north() -> North {
-        North {
-            reference: NorthReference::True,
-            convergence_rad: None,
-            source: None,
-        }
-    }
 }
 
 impl NorthArgs {

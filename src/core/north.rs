@@ -32,11 +32,63 @@ impl NorthReference {
         }
     }
 
+    /// A true azimuth (rad) in this north, deg in [0, 360).
+    pub fn azimuth_deg(self, true_rad: f64) -> f64 {
+        crate::units::wrap_360((true_rad - self.offset_rad()).to_degrees())
+    }
+
+    /// True north and east offsets in this north: turned by minus the convergence about
+    /// the vertical (module doc), in the unit they come in.
+    pub fn north_east(self, north: f64, east: f64) -> (f64, f64) {
+        match self {
+            NorthReference::True => (north, east),
+            NorthReference::Grid { convergence_rad: c } => {
+                let (s, k) = c.sin_cos();
+                (north * k + east * s, east * k - north * s)
+            }
+        }
+    }
+
     /// `true` or `grid`, as outputs name it.
     pub fn name(self) -> &'static str {
         match self {
             NorthReference::True => "true",
             NorthReference::Grid { .. } => "grid",
+        }
+    }
+}
+
+/// The resolved north reference and how the convergence was found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct North {
+    pub reference: NorthReference,
+    /// The grid convergence, rad, where one is known (also under true north, stated).
+    pub convergence_rad: Option<f64>,
+    /// Where it came from (`--grid-convergence-deg`, `UTM zone 31 at 60.0 N, 3.5 E`, ...).
+    pub source: Option<String>,
+}
+
+impl North {
+    /// The north reference and the convergence in words: `true north`, `true north (grid
+    /// convergence 1.2345 deg)`, `grid north (convergence 1.2345 deg, SOURCE)`.
+    pub fn describe(&self) -> String {
+        match (self.reference, self.convergence_rad) {
+            (NorthReference::True, None) => "true north".into(),
+            (NorthReference::True, Some(c)) => format!("true north (grid convergence {:.4} deg)", c.to_degrees()),
+            (NorthReference::Grid { convergence_rad }, _) => format!(
+                "grid north (convergence {:.4} deg, {})",
+                convergence_rad.to_degrees(),
+                self.source.as_deref().unwrap_or("")
+            ),
+        }
+    }
+
+    /// True north with no convergence known (a listing that offers no `--north`).
+    pub fn true_north() -> North {
+        North {
+            reference: NorthReference::True,
+            convergence_rad: None,
+            source: None,
         }
     }
 }

@@ -556,6 +556,17 @@ pub fn closure(p: &TrajectoryPoint) -> (f64, f64) {
     )
 }
 
+
+/// The depth reference of a listing: `tvdss = tvd - elevation` (TVD below mean sea level).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Datum {
+    /// What the depths are measured from (RKB, DF, GL ...), when stated.
+    pub reference: Option<String>,
+    /// # Units
+    /// Metres above mean sea level.
+    pub elevation_m: f64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
