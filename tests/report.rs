@@ -9,11 +9,12 @@ mod common;
 use common::{bin, json, root};
 
 /// The items of one log's part, as section ids `log<N>-<item>` (src/report/mod.rs).
-const ITEMS: [&str; 16] = [
+const ITEMS: [&str; 17] = [
     "identification",
     "probe",
     "mode",
     "latitude",
+    "north-reference",
     "depth-reference",
     "running-speed",
     "averaging-time",
@@ -331,8 +332,178 @@ fn identification_probe_and_calibration_are_stated() {
     assert!(id.contains(&log_crc));
     let depth = section(&html, "log1-depth-reference");
     assert!(depth.contains("RKB 12.4 m above MSL"));
-    assert!(depth.contains("MD 0.00 m, N 0.00 m, E 0.00 m, TVD 0.00 m"));
+    // The four-number tie-on: MD, TVD, N, E as given and the first station's direction.
+    let tie = body_rows(depth);
+    assert_eq!(tie.len(), 1, "{depth}");
+    let cells = cells(tie[0]);
+    let first_inc = doc["surveys"][0]["stations"][0]["inclination_deg"].as_f64().unwrap();
+    assert_eq!(cells[0], "0.00");
+    assert_eq!(cells[1], format!("{first_inc:.2}"));
+    assert_eq!(&cells[3..], ["0.00", "0.00", "0.00"]);
+    assert!(depth.contains("a known point"), "{depth}");
     assert!(depth.contains("65.00 deg"));
+    // The calibration file states no id or date: the report says so.
+    assert!(probe.contains("no id stated in the file") && probe.contains("no date stated in the file"));
+}
+
+/// The text of each cell (`<td ...>TEXT</td>`) of a table row.
+fn cells(row: &str) -> Vec<String> {
+    row.split("<td")
+        .skip(1)
+        .map(|c| {
+            let c = &c[c.find('>').unwrap() + 1..];
+            let mut text = String::new();
+            let mut in_tag = false;
+            for ch in c[..c.find("</td>").unwrap()].chars() {
+                match ch {
+                    '<' => in_tag = true,
+                    '>' => in_tag = false,
+                    c if !in_tag => text.push(c),
+                    _ => {}
+                }
+            }
+            text
+        })
+        .collect()
+}
+
+#[test]
+fn the_report_states_north_datum_tie_on_and_sign_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(demo()).unwrap();
+    let (first, rest) = text.split_once('\n').unwrap();
+    let log = dir.path().join("signed.csv");
+    std::fs::write(
+        &log,
+        format!("{first}\n# well = W-7\n# checked_by = K. Lee\n# checked_date = 2026-12-24\n{rest}"),
+    )
+    .unwrap();
+    let cal = dir.path().join("probe.cal.json");
+    std::fs::write(
+        &cal,
+        "{\"id\": \"PRB-17 <lab>\", \"date\": \"2026-11-30\", \"gyro_bias_dph\": 0}\n",
+    )
+    .unwrap();
+    let conventions = [
+        "--north",
+        "grid",
+        "--grid-convergence-deg",
+        "1.5",
+        "--datum-elevation-m",
+        "32.5",
+        "--depth-reference",
+        "RKB",
+        "--tie-in",
+        "0,0,0,0,10,-5",
+    ];
+    let mut extra = conventions.to_vec();
+    extra.extend([
+        "--calibration",
+        cal.to_str().unwrap(),
+        "--prepared-by",
+        "J. O'Brien <QA>",
+        "--prepared-date",
+        "2026-12-25",
+    ]);
+    let (html, doc) = survey(dir.path(), &[&log], &extra);
+    check_page(&html, 1);
+    let s = &doc["surveys"][0];
+    assert_eq!(s["north_reference"], "grid");
+    let td = s["stations"].as_array().unwrap().last().unwrap();
+    // TD in grid north and TVDSS, as the JSON listing gives them.
+    for (key, json_key) in [
+        ("td-north-m", "north_m"),
+        ("td-east-m", "east_m"),
+        ("td-tvd-m", "tvd_m"),
+        ("td-tvdss-m", "tvdss_m"),
+    ] {
+        let want = td[json_key].as_f64().unwrap();
+        assert!(
+            (value(&html, key) - want).abs() <= 0.005 + 1e-9,
+            "{key}: {} vs {want}",
+            value(&html, key)
+        );
+    }
+    assert!((value(&html, "td-tvdss-m") - (value(&html, "td-tvd-m") - 32.5)).abs() < 0.011);
+    assert_eq!(value(&html, "datum-elevation-m"), 32.5);
+    let north = section(&html, "log1-north-reference");
+    assert!(
+        north.contains("grid north (convergence 1.5000 deg, --grid-convergence-deg)"),
+        "{north}"
+    );
+    // The six-number tie-on in grid north: azimuth 0 - 1.5, the offsets turned by -1.5 deg.
+    let depth = section(&html, "log1-depth-reference");
+    assert!(depth.contains("RKB") && depth.contains("TVDSS = TVD"), "{depth}");
+    let row = cells(body_rows(depth)[0]);
+    let g = 1.5f64.to_radians();
+    let (n, e) = (10.0 * g.cos() - 5.0 * g.sin(), -5.0 * g.cos() - 10.0 * g.sin());
+    assert_eq!(
+        row,
+        ["0.00", "0.00", "358.50", "0.00", &format!("{n:.2}"), &format!("{e:.2}")],
+        "{depth}"
+    );
+    assert!(depth.contains("a full tie-on"));
+    // The trajectory listing has the TVDSS column and the tie-in row.
+    let traj = section(&html, "log1-trajectory");
+    assert!(traj.contains("<th>TVDSS (m)</th>"));
+    assert!(cells(body_rows(traj)[0])[0] == "tie-in");
+    // The summary page: the references and the sign-off block.
+    let summary = section(&html, "summary");
+    assert!(summary.contains("grid north") && summary.contains("32.50") && summary.contains("RKB"));
+    let sign = &html[html.find("id=\"sign-off\"").expect("a sign-off block")..];
+    let sign = &sign[..sign.find("</table>").unwrap()];
+    let rows: Vec<&str> = sign.split("<tr>").skip(2).collect();
+    assert_eq!(rows.len(), 3, "{sign}");
+    assert!(
+        rows[0].contains("Prepared by") && rows[0].contains("Brien &lt;QA&gt;"),
+        "{}",
+        rows[0]
+    );
+    assert!(rows[0].contains("2026-12-25"));
+    assert!(rows[1].contains("Checked by") && rows[1].contains("K. Lee") && rows[1].contains("2026-12-24"));
+    assert!(rows[2].contains("Approved by"));
+    assert_eq!(cells(rows[2]), ["", "", ""], "blank lines to sign on: {}", rows[2]);
+    assert!(!html.contains("<QA>") && !html.contains("<lab>"));
+    // The calibration's id and date as its file states them.
+    let probe = section(&html, "log1-probe");
+    assert!(
+        probe.contains("PRB-17 &lt;lab&gt;") && probe.contains("2026-11-30"),
+        "{probe}"
+    );
+    // No path of this machine's binary: the program's name and the arguments as typed.
+    let binary = env!("CARGO_BIN_EXE_gyrosurvey");
+    assert!(
+        !html.contains(binary) && !html.contains("/target/"),
+        "the report names the binary's path"
+    );
+    assert!(section(&html, "log1-identification").contains("gyrosurvey survey "));
+    // Units spelt one way.
+    assert!(!html.contains("deg/hr"), "deg/h everywhere");
+
+    // A date that is not one is a usage error naming it; a calibration's bad date is bad data.
+    let r = bin()
+        .args(["survey"])
+        .arg(&log)
+        .args(["--prepared-date", "2026-02-30", "--report"])
+        .arg(dir.path().join("x.html"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("2026-02-30"));
+    std::fs::write(&cal, "{\"date\": \"30.11.2026\"}\n").unwrap();
+    let r = bin()
+        .args(["survey"])
+        .arg(&log)
+        .arg("--calibration")
+        .arg(&cal)
+        .arg("--report")
+        .arg(dir.path().join("y.html"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("date") && err.contains("30.11.2026"), "{err}");
+    assert!(!dir.path().join("x.html").exists() && !dir.path().join("y.html").exists());
 }
 
 #[test]

@@ -11,8 +11,8 @@
 //! [`Edge`] converts a value from the inside to the listing's convention; [`csv_metadata`]
 //! states the convention in a CSV's `# key = value` block, so the next command reads it.
 
-pub use crate::core::trajectory::Datum;
 use super::north::North;
+pub use crate::core::trajectory::Datum;
 use crate::io::meta::Metadata;
 use crate::io::stations_file::LengthUnit;
 use anyhow::Result;

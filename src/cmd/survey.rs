@@ -56,7 +56,55 @@ pub struct Args {
     #[command(flatten)]
     pub datum: DatumArgs,
     #[command(flatten)]
+    pub sign_off: SignOffArgs,
+    #[command(flatten)]
     pub common: Common,
+}
+
+/// The report's approval block: names and dates (else the log's `prepared_by`,
+/// `prepared_date`, ... metadata; else blank lines to sign on).
+#[derive(Debug, Clone, clap::Args)]
+#[command(next_help_heading = "Report sign-off")]
+pub struct SignOffArgs {
+    /// Who prepared the report (else metadata `prepared_by`).
+    #[arg(long, value_name = "NAME")]
+    pub prepared_by: Option<String>,
+    /// When, YYYY-MM-DD (else metadata `prepared_date`).
+    #[arg(long, value_name = "YYYY-MM-DD", value_parser = super::values::date)]
+    pub prepared_date: Option<String>,
+    /// Who checked it (else metadata `checked_by`).
+    #[arg(long, value_name = "NAME")]
+    pub checked_by: Option<String>,
+    /// When, YYYY-MM-DD (else metadata `checked_date`).
+    #[arg(long, value_name = "YYYY-MM-DD", value_parser = super::values::date)]
+    pub checked_date: Option<String>,
+    /// Who approved it (else metadata `approved_by`).
+    #[arg(long, value_name = "NAME")]
+    pub approved_by: Option<String>,
+    /// When, YYYY-MM-DD (else metadata `approved_date`).
+    #[arg(long, value_name = "YYYY-MM-DD", value_parser = super::values::date)]
+    pub approved_date: Option<String>,
+}
+
+impl SignOffArgs {
+    /// The sign-off block: each option, else the first log's metadata that states it.
+    fn resolve(&self, logs: &[LogReport]) -> crate::report::SignOff {
+        let meta = |key: &str| {
+            logs.iter()
+                .find_map(|l| l.metadata.get(key))
+                .map(|v| v.trim().to_string())
+                .filter(|v| !v.is_empty())
+        };
+        let one = |name: &Option<String>, date: &Option<String>, role: &str| crate::report::Signature {
+            name: name.clone().or_else(|| meta(&format!("{role}_by"))),
+            date: date.clone().or_else(|| meta(&format!("{role}_date"))),
+        };
+        crate::report::SignOff {
+            prepared: one(&self.prepared_by, &self.prepared_date, "prepared"),
+            checked: one(&self.checked_by, &self.checked_date, "checked"),
+            approved: one(&self.approved_by, &self.approved_date, "approved"),
+        }
+    }
 }
 
 /// One log's survey, and what the report states about it (with `--report`).
@@ -117,10 +165,12 @@ pub fn run(args: Args) -> Result<()> {
     // written, and renamed into place after it: a failure leaves neither.
     let report = match &args.report {
         Some(path) => {
+            let logs: Vec<LogReport> = surveys.iter_mut().filter_map(|s| s.report.take()).collect();
             let doc = crate::report::Report {
                 generated_utc: crate::report::facts::now_utc(),
                 command_line: command_line(),
-                logs: surveys.iter_mut().filter_map(|s| s.report.take()).collect(),
+                sign_off: args.sign_off.resolve(&logs),
+                logs,
             };
             let html = crate::report::render(&doc)?;
             let mut f = AtomicFile::create(path)?;
@@ -145,9 +195,11 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
-/// The command line as typed (arguments with spaces quoted), for the report to state.
+/// The command line as typed (arguments with spaces quoted), for the report to state: the
+/// program's name, not the path of its binary on this machine.
 fn command_line() -> String {
-    std::env::args()
+    std::iter::once("gyrosurvey".to_string())
+        .chain(std::env::args().skip(1))
         .map(|a| {
             if a.contains(char::is_whitespace) {
                 format!("'{a}'")
@@ -167,7 +219,23 @@ fn survey_one(log: &Path, args: &Args) -> Result<Survey> {
         super::note(args.common.quiet, n);
     }
     let report = match &args.report {
-        Some(_) => Some(crate::report::gather::log_report(&survey, &settings)?),
+        Some(_) => {
+            let c = &survey.compassed;
+            let conventions = crate::report::Conventions {
+                north: args.north.resolve(
+                    &c.metadata,
+                    &c.file,
+                    Some(super::listing::latitude_deg(c.site.latitude_rad)),
+                )?,
+                depth_reference: args
+                    .datum
+                    .depth_reference
+                    .clone()
+                    .or_else(|| c.metadata.get("depth_reference").map(|v| v.trim().to_string())),
+                datum: args.datum.resolve(&c.metadata, &c.file)?,
+            };
+            Some(crate::report::gather::log_report(&survey, &settings, conventions)?)
+        }
         None => None,
     };
     Ok(Survey { survey, report })

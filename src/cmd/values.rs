@@ -130,9 +130,35 @@ pub fn usage(msg: impl Into<String>) -> anyhow::Error {
     UsageError(msg.into()).into()
 }
 
+/// A calendar date `YYYY-MM-DD` ([`crate::io::text::is_date`]), as given.
+pub fn date(s: &str) -> Result<String, String> {
+    if crate::io::text::is_date(s) {
+        Ok(s.to_string())
+    } else {
+        Err(format!("`{s}` is not a date YYYY-MM-DD"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dates_are_checked_on_the_calendar() {
+        assert_eq!(date("2024-02-29").unwrap(), "2024-02-29");
+        for bad in [
+            "2023-02-29",
+            "2024-13-01",
+            "2024-1-01",
+            "24-01-01",
+            "2024-04-31",
+            "2024-01-00",
+            "x",
+            "2024-01-01T",
+        ] {
+            assert!(date(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn each_rule_refuses_what_it_must() {

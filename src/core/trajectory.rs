@@ -556,7 +556,6 @@ pub fn closure(p: &TrajectoryPoint) -> (f64, f64) {
     )
 }
 
-
 /// The depth reference of a listing: `tvdss = tvd - elevation` (TVD below mean sea level).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Datum {

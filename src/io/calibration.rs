@@ -4,7 +4,7 @@
 //! unknown key is an error that names it (a typo must not pass silently).
 //!
 //! ```json
-//! {"gyro_bias_dph": 2.5, "gyro_scale": 1.0002,
+//! {"id": "PRB-0017-2026-11", "date": "2026-11-30", "gyro_bias_dph": 2.5, "gyro_scale": 1.0002,
 //!  "gyro_g_sensitivity_dph_per_g": [0.4, -0.2, 0.1], "gyro_misalignment_deg": [0.05, -0.02],
 //!  "accel_bias_g": [1e-4, -2e-4, 5e-5], "accel_scale": [1.0001, 0.9998, 1.0],
 //!  "accel_misalignment": [[1, 0.001, 0], [-0.001, 1, 0], [0, 0, 1]],
@@ -27,6 +27,11 @@ use std::path::Path;
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CalibrationFile {
+    /// The calibration's identity and when it was made (`YYYY-MM-DD`), as the report states
+    /// them; they change no number.
+    #[allow(dead_code)]
+    id: Option<String>,
+    date: Option<String>,
     gyro_bias_dph: Option<f64>,
     gyro_scale: Option<f64>,
     gyro_g_sensitivity_dph_per_g: Option<[f64; 3]>,
@@ -66,6 +71,15 @@ impl CalibrationFile {
     /// [0.5, 2]); the misalignment matrix invertible, so the correction cannot zero a
     /// channel.
     fn validate(&self, file: &str) -> Result<(), DataError> {
+        if let Some(d) = &self.date {
+            if !crate::io::text::is_date(d) {
+                return Err(DataError::value(
+                    Location::file(file),
+                    format!("date = {d:?}"),
+                    "must be a date YYYY-MM-DD",
+                ));
+            }
+        }
         let mut values: Vec<(&str, f64)> = Vec::new();
         let mut put = |key: &'static str, xs: &[f64]| values.extend(xs.iter().map(|&x| (key, x)));
         put("gyro_bias_dph", self.gyro_bias_dph.as_slice());

@@ -4,7 +4,7 @@
 //! stations' own checks, the calibration applied and why), the settings it ran with, the
 //! sensor and calibration files as written, and the error model's covariances.
 
-use super::{model, Averaging, Ellipses, FileId, LogReport, Mode, Sensor, SettingsFile};
+use super::{model, Averaging, Conventions, Ellipses, FileId, LogReport, Mode, Sensor, SettingsFile};
 use super::{Error, Result};
 use crate::core::budget::model::ModelSpec;
 use crate::core::budget::probe_continuous::RunStart;
@@ -17,8 +17,8 @@ use crate::survey::{qc_summary, Running, Settings, Survey};
 use std::path::Path;
 
 /// Everything the report states about one surveyed log, from what the survey computed
-/// with `settings`.
-pub fn log_report(survey: &Survey, settings: &Settings) -> Result<LogReport> {
+/// with `settings`, in the listing `conventions` the command resolved.
+pub fn log_report(survey: &Survey, settings: &Settings, conventions: Conventions) -> Result<LogReport> {
     let c = &survey.compassed;
     let facts = &c.facts;
     let file = c.file.as_str();
@@ -93,6 +93,9 @@ pub fn log_report(survey: &Survey, settings: &Settings) -> Result<LogReport> {
         qc_sigmas: settings.compass.qc_sigmas,
         settings: settings_list(settings, mode),
         tie_in: settings.tie_in,
+        north: conventions.north,
+        depth_reference: conventions.depth_reference,
+        datum: conventions.datum,
         vs_azimuth_rad: survey.vs_azimuth_rad,
         running: facts.running,
         averaging: Averaging {

@@ -31,9 +31,10 @@ use crate::core::budget::ipm::StationCovariance;
 use crate::core::budget::model::ModelSpec;
 use crate::core::compass::{Method, StationSolution};
 use crate::core::earth::Site;
+use crate::core::north::North;
 use crate::core::qc::{Flag, RepeatOptions};
 use crate::core::sensor::Acquisition;
-use crate::core::trajectory::{TieIn, TrajectoryPoint};
+use crate::core::trajectory::{Datum, TieIn, TrajectoryPoint};
 use crate::io::meta::Metadata;
 use crate::survey::{QcSummary, RepeatRow};
 pub use error::{Error, Result};
@@ -41,12 +42,13 @@ pub use error::{Error, Result};
 /// The items of a log's part of the report, by section id suffix, with their headings, in
 /// page order: how the survey was made, the plots and the QC, then the listings. Each
 /// log's part has every one (an item that does not apply says so).
-pub const ITEMS: [(&str, &str); 16] = [
+pub const ITEMS: [(&str, &str); 17] = [
     ("identification", "Well and run identification"),
     ("probe", "Probe and calibration"),
     ("mode", "Survey mode and processing"),
     ("latitude", "Latitude, earth rate and gravity"),
-    ("depth-reference", "Depth reference and tie-in"),
+    ("north-reference", "North reference"),
+    ("depth-reference", "Depth reference, datum and tie-on"),
     ("running-speed", "Running speed"),
     ("averaging-time", "Averaging time"),
     ("plot-plan", "Plan view"),
@@ -122,6 +124,15 @@ pub enum Ellipses {
     Unavailable(String),
 }
 
+/// A log's listing conventions, as the command resolved them from its options and the
+/// log's metadata: the north reference, the depth reference and the datum.
+#[derive(Debug, Clone)]
+pub struct Conventions {
+    pub north: North,
+    pub depth_reference: Option<String>,
+    pub datum: Option<Datum>,
+}
+
 /// Everything the report states about one log.
 #[derive(Debug, Clone)]
 pub struct LogReport {
@@ -148,7 +159,13 @@ pub struct LogReport {
     /// Processing settings by name (method, vertical threshold, continuous options).
     pub settings: Vec<(String, String)>,
     pub tie_in: Option<TieIn>,
-    /// Azimuth of the vertical section, rad.
+    /// The north the report's azimuths and north/east offsets refer to (`survey --north`).
+    pub north: North,
+    /// What the depths are measured from (RKB, DF, GL ...), where stated.
+    pub depth_reference: Option<String>,
+    /// The depth reference's elevation above mean sea level, where known (TVDSS).
+    pub datum: Option<Datum>,
+    /// Azimuth of the vertical section, rad, true north.
     pub vs_azimuth_rad: f64,
     /// Continuous mode: how fast the probe ran.
     pub running: Option<Running>,
@@ -167,6 +184,16 @@ pub struct LogReport {
 }
 
 impl LogReport {
+    /// A true azimuth (rad) in the report's north, deg in [0, 360).
+    pub fn azimuth_deg(&self, true_rad: f64) -> f64 {
+        self.north.reference.azimuth_deg(true_rad)
+    }
+
+    /// True north and east offsets (m) in the report's north.
+    pub fn north_east(&self, north_m: f64, east_m: f64) -> (f64, f64) {
+        self.north.reference.north_east(north_m, east_m)
+    }
+
     /// Per station its covariance (empty when the model is unavailable).
     pub fn covariances(&self) -> &[Option<StationCovariance>] {
         match &self.ellipses {
@@ -201,13 +228,32 @@ pub fn failed_checks(s: &StationSolution) -> impl Iterator<Item = Flag> + '_ {
     s.qc.iter().copied().filter(|q| q.is_failure())
 }
 
+/// One line of the sign-off block: who, and when they signed (blank lines where not given,
+/// to sign on paper).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Signature {
+    pub name: Option<String>,
+    /// As given (`YYYY-MM-DD`).
+    pub date: Option<String>,
+}
+
+/// The report's approval block: prepared, checked and approved.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SignOff {
+    pub prepared: Signature,
+    pub checked: Signature,
+    pub approved: Signature,
+}
+
 /// The whole report.
 #[derive(Debug, Clone)]
 pub struct Report {
     /// When it was made, `YYYY-MM-DD HH:MM:SS UTC`.
     pub generated_utc: String,
-    /// The command that made it.
+    /// The command that made it: the program's name and its arguments as typed (never
+    /// the path of the binary).
     pub command_line: String,
+    pub sign_off: SignOff,
     pub logs: Vec<LogReport>,
 }
 

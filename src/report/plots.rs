@@ -15,15 +15,27 @@ use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
 use crate::io::plot::{register, FAMILY};
 use crate::units::rps_to_dph;
+use maud::{html, Markup, Render};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::f64::consts::TAU;
 
-/// One plot: the SVG element and its caption (HTML).
+/// One plot: the SVG element and its caption.
 pub struct Plot {
-    pub svg: String,
-    pub caption: String,
+    pub svg: Svg,
+    pub caption: Markup,
+}
+
+/// An `<svg>` element as plotters' SVG writer made it, which escapes every text and
+/// attribute value it writes: the one piece of the page that maud does not escape, and
+/// only [`svg`] makes one.
+pub struct Svg(String);
+
+impl Render for Svg {
+    fn render_to(&self, buffer: &mut String) {
+        buffer.push_str(&self.0);
+    }
 }
 
 /// The probability content of the drawn ellipses.
@@ -45,7 +57,7 @@ type DrawResult = std::result::Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 /// Draws with `draw` on a white `size` canvas and returns the inline `<svg>` element,
 /// labelled `label` for assistive technology.
-fn svg(size: (u32, u32), label: &str, draw: impl FnOnce(&Area) -> DrawResult) -> Result<String> {
+fn svg(size: (u32, u32), label: &str, draw: impl FnOnce(&Area) -> DrawResult) -> Result<Svg> {
     register();
     let mut text = String::new();
     {
@@ -54,15 +66,24 @@ fn svg(size: (u32, u32), label: &str, draw: impl FnOnce(&Area) -> DrawResult) ->
         draw(&root).map_err(|e| Error::Draw(format!("cannot draw {label}: {e}")))?;
         root.present().map_err(|e| Error::Draw(e.to_string()))?;
     }
-    let attrs = format!("class=\"plot\" role=\"img\" aria-label=\"{}\"", super::html::esc(label));
+    // maud escapes the label as text, quotes included, so it is safe inside the attribute.
+    let attrs = format!(
+        "class=\"plot\" role=\"img\" aria-label=\"{}\"",
+        html! { (label) }.into_string()
+    );
     let text = text.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1);
-    Ok(text.replacen("<svg ", &format!("<svg {attrs} "), 1))
+    Ok(Svg(text.replacen("<svg ", &format!("<svg {attrs} "), 1)))
 }
+
+/// Text sizes, px of the drawing: the plots are drawn about 900 px wide and printed about
+/// 680 px wide (A4 or Letter less their margins), so 15 px comes out at 11 px or more.
+const LABEL_PX: u32 = 15;
+const TITLE_PX: u32 = 16;
 
 /// The margin around a chart and the room for its axes' labels, px.
 const MARGIN_PX: u32 = 15;
-const X_LABELS_PX: u32 = 45;
-const Y_LABELS_PX: u32 = 70;
+const X_LABELS_PX: u32 = 50;
+const Y_LABELS_PX: u32 = 80;
 
 /// A chart on `area` over `x` and `y`, with the room for the axes' labels.
 fn chart<'a, 'b>(
@@ -83,8 +104,8 @@ fn mesh(chart: &mut Chart, x: &str, y: &str) -> DrawResult {
         .configure_mesh()
         .x_desc(x)
         .y_desc(y)
-        .label_style((FAMILY, 13))
-        .axis_desc_style((FAMILY, 14))
+        .label_style((FAMILY, LABEL_PX))
+        .axis_desc_style((FAMILY, TITLE_PX))
         .draw()
 }
 
@@ -92,7 +113,7 @@ fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Dr
     chart
         .configure_series_labels()
         .position(pos)
-        .label_font((FAMILY, 13))
+        .label_font((FAMILY, LABEL_PX))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -102,7 +123,7 @@ fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Dr
 /// the page's structure does not depend on the data).
 fn message(area: &Area, text: &str) -> DrawResult {
     let (w, h) = area.dim_in_pixel();
-    let style = TextStyle::from((FAMILY, 18).into_font()).pos(plotters::style::text_anchor::Pos::new(
+    let style = TextStyle::from((FAMILY, TITLE_PX + 2).into_font()).pos(plotters::style::text_anchor::Pos::new(
         plotters::style::text_anchor::HPos::Center,
         plotters::style::text_anchor::VPos::Center,
     ));
@@ -113,7 +134,7 @@ fn message(area: &Area, text: &str) -> DrawResult {
 fn unsolved(size: (u32, u32), label: &str) -> Result<Plot> {
     Ok(Plot {
         svg: svg(size, label, |a| message(a, "no solved station: nothing to plot"))?,
-        caption: "No station was solved.".into(),
+        caption: html! { "No station was solved." },
     })
 }
 
@@ -164,30 +185,90 @@ fn ellipse_outline(east: f64, north: f64, e: &Ellipse, k: f64) -> Vec<(f64, f64)
         .collect()
 }
 
-/// The trajectory's start: the tie-in point or the origin, as (north, east, tvd, vsec).
+/// The trajectory's start: the tie-in point or the origin, as (north, east, tvd, vsec),
+/// north and east in the report's north.
 fn start(r: &LogReport) -> (f64, f64, f64, f64) {
     match &r.tie_in {
         Some(t) => {
             let (s, c) = r.vs_azimuth_rad.sin_cos();
-            (t.north_m, t.east_m, t.tvd_m, t.north_m * c + t.east_m * s)
+            let (n, e) = r.north_east(t.north_m, t.east_m);
+            (n, e, t.tvd_m, t.north_m * c + t.east_m * s)
         }
         None => (0.0, 0.0, 0.0, 0.0),
     }
 }
 
-/// Plan view: north against east at one scale on both axes, the stations, and each
-/// station's horizontal error ellipse at [`ELLIPSE_CONFIDENCE`], exaggerated by a round
-/// factor (stated) so that the ellipse at TD is visible beside the well's extent.
+/// Equal scales on a plotting area `width_px` wide: its height follows the spans' ratio
+/// within [`PLAN_MIN_PX`, `PLAN_MAX_PX`], and the shorter span grows to fill it. Returns
+/// the two ranges and the height, px.
+fn equal_scales(
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    width_px: f64,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>, f64) {
+    let (x_span, y_span) = ((x1 - x0) * 1.08, (y1 - y0) * 1.08);
+    let height_px = (width_px * y_span / x_span.max(1e-9))
+        .clamp(PLAN_MIN_PX, PLAN_MAX_PX)
+        .round();
+    let m_per_px = (x_span / width_px).max(y_span / height_px).max(1.0 / width_px);
+    (
+        padded(x0, x1, 0.0, m_per_px * width_px),
+        padded(y0, y1, 0.0, m_per_px * height_px),
+        height_px,
+    )
+}
+
+/// The room right of a plan view's chart for its north arrow, px.
+const NORTH_ARROW_PX: u32 = 90;
+
+/// A north arrow right of a plan view's chart (outside it, so it hides no data), naming
+/// the north.
+fn north_arrow(root: &Area, size: (u32, u32), north: &str) -> DrawResult {
+    let x = size.0 as i32 - NORTH_ARROW_PX as i32 / 2;
+    let y = MARGIN_PX as i32 + 12;
+    root.draw(&PathElement::new(vec![(x, y + 44), (x, y + 4)], BLACK.stroke_width(2)))?;
+    root.draw(&Polygon::new(
+        vec![(x, y), (x - 7, y + 14), (x + 7, y + 14)],
+        BLACK.filled(),
+    ))?;
+    let centred = |px: u32| {
+        TextStyle::from((FAMILY, px).into_font()).pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ))
+    };
+    root.draw(&Text::new("N".to_string(), (x, y + 48), centred(TITLE_PX)))?;
+    root.draw(&Text::new(north.to_string(), (x, y + 68), centred(LABEL_PX)))
+}
+
+/// Plan view: north against east at one scale on both axes, in the report's north, the
+/// stations, and each station's horizontal error ellipse at [`ELLIPSE_CONFIDENCE`],
+/// exaggerated by a round factor (stated) so that the ellipse at TD is visible beside the
+/// well's extent; a north arrow.
 pub fn plan(r: &LogReport) -> Result<Plot> {
     let label = "Plan view: north against east with error ellipses";
-    let pts: Vec<(f64, f64)> = r.points.iter().flatten().map(|p| (p.east_m, p.north_m)).collect();
+    let gamma = r.north.reference.offset_rad();
+    let pts: Vec<(f64, f64)> = r
+        .points
+        .iter()
+        .flatten()
+        .map(|p| {
+            let (n, e) = r.north_east(p.north_m, p.east_m);
+            (e, n)
+        })
+        .collect();
     let (n0, e0, _, _) = start(r);
     let scale = confidence_scale_2d(ELLIPSE_CONFIDENCE).unwrap_or(1.0);
     let ellipses: Vec<(f64, f64, Ellipse)> = r
         .points
         .iter()
         .zip(r.covariances())
-        .filter_map(|(p, c)| Some((p.as_ref()?.east_m, p.as_ref()?.north_m, c.as_ref()?.ellipse(scale))))
+        .filter_map(|(p, c)| {
+            let (n, e) = r.north_east(p.as_ref()?.north_m, p.as_ref()?.east_m);
+            let mut el = c.as_ref()?.ellipse(scale);
+            el.azimuth_major_rad -= gamma;
+            Some((e, n, el))
+        })
         .collect();
     if pts.is_empty() {
         return unsolved((720, 500), label);
@@ -202,36 +283,16 @@ pub fn plan(r: &LogReport) -> Result<Plot> {
         1.0
     };
     let reach = ellipses.iter().map(|e| k * e.2.semi_major_m).fold(0.0, f64::max);
-    // Equal scales: metres per pixel the same across and up. The plotting area is
-    // PLAN_WIDTH_PX wide (the canvas less its margins and label area) and as tall as the
-    // well's north-south extent needs, within [PLAN_MIN_PX, PLAN_MAX_PX]; the shorter span
-    // grows to fill it.
-    let (east_span, north_span) = ((xe1 - xe0 + 2.0 * reach) * 1.08, (yn1 - yn0 + 2.0 * reach) * 1.08);
-    let height_px = (PLAN_WIDTH_PX * north_span / east_span.max(1e-9))
-        .clamp(PLAN_MIN_PX, PLAN_MAX_PX)
-        .round();
-    let m_per_px = (east_span / PLAN_WIDTH_PX)
-        .max(north_span / height_px)
-        .max(1.0 / PLAN_WIDTH_PX);
-    let xr = padded(xe0 - reach, xe1 + reach, 0.0, m_per_px * PLAN_WIDTH_PX);
-    let yr = padded(yn0 - reach, yn1 + reach, 0.0, m_per_px * height_px);
+    let (xr, yr, height_px) = equal_scales((xe0 - reach, xe1 + reach), (yn0 - reach, yn1 + reach), PLAN_WIDTH_PX);
     let size = (
-        PLAN_WIDTH_PX as u32 + 2 * MARGIN_PX + Y_LABELS_PX,
+        PLAN_WIDTH_PX as u32 + 2 * MARGIN_PX + Y_LABELS_PX + NORTH_ARROW_PX,
         height_px as u32 + 2 * MARGIN_PX + X_LABELS_PX,
     );
+    let north = format!("{} north", r.north.reference.name());
     let svg = svg(size, label, |root| {
-        let mut chart = chart(root, xr, yr)?;
+        let (plot_area, _) = root.split_horizontally(size.0 - NORTH_ARROW_PX);
+        let mut chart = chart(&plot_area, xr, yr)?;
         mesh(&mut chart, "east (m)", "north (m)")?;
-        for (i, (e, n, el)) in ellipses.iter().enumerate() {
-            let s = chart.draw_series(std::iter::once(Polygon::new(
-                ellipse_outline(*e, *n, el, k),
-                ELLIPSE.mix(0.25),
-            )))?;
-            if i == 0 {
-                s.label(format!("{:.0} % ellipse x{k}", 100.0 * ELLIPSE_CONFIDENCE))
-                    .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], ELLIPSE.mix(0.4).filled()));
-            }
-        }
         chart
             .draw_series(LineSeries::new(
                 std::iter::once((e0, n0)).chain(pts.iter().copied()),
@@ -243,47 +304,62 @@ pub fn plan(r: &LogReport) -> Result<Plot> {
         chart.draw_series(std::iter::once(Circle::new((e0, n0), 5, BLACK.stroke_width(2))))?;
         if let Some(&last) = pts.last() {
             chart
-                .draw_series(std::iter::once(Circle::new(last, 5, FAIL.filled())))?
+                .draw_series(std::iter::once(Circle::new(last, 4, FAIL.filled())))?
                 .label("TD")
                 .legend(|(x, y)| Circle::new((x + 10, y), 4, FAIL.filled()));
         }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft)
+        // The ellipses above the path and the TD marker, so that neither hides them.
+        for (i, (e, n, el)) in ellipses.iter().enumerate() {
+            let outline = ellipse_outline(*e, *n, el, k);
+            let s = chart.draw_series(std::iter::once(Polygon::new(outline.clone(), ELLIPSE.mix(0.25))))?;
+            if i == 0 {
+                s.label(format!("{:.0} % ellipse x{k}", 100.0 * ELLIPSE_CONFIDENCE))
+                    .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], ELLIPSE.mix(0.4).filled()));
+            }
+            chart.draw_series(std::iter::once(PathElement::new(outline, ELLIPSE.stroke_width(1))))?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        north_arrow(root, size, &north)
     })?;
+    let start_name = if r.tie_in.is_some() {
+        "tie-in point"
+    } else {
+        "origin (MD 0)"
+    };
     let caption = match ellipses.last() {
-        Some((_, _, e)) => format!(
-            "Equal scales on both axes; the open circle is the {start}. Horizontal error ellipses \
-             at {conf:.0} % confidence ({scale:.3} sigma) from {model}, <b>drawn {k} times their size</b>; at TD \
-             the semi-axes are {a:.2} m and {b:.2} m, the major axis at {az:.1} deg.",
-            start = if r.tie_in.is_some() {
-                "tie-in point"
-            } else {
-                "origin (MD 0)"
-            },
-            conf = 100.0 * ELLIPSE_CONFIDENCE,
-            model = super::html::esc(&r.model_name()),
-            a = e.semi_major_m,
-            b = e.semi_minor_m,
-            az = e.azimuth_major_rad.to_degrees(),
-        ),
-        None => "Equal scales on both axes. No error ellipses: the error model is not available (see the \
-                 error-ellipse section)."
-            .into(),
+        Some((_, _, e)) => html! {
+            "Equal scales on both axes, " (r.north.describe()) "; the open circle is the " (start_name)
+            ". Horizontal error ellipses at " (format!("{:.0}", 100.0 * ELLIPSE_CONFIDENCE)) " % confidence ("
+            (format!("{scale:.3}")) " sigma) from " (r.model_name()) ", " b { "drawn " (k) " times their size" }
+            "; at TD the semi-axes are " (format!("{:.2}", e.semi_major_m)) " m and " (format!("{:.2}", e.semi_minor_m))
+            " m, the major axis at " (format!("{:.1}", crate::units::wrap_360(e.azimuth_major_rad.to_degrees()) % 180.0))
+            " deg."
+        },
+        None => html! {
+            "Equal scales on both axes, " (r.north.describe()) ". No error ellipses: the error model is not \
+             available (see the error-ellipse section)."
+        },
     };
     Ok(Plot { svg, caption })
 }
 
-/// Vertical section: TVD (down) against the section's departure along `vs_azimuth`.
+/// Vertical section: TVD (down) against the section's departure along `vs_azimuth`, at
+/// one scale on both axes (a 35 deg hole looks 35 deg).
 pub fn section(r: &LogReport) -> Result<Plot> {
     let label = "Vertical section: TVD against vertical section";
     let pts: Vec<(f64, f64)> = r.points.iter().flatten().map(|p| (p.vsec_m, -p.tvd_m)).collect();
     let (_, _, tvd0, vs0) = start(r);
-    let size = (900, 560);
+    const WIDTH_PX: f64 = 560.0;
     if pts.is_empty() {
-        return unsolved(size, label);
+        return unsolved((900, 560), label);
     }
     let (x0, x1) = min_max(pts.iter().map(|p| p.0).chain([vs0]));
     let (y0, y1) = min_max(pts.iter().map(|p| p.1).chain([-tvd0]));
-    let (xr, yr) = (padded(x0, x1, 0.05, 1.0), padded(y0, y1, 0.04, 1.0));
+    let (xr, yr, height_px) = equal_scales((x0, x1), (y0, y1), WIDTH_PX);
+    let size = (
+        WIDTH_PX as u32 + 2 * MARGIN_PX + Y_LABELS_PX,
+        height_px as u32 + 2 * MARGIN_PX + X_LABELS_PX,
+    );
     let svg = svg(size, label, |root| {
         let mut chart = chart(root, xr, yr)?;
         // TVD grows downwards: the axis holds -TVD and its labels show TVD.
@@ -292,8 +368,8 @@ pub fn section(r: &LogReport) -> Result<Plot> {
             .x_desc("vertical section (m)")
             .y_desc("TVD (m)")
             .y_label_formatter(&|v| format!("{:.0}", 0.0 - v))
-            .label_style((FAMILY, 13))
-            .axis_desc_style((FAMILY, 14))
+            .label_style((FAMILY, LABEL_PX))
+            .axis_desc_style((FAMILY, TITLE_PX))
             .draw()?;
         chart.draw_series(LineSeries::new(
             std::iter::once((vs0, -tvd0)).chain(pts.iter().copied()),
@@ -307,11 +383,10 @@ pub fn section(r: &LogReport) -> Result<Plot> {
     })?;
     Ok(Plot {
         svg,
-        caption: format!(
-            "Vertical section along azimuth {:.2} deg against TVD (the two axes have their own scales); \
-             TD in red.",
-            crate::units::wrap_360(r.vs_azimuth_rad.to_degrees())
-        ),
+        caption: html! {
+            "Vertical section along azimuth " (format!("{:.2}", r.azimuth_deg(r.vs_azimuth_rad))) " deg ("
+            (r.north.reference.name()) " north) against TVD, " b { "equal scales on both axes" } "; TD in red."
+        },
     })
 }
 
@@ -334,7 +409,7 @@ pub fn inclination_azimuth(r: &LogReport) -> Result<Plot> {
     let mut azi: Vec<(f64, f64, bool)> = Vec::new();
     for (i, s) in r.solutions.iter().enumerate() {
         if let Some(a) = s.azimuth_rad {
-            let mut d = crate::units::wrap_360(a.to_degrees());
+            let mut d = r.azimuth_deg(a);
             if let Some(&(_, prev, _)) = azi.last() {
                 d += 360.0 * ((prev - d) / 360.0).round();
             }
@@ -367,9 +442,10 @@ pub fn inclination_azimuth(r: &LogReport) -> Result<Plot> {
     })?;
     Ok(Plot {
         svg,
-        caption: "Inclination (top) and azimuth (bottom) of every solved station against measured depth; \
-                  a station that fails a QC check is drawn red. Azimuths are unwrapped across north."
-            .into(),
+        caption: html! {
+            "Inclination (top) and azimuth (bottom, " (r.north.describe()) ") of every solved station against \
+             measured depth; a station that fails a QC check is drawn red. Azimuths are unwrapped across north."
+        },
     })
 }
 
@@ -404,7 +480,7 @@ pub fn earth_rate(r: &LogReport) -> Result<Plot> {
         let svg = svg(size, label, |a| message(a, "no station with an earth-rate check"))?;
         return Ok(Plot {
             svg,
-            caption: format!("No earth-rate check: no solved point station ({what})."),
+            caption: html! { "No earth-rate check: no solved point station (" (what) ")." },
         });
     }
     let (m0, m1) = min_max(rows.iter().map(|p| p.0));
@@ -450,12 +526,11 @@ pub fn earth_rate(r: &LogReport) -> Result<Plot> {
     let failed = rows.iter().filter(|p| !p.4).count();
     Ok(Plot {
         svg,
-        caption: format!(
+        caption: html! {
             "The horizontal earth rate each station measured (wx1, wx2 with the bias and drift removed) against \
-             Omega cos(latitude), {what}; the band is {k} predicted sigmas of the error model at each station \
-             (green bars). {failed} of {} outside, drawn red.",
-            rows.len()
-        ),
+             Omega cos(latitude), " (what) "; the band is " (k) " predicted sigmas of the error model at each \
+             station (green bars). " (failed) " of " (rows.len()) " outside, drawn red."
+        },
     })
 }
 

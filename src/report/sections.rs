@@ -1,16 +1,18 @@
 //! One function per item of the report ([`super::ITEMS`]), and the page that puts them in
-//! order: a summary of every log, a table of contents, then each log's part.
+//! order: a one-page summary (the wells, their TD positions and ellipses, the QC verdicts,
+//! the references and the sign-off block), a table of contents, then each log's part.
+//! Every item is a maud template: text goes in escaped.
 
-use super::html::{esc, facts, figure, num, section, Table};
+use super::html::{facts, figure, num, section, Table, DASH};
 use super::plots::{self, ELLIPSE_CONFIDENCE};
 use super::Result;
-use super::{checks, failed_checks, item_id, Ellipses, LogReport, Mode, Report, ITEMS};
-use crate::core::budget::ipm::{confidence_scale_2d, sigma_of_variance};
+use super::{checks, failed_checks, item_id, Ellipses, LogReport, Mode, Report, Signature, ITEMS};
+use crate::core::budget::ipm::{confidence_scale_2d, sigma_of_variance, StationCovariance};
 use crate::core::compass::{earth_rate_tolerance_rps, gravity_tolerance_mps2, StationSolution};
 use crate::core::qc::flag::{join as join_flags, Flag};
-use crate::core::trajectory;
+use crate::core::trajectory::{self, TrajectoryPoint};
 use crate::units::{rps_to_dph, wrap_360, STANDARD_GRAVITY_MPS2};
-use std::fmt::Write;
+use maud::{html, Markup, Render};
 
 /// Metadata keys that identify the well and the run, with their labels, in the order shown.
 const IDENTITY_KEYS: [(&str, &str); 12] = [
@@ -29,16 +31,16 @@ const IDENTITY_KEYS: [(&str, &str); 12] = [
 ];
 
 /// Metadata keys that identify the probe.
-const PROBE_KEYS: [(&str, &str); 4] = [
+const PROBE_KEYS: [(&str, &str); 5] = [
     ("probe", "Probe"),
     ("probe_serial", "Probe serial number"),
     ("serial", "Serial number"),
     ("firmware", "Firmware"),
+    ("calibration_id", "Calibration id the probe reports"),
 ];
 
-/// Metadata keys that state the depth reference.
-const DEPTH_KEYS: [(&str, &str); 5] = [
-    ("depth_reference", "Depth reference"),
+/// Metadata keys that describe the depth reference beyond its name and elevation.
+const DEPTH_KEYS: [(&str, &str); 4] = [
     ("datum", "Datum"),
     ("elevation_m", "Elevation of the depth reference above the datum (m)"),
     ("ground_elevation_m", "Ground elevation (m)"),
@@ -46,8 +48,8 @@ const DEPTH_KEYS: [(&str, &str); 5] = [
 ];
 
 /// A number the tests (and other programs) can find: `<span data-key="KEY">x</span>`.
-fn value(key: &str, x: f64, digits: usize) -> String {
-    format!("<span data-key=\"{key}\">{}</span>", fixed_or_undefined(x, digits))
+fn value(key: &str, x: f64, digits: usize) -> Markup {
+    html! { span data-key=(key) { (fixed_or_undefined(x, digits)) } }
 }
 
 /// `x` with `digits` decimals, or `undefined` where it is not a finite number (an
@@ -60,67 +62,76 @@ fn fixed_or_undefined(x: f64, digits: usize) -> String {
     }
 }
 
-fn not_stated() -> String {
-    "<span class=\"note\">not stated in the log's metadata</span>".into()
+fn note(text: &str) -> Markup {
+    html! { span.note { (text) } }
+}
+
+fn not_stated() -> Markup {
+    note("not stated in the log's metadata")
+}
+
+/// A cell of plain text.
+fn t(text: impl AsRef<str>) -> Markup {
+    html! { (text.as_ref()) }
 }
 
 /// `(label, value)` of the metadata keys present; every key of `always` is shown, as
 /// "not stated" when absent.
-fn meta_facts(r: &LogReport, keys: &[(&str, &'static str)], always: &[&str]) -> Vec<(&'static str, String)> {
+fn meta_facts(r: &LogReport, keys: &[(&str, &'static str)], always: &[&str]) -> Vec<(&'static str, Markup)> {
     keys.iter()
         .filter_map(|&(k, label)| match r.metadata.get(k) {
-            Some(v) => Some((label, esc(v))),
+            Some(v) => Some((label, t(v))),
             None if always.contains(&k) => Some((label, not_stated())),
             None => None,
         })
         .collect()
 }
 
-fn file_id(f: &super::FileId) -> String {
-    format!(
-        "<code>{}</code> ({} bytes, CRC-32 <code>{}</code>{})",
-        esc(&f.path),
-        f.bytes,
-        f.crc32,
-        f.modified_utc
-            .as_deref()
-            .map(|m| format!(", modified {m}"))
-            .unwrap_or_default()
-    )
+/// A file by the name it was given, its size, CRC-32 and modification time.
+fn file_id(f: &super::FileId) -> Markup {
+    html! {
+        code { (f.path) } " (" (f.bytes) " bytes, CRC-32 " code { (f.crc32) }
+        @if let Some(m) = &f.modified_utc { ", modified " (m) }
+        ")"
+    }
 }
 
 /// Keys and values as written in a file, two pairs a row.
-fn kv_table(values: &[(String, String)]) -> String {
-    let mut t = Table::new(&["key", "value", "key", "value"]);
+fn kv_table(values: &[(String, String)]) -> Markup {
+    let mut table = Table::new(&["key", "value", "key", "value"]);
     for pair in values.chunks(2) {
         let mut cells = Vec::new();
         for (k, v) in pair {
-            cells.push(format!("<code>{}</code>", esc(k)));
-            cells.push(esc(v));
+            cells.push(html! { code { (k) } });
+            cells.push(t(v));
         }
-        cells.resize(4, String::new());
-        t.row(cells);
+        cells.resize(4, html! {});
+        table.row(cells);
     }
-    t.html()
+    table.render()
 }
 
-fn deg(x: Option<f64>, digits: usize) -> String {
-    num(x.map(f64::to_degrees), digits)
+fn deg(x: Option<f64>, digits: usize) -> Markup {
+    t(num(x.map(f64::to_degrees), digits))
 }
 
-fn azimuth_cell(s: &StationSolution) -> String {
+fn fixed(x: f64, digits: usize) -> Markup {
+    t(format!("{x:.digits$}"))
+}
+
+fn azimuth_cell(r: &LogReport, s: &StationSolution) -> Markup {
     match (s.azimuth_rad, s.heading_rad) {
-        (Some(a), _) => format!("{:.2}", wrap_360(a.to_degrees())),
-        (None, Some(h)) => format!("H{:.2}", wrap_360(h.to_degrees())),
-        _ => num(None, 0),
+        (Some(a), _) => fixed(r.azimuth_deg(a), 2),
+        (None, Some(h)) => t(format!("H{:.2}", r.azimuth_deg(h))),
+        _ => t(DASH),
     }
 }
 
-fn qc_cell(s: &StationSolution) -> String {
+fn qc_cell(s: &StationSolution) -> Markup {
     if s.qc.is_empty() {
-        "ok".into()
+        t("ok")
     } else {
-        esc(&join_flags(&s.qc, ", "))
+        t(join_flags(&s.qc, ", "))
     }
 }
 
@@ -128,217 +139,313 @@ fn is_failed(s: &StationSolution) -> bool {
     failed_checks(s).next().is_some()
 }
 
-fn verdict(pass: bool) -> String {
+fn verdict(pass: bool) -> Markup {
     if pass {
-        "<span class=\"pass\">pass</span>".into()
+        html! { span.pass { "pass" } }
     } else {
-        "<span class=\"failed\">FAIL</span>".into()
+        html! { span.failed { "FAIL" } }
     }
 }
 
-fn identification(r: &LogReport, report: &Report) -> String {
+/// The program that made the report and how it was run: the name and version, and the
+/// arguments as typed (no path of the machine's binary).
+fn made_by(report: &Report) -> Markup {
+    html! { "gyrosurvey " (env!("CARGO_PKG_VERSION")) ": " code { (report.command_line) } }
+}
+
+fn identification(r: &LogReport, report: &Report) -> Markup {
     let mut f = meta_facts(r, &IDENTITY_KEYS, &["well", "run"]);
     f.push(("Log file", file_id(&r.log)));
     if let Some(n) = r.records {
         f.push((
             "Records",
-            format!("{n} samples read, {} rows rejected (skipped)", r.rejected_rows),
+            t(format!("{n} samples read, {} rows rejected (skipped)", r.rejected_rows)),
         ));
     }
     if let Some((t0, t1)) = r.time_span_s {
         f.push((
             "Time span of the log",
-            format!("{t0:.2} s to {t1:.2} s ({:.1} min)", (t1 - t0) / 60.0),
+            t(format!("{t0:.2} s to {t1:.2} s ({:.1} min)", (t1 - t0) / 60.0)),
         ));
     }
     if let Some(hz) = r.sample_rate_hz {
-        f.push(("Sample rate (from the time stamps)", format!("{hz:.3} Hz")));
+        f.push(("Sample rate (from the time stamps)", t(format!("{hz:.3} Hz"))));
     }
-    f.push(("Report made", esc(&report.generated_utc)));
-    f.push((
-        "Made by",
-        format!(
-            "gyrosurvey {}: <code>{}</code>",
-            env!("CARGO_PKG_VERSION"),
-            esc(&report.command_line)
-        ),
-    ));
-    let mut body = facts(&f);
-    let entries: Vec<(String, String)> = r.metadata.entries.clone();
-    let _ = write!(
-        body,
-        "<p>The log's metadata as written{}:</p>\n{}",
-        r.metadata
-            .kind
-            .as_deref()
-            .map(|k| format!(" (<code>{}</code>)", esc(k)))
-            .unwrap_or_default(),
-        kv_table(&entries)
-    );
-    body
+    f.push(("Report made", t(&report.generated_utc)));
+    f.push(("Made by", made_by(report)));
+    html! {
+        (facts(&f))
+        p { "The log's metadata as written" @if let Some(k) = &r.metadata.kind { " (" code { (k) } ")" } ":" }
+        (kv_table(&r.metadata.entries))
+    }
 }
 
-fn probe(r: &LogReport) -> String {
+/// The calibration's own identity: the `id` and `date` the file states, and the CRC-32 of
+/// its bytes (which identifies it whether or not it states them).
+fn calibration_identity(c: &super::SettingsFile) -> Markup {
+    let get = |k: &str| {
+        c.values
+            .iter()
+            .find(|(key, _)| key == k)
+            .map(|(_, v)| v.trim_matches('"').to_string())
+    };
+    html! {
+        @match get("id") { Some(id) => { code { (id) } }, None => { (note("no id stated in the file")) } }
+        "; calibrated "
+        @match get("date") { Some(d) => { (d) }, None => { (note("no date stated in the file")) } }
+        "; CRC-32 " code { (c.file.crc32) } " of the file's bytes"
+    }
+}
+
+fn probe(r: &LogReport) -> Markup {
     let mut f = meta_facts(r, &PROBE_KEYS, &["probe"]);
     f.push((
         "Sensor specification",
         match &r.sensor.file {
-            Some(id) => format!("{} (<code>--sensor</code>)", file_id(id)),
-            None => {
-                "the built-in default specification (a realistic MEMS probe; no <code>--sensor</code> given)".into()
-            }
+            Some(id) => html! { (file_id(id)) " (" code { "--sensor" } ")" },
+            None => html! {
+                "the built-in default specification (a realistic MEMS probe; no " code { "--sensor" } " given)"
+            },
         },
     ));
     f.push((
         "Calibration",
         match &r.calibration {
-            Some(c) => format!("{}, from {}", file_id(&c.file), esc(&c.source)),
-            None => esc(&r.calibration_note),
+            Some(c) => html! { (file_id(&c.file)) ", from " (c.source) },
+            None => t(&r.calibration_note),
         },
     ));
     if let Some(c) = &r.calibration {
-        f.push((
-            "Calibration id",
-            format!("CRC-32 <code>{}</code> of the file's bytes", c.file.crc32),
-        ));
+        f.push(("Calibration id and date", calibration_identity(c)));
     }
-    let mut body = facts(&f);
-    let _ = write!(
-        body,
-        "<p>Sensor specification used for the predicted sigmas, the QC tolerances and the error model \
-         (data-sheet units, 1 sigma):</p>\n{}",
-        kv_table(&r.sensor.values)
-    );
-    if let Some(c) = &r.calibration {
-        let _ = write!(
-            body,
-            "<p>Calibration constants applied to every sample before processing, as written in <code>{}</code>:</p>\n{}",
-            esc(&c.file.path),
-            kv_table(&c.values)
-        );
+    f.push((
+        "Pre- and post-job calibration checks",
+        note("none given: no check run accompanies this survey, so the calibration is not verified against the job"),
+    ));
+    html! {
+        (facts(&f))
+        p { "Sensor specification used for the predicted sigmas, the QC tolerances and the error model \
+             (data-sheet units, 1 sigma):" }
+        (kv_table(&r.sensor.values))
+        @if let Some(c) = &r.calibration {
+            p { "Calibration constants applied to every sample before processing, as written in " code { (c.file.path) } ":" }
+            (kv_table(&c.values))
+        }
     }
-    body
 }
 
-fn mode(r: &LogReport) -> String {
+fn mode(r: &LogReport) -> Markup {
     let what = match r.mode {
-        Mode::Point => {
-            "<b>point</b>: the probe at rest at each station, the frame turned through 0, 90, 180, 270 and back to \
-             0 deg; each station compassed from its five positions (docs/METHOD.md sections 3-4)"
-        }
-        Mode::Continuous => {
-            "<b>continuous</b>: a five-position start station, then the probe running with the gyro held in the \
-             apsidal plane and the azimuth rate integrated (docs/METHOD.md section 5)"
-        }
+        Mode::Point => html! {
+            b { "point" } ": the probe at rest at each station, the frame turned through 0, 90, 180, 270 and back \
+            to 0 deg; each station compassed from its five positions (docs/METHOD.md sections 3-4)"
+        },
+        Mode::Continuous => html! {
+            b { "continuous" } ": a five-position start station, then the probe running with the gyro held in \
+            the apsidal plane and the azimuth rate integrated (docs/METHOD.md section 5)"
+        },
     };
-    let mut f = vec![("Survey mode", what.to_string())];
+    let mut f = vec![("Survey mode", what)];
     for (k, v) in &r.settings {
-        f.push((k.as_str(), esc(v)));
+        f.push((k.as_str(), t(v)));
     }
-    let f: Vec<(&str, String)> = f;
     facts(&f)
 }
 
-fn latitude(r: &LogReport) -> String {
+fn latitude(r: &LogReport) -> Markup {
     let lat = r.site.latitude_rad.to_degrees();
     facts(&[
         (
             "Latitude",
-            format!(
+            t(format!(
                 "{:.4} deg {} ({})",
                 lat.abs(),
                 if lat < 0.0 { "S" } else { "N" },
-                esc(&r.latitude_source)
-            ),
+                r.latitude_source
+            )),
         ),
         (
             "Horizontal earth rate expected, Omega cos(latitude)",
-            format!("{:.4} deg/h", rps_to_dph(r.site.horizontal_earth_rate_rps())),
+            t(format!("{:.4} deg/h", rps_to_dph(r.site.horizontal_earth_rate_rps()))),
         ),
         (
             "Gravity expected",
-            format!(
-                "{:.6} m/s<sup>2</sup> = {:.6} g ({})",
-                r.site.gravity_mps2,
-                r.site.gravity_mps2 / STANDARD_GRAVITY_MPS2,
-                esc(&r.gravity_source)
-            ),
+            html! {
+                (format!("{:.6}", r.site.gravity_mps2)) " m/s" sup { "2" } " = "
+                (format!("{:.6}", r.site.gravity_mps2 / STANDARD_GRAVITY_MPS2)) " g (" (r.gravity_source) ")"
+            },
         ),
     ])
 }
 
-fn depth_reference(r: &LogReport) -> String {
-    let mut f = meta_facts(r, &DEPTH_KEYS, &["depth_reference"]);
+fn north_reference(r: &LogReport) -> Markup {
+    let n = &r.north;
+    let mut f = vec![(
+        "Azimuths and north/east offsets in this report",
+        html! { b { (n.describe()) } },
+    )];
     f.push((
-        "Measured depth",
-        "the log's cable depth (<code>depth_m</code>, or <code>md_ft</code> converted), as recorded; \
-         the same zero as the depth reference"
-            .into(),
+        "What the gyro measures",
+        t(
+            "true (geographic) north: the earth's rotation axis; the compassing is done in true north and a grid \
+           azimuth is the true one less the grid convergence",
+        ),
     ));
+    match (n.convergence_rad, &n.source) {
+        (Some(c), Some(src)) => f.push((
+            "Grid convergence",
+            t(format!(
+                "{:.4} deg (grid north lies {} of true north), from {src}",
+                c.to_degrees(),
+                if c >= 0.0 { "east" } else { "west" }
+            )),
+        )),
+        _ => f.push(("Grid convergence", note("not known (none given, no site longitude)"))),
+    }
     f.push((
-        "Tie-in",
-        match &r.tie_in {
-            Some(t) => match t.direction_rad {
-                Some((inc, azi)) => format!(
-                    "MD {:.2} m, inclination {:.2} deg, azimuth {:.2} deg, TVD {:.2} m, N {:.2} m, E {:.2} m \
-                     (<code>--tie-in</code>, a full tie-on: the first course runs from its direction by minimum \
-                     curvature)",
-                    t.md_m,
-                    inc.to_degrees(),
-                    wrap_360(azi.to_degrees()),
-                    t.tvd_m,
-                    t.north_m,
-                    t.east_m
-                ),
-                None => format!(
-                    "MD {:.2} m, N {:.2} m, E {:.2} m, TVD {:.2} m (<code>--tie-in</code>), joined to the first \
-                     station along its direction",
-                    t.md_m, t.north_m, t.east_m, t.tvd_m
-                ),
-            },
-            None => "none given: the hole is taken as vertical from MD 0 at the origin (N = E = TVD = 0) down to \
-                     the first station"
-                .into(),
-        },
-    ));
-    f.push((
-        "Vertical section azimuth",
-        format!("{:.2} deg", wrap_360(r.vs_azimuth_rad.to_degrees())),
+        "Magnetic declination",
+        t("not applicable: a gyro survey has no magnetic reference"),
     ));
     facts(&f)
 }
 
-fn running_speed(r: &LogReport) -> String {
+/// The tie-on's six numbers (MD, inclination, azimuth, TVD, N, E) in the report's north,
+/// and where each came from.
+struct TieOn {
+    md_m: f64,
+    inclination_deg: Option<f64>,
+    azimuth_deg: Option<f64>,
+    tvd_m: f64,
+    north_m: f64,
+    east_m: f64,
+    how: &'static str,
+}
+
+fn tie_on(r: &LogReport) -> TieOn {
+    let first = r.points.iter().flatten().next();
+    let along_first = (
+        first.map(|p| p.inclination_rad.to_degrees()),
+        first.map(|p| r.azimuth_deg(p.azimuth_rad)),
+    );
+    match &r.tie_in {
+        Some(ti) => {
+            let (n, e) = r.north_east(ti.north_m, ti.east_m);
+            let ((inc, azi), how) = match ti.direction_rad {
+                Some((i, a)) => (
+                    (Some(i.to_degrees()), Some(r.azimuth_deg(a))),
+                    "--tie-in, a full tie-on: the first course runs from its direction by minimum curvature",
+                ),
+                None => (
+                    along_first,
+                    "--tie-in, a known point: joined to the first station along that station's direction \
+                     (the inclination and azimuth shown are the first station's)",
+                ),
+            };
+            TieOn {
+                md_m: ti.md_m,
+                inclination_deg: inc,
+                azimuth_deg: azi,
+                tvd_m: ti.tvd_m,
+                north_m: n,
+                east_m: e,
+                how,
+            }
+        }
+        None => TieOn {
+            md_m: 0.0,
+            inclination_deg: Some(0.0),
+            azimuth_deg: None,
+            tvd_m: 0.0,
+            north_m: 0.0,
+            east_m: 0.0,
+            how: "none given: the hole is taken as vertical from MD 0 at the origin down to the first station \
+                  (a vertical hole has no azimuth)",
+        },
+    }
+}
+
+fn tie_on_table(r: &LogReport) -> Markup {
+    let ti = tie_on(r);
+    let mut table = Table::listing(&[
+        "MD (m)",
+        "inclination (deg)",
+        "azimuth (deg)",
+        "TVD (m)",
+        "N (m)",
+        "E (m)",
+    ]);
+    table.row(vec![
+        fixed(ti.md_m, 2),
+        t(num(ti.inclination_deg, 2)),
+        t(num(ti.azimuth_deg, 2)),
+        fixed(ti.tvd_m, 2),
+        fixed(ti.north_m, 2),
+        fixed(ti.east_m, 2),
+    ]);
+    html! { (table) p.note { "Tie-on: " (ti.how) "." } }
+}
+
+fn depth_reference(r: &LogReport) -> Markup {
+    let mut f = vec![(
+        "Depth reference (zero of MD and TVD)",
+        match &r.depth_reference {
+            Some(d) => t(d),
+            None => not_stated(),
+        },
+    )];
+    f.push((
+        "Elevation of the depth reference above mean sea level",
+        match &r.datum {
+            Some(d) => html! { (value("datum-elevation-m", d.elevation_m, 2)) " m: TVDSS = TVD \u{2212} " (format!("{:.2}", d.elevation_m)) " m" },
+            None => note("not known (no --datum-elevation-m, no datum_elevation_m metadata): no TVDSS"),
+        },
+    ));
+    f.extend(meta_facts(r, &DEPTH_KEYS, &[]));
+    f.push((
+        "Measured depth",
+        html! {
+            "the log's cable depth (" code { "depth_m" } ", or " code { "md_ft" } " converted), as recorded; \
+             the same zero as the depth reference"
+        },
+    ));
+    f.push((
+        "Vertical section azimuth",
+        t(format!(
+            "{:.2} deg ({})",
+            r.azimuth_deg(r.vs_azimuth_rad),
+            r.north.reference.name()
+        )),
+    ));
+    html! { (facts(&f)) h4 { "Tie-on" } (tie_on_table(r)) }
+}
+
+fn running_speed(r: &LogReport) -> Markup {
     match (&r.mode, &r.running) {
-        (Mode::Point, _) => "<p>Not applicable: in point mode the probe is at rest at every station.</p>\n".into(),
-        (Mode::Continuous, None) => "<p>The log shows no run: the depth never changed faster than \
-                                     2 cm/s.</p>\n"
-            .into(),
+        (Mode::Point, _) => html! { p { "Not applicable: in point mode the probe is at rest at every station." } },
+        (Mode::Continuous, None) => {
+            html! { p { "The log shows no run: the depth never changed faster than 2 cm/s." } }
+        }
         (Mode::Continuous, Some(v)) => facts(&[
             (
                 "Mean running speed",
-                format!(
-                    "{} m/s ({:.0} m/h)",
-                    value("mean-speed-mps", v.mean_mps, 3),
-                    v.mean_mps * 3600.0
-                ),
+                html! { (value("mean-speed-mps", v.mean_mps, 3)) " m/s (" (format!("{:.0}", v.mean_mps * 3600.0)) " m/h)" },
             ),
-            ("Fastest 2-s window", format!("{:.3} m/s", v.max_mps)),
+            ("Fastest 2-s window", t(format!("{:.3} m/s", v.max_mps))),
             (
                 "Time moving",
-                format!("{:.1} s ({:.1} min)", v.moving_s, v.moving_s / 60.0),
+                t(format!("{:.1} s ({:.1} min)", v.moving_s, v.moving_s / 60.0)),
             ),
-            ("Depth travelled", format!("{:.1} m", v.distance_m)),
-            ("Run began", format!("at t = {:.1} s of the log", v.start_t_s)),
+            ("Depth travelled", t(format!("{:.1} m", v.distance_m))),
+            ("Run began", t(format!("at t = {:.1} s of the log", v.start_t_s))),
             (
                 "Measured",
-                "from the log's depth against time over 2-s windows, counting the windows faster than 2 cm/s".into(),
+                t("from the log's depth against time over 2-s windows, counting the windows faster than 2 cm/s"),
             ),
         ]),
     }
 }
 
-fn averaging_time(r: &LogReport) -> String {
+fn averaging_time(r: &LogReport) -> Markup {
     let a = &r.averaging;
     let whose = match r.mode {
         Mode::Point => "each frame position of every station",
@@ -346,73 +453,83 @@ fn averaging_time(r: &LogReport) -> String {
     };
     let mut f = vec![(
         "Averaging time required",
-        format!("{:.1} s per position ({})", a.nominal_tau_s, esc(&a.source)),
+        t(format!("{:.1} s per position ({})", a.nominal_tau_s, a.source)),
     )];
     if a.windows_s.is_empty() {
-        f.push((
-            "Measured",
-            "<span class=\"note\">the input gives no window lengths</span>".into(),
-        ));
+        f.push(("Measured", note("the input gives no window lengths")));
     } else {
         let mut w = a.windows_s.clone();
         w.sort_by(f64::total_cmp);
         let median = w[w.len() / 2];
         f.push((
             "Measured windows",
-            format!(
+            t(format!(
                 "{} positions: shortest {:.1} s, median {median:.1} s, longest {:.1} s ({whose}; samples while the \
                  frame turns and 0.5 s after each stop are not averaged)",
                 w.len(),
                 w[0],
                 w[w.len() - 1]
-            ),
+            )),
         ));
     }
     let short = checks(r).iter().filter(|s| s.qc.contains(&Flag::ShortPosition)).count();
     f.push((
         "Stations with a position shorter than required",
-        format!("{short} (flagged <code>short_position</code>)"),
+        html! { (short) " (flagged " code { "short_position" } ")" },
     ));
     facts(&f)
 }
 
-fn stations(r: &LogReport) -> String {
-    let mut t = Table::listing(&[
+fn stations(r: &LogReport) -> Markup {
+    let mut table = Table::listing(&[
         "stn",
         "MD (m)",
         "inclination (deg)",
         "azimuth (deg)",
         "toolface (deg)",
-        "&sigma; inc (deg)",
-        "&sigma; azi (deg)",
+        "\u{3c3} inc (deg)",
+        "\u{3c3} azi (deg)",
         "QC",
     ]);
     for s in &r.solutions {
         let cells = vec![
-            s.station.to_string(),
-            format!("{:.2}", s.md_m),
+            t(s.station.to_string()),
+            fixed(s.md_m, 2),
             deg(s.inclination_rad, 3),
-            azimuth_cell(s),
-            num(s.toolface_rad.map(|x| wrap_360(x.to_degrees())), 1),
+            azimuth_cell(r, s),
+            t(num(s.toolface_rad.map(|x| wrap_360(x.to_degrees())), 1)),
             deg(s.sigma_inclination_rad, 4),
             deg(s.sigma_azimuth_rad.or(s.sigma_heading_rad), 3),
             qc_cell(s),
         ];
-        t.row_marked(is_failed(s).then_some("fail"), cells);
+        table.row_marked(is_failed(s).then_some("fail"), cells);
     }
-    format!(
-        "<p>{} stations. Azimuth of the down-hole direction clockwise from north in [0, 360); <code>H</code> marks a \
-         vertical station (inclination below the vertical threshold), which has no azimuth and shows the frame heading \
-         of docs/METHOD.md eq. 13 instead. Toolface: the frame's angle, 0 = +y on the high side. Sigmas are 1-sigma \
-         predictions from the sensor specification. QC lists the failed checks by name (see the QC summary).</p>\n\
-         <div class=\"scroll\">{}</div>\n",
-        r.solutions.len(),
-        t.html()
-    )
+    html! {
+        p {
+            (r.solutions.len()) " stations. Azimuth of the down-hole direction clockwise from " (r.north.describe())
+            " in [0, 360); " code { "H" } " marks a vertical station (inclination below the vertical threshold), \
+            which has no azimuth and shows the frame heading of docs/METHOD.md eq. 13 instead. Toolface: the \
+            frame's angle, 0 = +y on the high side. Sigmas are 1-sigma predictions from the sensor specification. \
+            QC lists the failed checks by name (see the QC summary)."
+        }
+        div.scroll { (table) }
+    }
 }
 
-fn trajectory_listing(r: &LogReport) -> String {
-    let mut t = Table::listing(&[
+/// The TD point: the deepest point on the path.
+fn td_point(r: &LogReport) -> Option<&TrajectoryPoint> {
+    r.points.iter().rev().flatten().next()
+}
+
+/// The closure at TD in the report's north: distance (m) and direction (deg).
+fn closure(r: &LogReport, p: &TrajectoryPoint) -> (f64, f64) {
+    let (d, a) = trajectory::closure(p);
+    (d, r.azimuth_deg(a))
+}
+
+fn trajectory_listing(r: &LogReport) -> Markup {
+    let tvdss = r.datum.as_ref();
+    let mut head = vec![
         "stn",
         "MD (m)",
         "inclination (deg)",
@@ -420,78 +537,98 @@ fn trajectory_listing(r: &LogReport) -> String {
         "N (m)",
         "E (m)",
         "TVD (m)",
-        "DLS (deg/30 m)",
-        "VS (m)",
-    ]);
-    if let Some(ti) = &r.tie_in {
-        let (inc, azi) = match ti.direction_rad {
-            Some((i, a)) => (Some(i.to_degrees()), Some(wrap_360(a.to_degrees()))),
-            None => (None, None),
-        };
-        t.row(vec![
-            "tie-in".into(),
-            format!("{:.2}", ti.md_m),
-            num(inc, 2),
-            num(azi, 2),
-            format!("{:.2}", ti.north_m),
-            format!("{:.2}", ti.east_m),
-            format!("{:.2}", ti.tvd_m),
-            num(None, 0),
-            num(None, 0),
-        ]);
+    ];
+    if tvdss.is_some() {
+        head.push("TVDSS (m)");
+    }
+    head.extend(["DLS (deg/30 m)", "VS (m)"]);
+    let mut table = Table::listing(&head);
+    let with_tvdss = |mut cells: Vec<Markup>, tvd_m: f64, rest: Vec<Markup>| {
+        if let Some(d) = tvdss {
+            cells.push(fixed(tvd_m - d.elevation_m, 2));
+        }
+        cells.extend(rest);
+        cells
+    };
+    if r.tie_in.is_some() {
+        let ti = tie_on(r);
+        table.row(with_tvdss(
+            vec![
+                t("tie-in"),
+                fixed(ti.md_m, 2),
+                t(num(ti.inclination_deg, 2)),
+                t(num(ti.azimuth_deg, 2)),
+                fixed(ti.north_m, 2),
+                fixed(ti.east_m, 2),
+                fixed(ti.tvd_m, 2),
+            ],
+            ti.tvd_m,
+            vec![t(DASH), t(DASH)],
+        ));
     }
     let last = r.points.iter().rposition(Option::is_some);
     for (i, (s, p)) in r.solutions.iter().zip(&r.points).enumerate() {
         let Some(p) = p else { continue };
-        let cells = vec![
-            s.station.to_string(),
-            format!("{:.2}", p.md_m),
-            format!("{:.3}", p.inclination_rad.to_degrees()),
-            format!("{:.2}", wrap_360(p.azimuth_rad.to_degrees())),
-            format!("{:.2}", p.north_m),
-            format!("{:.2}", p.east_m),
-            format!("{:.2}", p.tvd_m),
-            format!("{:.2}", p.dls_rad_per_m.to_degrees() * 30.0),
-            format!("{:.2}", p.vsec_m),
-        ];
-        t.row_marked((Some(i) == last).then_some("td"), cells);
+        let (n, e) = r.north_east(p.north_m, p.east_m);
+        let cells = with_tvdss(
+            vec![
+                t(s.station.to_string()),
+                fixed(p.md_m, 2),
+                fixed(p.inclination_rad.to_degrees(), 3),
+                fixed(r.azimuth_deg(p.azimuth_rad), 2),
+                fixed(n, 2),
+                fixed(e, 2),
+                fixed(p.tvd_m, 2),
+            ],
+            p.tvd_m,
+            vec![fixed(p.dls_rad_per_m.to_degrees() * 30.0, 2), fixed(p.vsec_m, 2)],
+        );
+        table.row_marked((Some(i) == last).then_some("td"), cells);
     }
-    let closure = match r.points.iter().rev().flatten().next() {
+    let at_td = match td_point(r) {
         Some(p) => {
-            let (d, a) = trajectory::closure(p);
-            format!(
-                "<p><b>At TD</b>, MD {} m: TVD {} m, N {} m, E {} m; closure {:.2} m toward {:.2} deg; \
-                 vertical section {:.2} m.</p>\n",
-                value("td-md-m", p.md_m, 2),
-                value("td-tvd-m", p.tvd_m, 2),
-                value("td-north-m", p.north_m, 2),
-                value("td-east-m", p.east_m, 2),
-                d,
-                a.to_degrees(),
-                p.vsec_m
-            )
+            let (d, a) = closure(r, p);
+            let (n, e) = r.north_east(p.north_m, p.east_m);
+            html! {
+                p {
+                    b { "At TD" } ", MD " (value("td-md-m", p.md_m, 2)) " m: TVD " (value("td-tvd-m", p.tvd_m, 2)) " m"
+                    @if let Some(dt) = tvdss { " (TVDSS " (value("td-tvdss-m", p.tvd_m - dt.elevation_m, 2)) " m)" }
+                    ", N " (value("td-north-m", n, 2)) " m, E " (value("td-east-m", e, 2)) " m; closure "
+                    (format!("{d:.2}")) " m toward " (format!("{a:.2}")) " deg; vertical section "
+                    (format!("{:.2}", p.vsec_m)) " m."
+                }
+            }
         }
-        None => "<p>No station was solved: there is no trajectory.</p>\n".into(),
+        None => html! { p { "No station was solved: there is no trajectory." } },
     };
-    format!(
-        "<p>Minimum curvature through the solved stations (unsolved ones are left out). A vertical station takes the \
-         nearest solved azimuth above it (the first one, above that). DLS in deg per 30 m; VS along {:.2} deg.</p>\n\
-         {closure}<div class=\"scroll\">{}</div>\n",
-        wrap_360(r.vs_azimuth_rad.to_degrees()),
-        t.html()
-    )
+    html! {
+        p {
+            "Minimum curvature through the solved stations (unsolved ones are left out). A vertical station takes \
+             the nearest solved azimuth above it (the first one, above that). Azimuths and N, E in "
+            (r.north.describe()) "; DLS in deg per 30 m; VS along " (format!("{:.2}", r.azimuth_deg(r.vs_azimuth_rad)))
+            " deg."
+            @if let Some(d) = tvdss { " TVDSS = TVD \u{2212} " (format!("{:.2}", d.elevation_m)) " m (the depth reference's elevation)." }
+        }
+        (at_td)
+        div.scroll { (table) }
+    }
 }
 
-fn ellipses(r: &LogReport) -> String {
+/// The TD ellipse's numbers as the summary and the ellipse section state them.
+fn td_ellipse(r: &LogReport) -> Option<(f64, &StationCovariance)> {
+    let covs = r.covariances();
+    let last = covs.iter().rposition(Option::is_some)?;
+    Some((r.solutions.get(last).map_or(f64::NAN, |s| s.md_m), covs[last].as_ref()?))
+}
+
+fn ellipses(r: &LogReport) -> Markup {
     let (model, acq, covs) = match &r.ellipses {
         Ellipses::Computed {
             model,
             acquisition,
             covariances,
         } => (model, acquisition, covariances),
-        Ellipses::Unavailable(why) => {
-            return format!("<p>No error ellipses: {}.</p>\n", esc(why));
-        }
+        Ellipses::Unavailable(why) => return html! { p { "No error ellipses: " (why) "." } },
     };
     let k95 = confidence_scale_2d(ELLIPSE_CONFIDENCE).unwrap_or(1.0);
     let meta = |k: &str| model.metadata.get(k).and_then(|v| v.as_str()).unwrap_or("").to_string();
@@ -504,33 +641,16 @@ fn ellipses(r: &LogReport) -> String {
         (Mode::Continuous, Some(v)) => format!(", the run at its mean speed of {:.3} m/s", v.mean_mps),
         _ => String::new(),
     };
-    let mut body =
-        format!(
-        "<p>The position covariance of every station by the ISCWSA method (SPE 67616; the gyro terms of SPE 90408) \
-         under <b>{}</b> (<code>{}</code>; {}), with magnitudes derived from the sensor specification above at an \
-         averaging time of {} s per position ({tau_what}) and {:.1} s per frame turn{run}; {} terms, \
-         the SPE 90408 wireline depth terms (DRE, DSR, DSC, DST) included. The covariance starts at the {} with no \
-         error. Semi-axes at 1 sigma and at {:.0} % confidence ({k95:.4} sigma, 2-D normal); azimuth of the major \
-         axis clockwise from north.</p>\n",
-        esc(&meta("long_name")),
-        esc(&meta("short_name")),
-        esc(&meta("source")),
-        value("model-tau-s", acq.tau_s, 3),
-        acq.turn_time_s,
-        model.terms.len(),
-        if r.tie_in.is_some() { "tie-in point" } else { "origin (MD 0)" },
-        100.0 * ELLIPSE_CONFIDENCE,
-    );
-    let mut t = Table::listing(&[
+    let mut table = Table::listing(&[
         "stn",
         "MD (m)",
-        "&sigma; N (m)",
-        "&sigma; E (m)",
-        "&sigma; TVD (m)",
-        "&sigma; lateral (m)",
-        "&sigma; high side (m)",
-        "semi-major 1&sigma; (m)",
-        "semi-minor 1&sigma; (m)",
+        "\u{3c3} N (m)",
+        "\u{3c3} E (m)",
+        "\u{3c3} TVD (m)",
+        "\u{3c3} lateral (m)",
+        "\u{3c3} high side (m)",
+        "semi-major 1\u{3c3} (m)",
+        "semi-minor 1\u{3c3} (m)",
         "major axis (deg)",
         "semi-major 95 % (m)",
         "semi-minor 95 % (m)",
@@ -540,15 +660,28 @@ fn ellipses(r: &LogReport) -> String {
         let Some(c) = c else { continue };
         let e = c.ellipse(1.0);
         let m = &c.cov_nev_m2;
+        // The north and east sigmas in the report's north: the covariance turned with it.
         let (sn, se) = if c.is_defined() {
-            (sigma_of_variance(m[(0, 0)]), sigma_of_variance(m[(1, 1)]))
+            let gamma = r.north.reference.offset_rad();
+            let (sg, cg) = gamma.sin_cos();
+            let (nn, ee, ne) = (m[(0, 0)], m[(1, 1)], m[(0, 1)]);
+            (
+                sigma_of_variance(cg * cg * nn + 2.0 * sg * cg * ne + sg * sg * ee),
+                sigma_of_variance(sg * sg * nn - 2.0 * sg * cg * ne + cg * cg * ee),
+            )
         } else {
             (f64::NAN, f64::NAN)
         };
-        let f3 = |x: f64| fixed_or_undefined(x, 3);
+        let f3 = |x: f64| t(fixed_or_undefined(x, 3));
+        let major = if e.azimuth_major_rad.is_finite() {
+            // An axis, not a direction: in [0, 180).
+            fixed(r.azimuth_deg(e.azimuth_major_rad) % 180.0, 1)
+        } else {
+            t("undefined")
+        };
         let cells = vec![
-            s.station.to_string(),
-            format!("{:.2}", c.md_m),
+            t(s.station.to_string()),
+            fixed(c.md_m, 2),
             f3(sn),
             f3(se),
             f3(c.sigma_tvd_m()),
@@ -556,45 +689,60 @@ fn ellipses(r: &LogReport) -> String {
             f3(c.sigma_highside_m()),
             f3(e.semi_major_m),
             f3(e.semi_minor_m),
-            fixed_or_undefined(e.azimuth_major_rad.to_degrees(), 1),
+            major,
             f3(k95 * e.semi_major_m),
             f3(k95 * e.semi_minor_m),
         ];
-        t.row_marked((Some(i) == last).then_some("td"), cells);
+        table.row_marked((Some(i) == last).then_some("td"), cells);
     }
-    if let Some(c) = last.and_then(|i| covs[i].as_ref()) {
-        let e = c.ellipse(1.0);
-        let _ = writeln!(
-            body,
-            "<p><b>At TD</b> (MD {:.2} m): semi-major {} m, semi-minor {} m at 1 sigma ({} m and \
-             {} m at {:.0} %), major axis toward {} deg; sigma TVD {} m.</p>",
-            c.md_m,
-            value("td-semi-major-m", e.semi_major_m, 3),
-            value("td-semi-minor-m", e.semi_minor_m, 3),
-            fixed_or_undefined(k95 * e.semi_major_m, 3),
-            fixed_or_undefined(k95 * e.semi_minor_m, 3),
-            100.0 * ELLIPSE_CONFIDENCE,
-            fixed_or_undefined(e.azimuth_major_rad.to_degrees(), 1),
-            value("td-sigma-tvd-m", c.sigma_tvd_m(), 3)
-        );
-    }
-    let _ = writeln!(body, "<div class=\"scroll\">{}</div>", t.html());
     let mut terms = Table::new(&["term", "value", "units", "propagation"]);
     for term in &model.terms {
         terms.row(vec![
-            format!("<code>{}</code>", esc(&term.name)),
-            format!("{:.6e}", term.value),
-            esc(&term.units),
-            format!("{:?}", term.propagation_mode),
+            html! { code { (term.name) } },
+            t(format!("{:.6e}", term.value)),
+            t(unit_text(&term.units)),
+            t(format!("{:?}", term.propagation_mode)),
         ]);
     }
-    let _ = write!(
-        body,
-        "<details><summary>The model's {} terms</summary>\n{}</details>\n",
-        model.terms.len(),
-        terms.html()
-    );
-    body
+    html! {
+        p {
+            "The position covariance of every station by the ISCWSA method (SPE 67616; the gyro terms of SPE \
+             90408) under " b { (meta("long_name")) } " (" code { (meta("short_name")) } "; " (meta("source"))
+            "), with magnitudes derived from the sensor specification above at an averaging time of "
+            (value("model-tau-s", acq.tau_s, 3)) " s per position (" (tau_what) ") and "
+            (format!("{:.1}", acq.turn_time_s)) " s per frame turn" (run) "; " (model.terms.len())
+            " terms, the SPE 90408 wireline depth terms (DRE, DSR, DSC, DST) included. The covariance starts at \
+             the " (if r.tie_in.is_some() { "tie-in point" } else { "origin (MD 0)" })
+            " with no error. Semi-axes at 1 sigma and at " (format!("{:.0}", 100.0 * ELLIPSE_CONFIDENCE))
+            " % confidence (" (format!("{k95:.4}")) " sigma, 2-D normal); azimuth of the major axis clockwise from "
+            (r.north.describe()) "."
+        }
+        @if let Some((_, c)) = td_ellipse(r) {
+            @let e = c.ellipse(1.0);
+            p {
+                b { "At TD" } " (MD " (format!("{:.2}", c.md_m)) " m): semi-major "
+                (value("td-semi-major-m", e.semi_major_m, 3)) " m, semi-minor "
+                (value("td-semi-minor-m", e.semi_minor_m, 3)) " m at 1 sigma ("
+                (fixed_or_undefined(k95 * e.semi_major_m, 3)) " m and " (fixed_or_undefined(k95 * e.semi_minor_m, 3))
+                " m at " (format!("{:.0}", 100.0 * ELLIPSE_CONFIDENCE)) " %), major axis toward "
+                (if e.azimuth_major_rad.is_finite() { format!("{:.1}", r.azimuth_deg(e.azimuth_major_rad) % 180.0) } else { "undefined".into() })
+                " deg; sigma TVD " (value("td-sigma-tvd-m", c.sigma_tvd_m(), 3)) " m."
+            }
+        }
+        div.scroll { (table) }
+        details { summary { "The model's " (model.terms.len()) " terms" } (terms) }
+    }
+}
+
+/// A model term's unit as the report spells units everywhere (`deg/h`, not the error-model
+/// files' `deg/hr`).
+fn unit_text(unit: &str) -> &str {
+    match unit {
+        "deg/hr" => "deg/h",
+        "deg/rt-hr" | "deg/sqrt(hr)" => "deg/sqrt(h)",
+        "deg/hr/g" => "deg/h/g",
+        other => other,
+    }
 }
 
 /// The smallest and largest of some values (None: no value).
@@ -602,20 +750,20 @@ type Range = Option<(f64, f64)>;
 
 /// Each checked station's earth-rate and gravity test: measured, expected, the tolerance
 /// (k predicted sigmas) and the verdict.
-fn check_table(r: &LogReport) -> (String, Range, Range) {
+fn check_table(r: &LogReport) -> (Markup, Range, Range) {
     let k = r.qc_sigmas;
-    let mut t = Table::listing(&[
+    let mut table = Table::listing(&[
         "stn",
         "MD (m)",
         "earth rate (deg/h)",
         "expected (deg/h)",
         "difference (deg/h)",
-        "tolerance &plusmn; (deg/h)",
+        "tolerance \u{b1} (deg/h)",
         "earth rate",
         "|g| (g)",
         "expected (g)",
         "difference (mg)",
-        "tolerance &plusmn; (mg)",
+        "tolerance \u{b1} (mg)",
         "gravity",
     ]);
     let widen = |r: &mut Range, x: f64| {
@@ -641,40 +789,34 @@ fn check_table(r: &LogReport) -> (String, Range, Range) {
         let er_ok = !s.qc.contains(&Flag::EarthRate);
         let g_ok = !s.qc.contains(&Flag::Gravity);
         let cells = vec![
-            s.station.to_string(),
-            format!("{:.2}", s.md_m),
-            format!("{:.3}", rps_to_dph(er)),
-            format!("{:.3}", rps_to_dph(s.earth_rate_expected_rps)),
-            format!("{:+.3}", rps_to_dph(er - s.earth_rate_expected_rps)),
-            num(er_tol, 3),
+            t(s.station.to_string()),
+            fixed(s.md_m, 2),
+            fixed(rps_to_dph(er), 3),
+            fixed(rps_to_dph(s.earth_rate_expected_rps), 3),
+            t(format!("{:+.3}", rps_to_dph(er - s.earth_rate_expected_rps))),
+            t(num(er_tol, 3)),
             verdict(er_ok),
-            format!("{:.5}", g / STANDARD_GRAVITY_MPS2),
-            format!("{:.5}", s.gravity_expected_mps2 / STANDARD_GRAVITY_MPS2),
-            format!("{:+.3}", 1e3 * (g - s.gravity_expected_mps2) / STANDARD_GRAVITY_MPS2),
-            num(g_tol, 3),
+            fixed(g / STANDARD_GRAVITY_MPS2, 5),
+            fixed(s.gravity_expected_mps2 / STANDARD_GRAVITY_MPS2, 5),
+            t(format!(
+                "{:+.3}",
+                1e3 * (g - s.gravity_expected_mps2) / STANDARD_GRAVITY_MPS2
+            )),
+            t(num(g_tol, 3)),
             verdict(g_ok),
         ];
-        t.row_marked((!(er_ok && g_ok)).then_some("fail"), cells);
+        table.row_marked((!(er_ok && g_ok)).then_some("fail"), cells);
     }
-    (t.html(), er_range, g_range)
+    (table.render(), er_range, g_range)
 }
 
-fn qc(r: &LogReport) -> String {
+fn qc(r: &LogReport) -> Markup {
     let q = &r.qc_summary;
     let k = r.qc_sigmas;
     let (table, er_range, g_range) = check_table(r);
     let range = |x: Range, unit: &str| match x {
         Some((a, b)) => format!("{a:.3} to {b:.3} {unit}"),
-        None => "&ndash;".into(),
-    };
-    let failed = if q.failed.is_empty() {
-        "none".to_string()
-    } else {
-        q.failed
-            .iter()
-            .map(|(k, v)| format!("<code>{}</code>: {v}", esc(k)))
-            .collect::<Vec<_>>()
-            .join(", ")
+        None => DASH.into(),
     };
     let whose = match r.mode {
         Mode::Point => "every station",
@@ -683,105 +825,107 @@ fn qc(r: &LogReport) -> String {
              and has no earth-rate or gravity test of its own; its stations carry the run's flags)"
         }
     };
-    let mut body = format!(
-        "<p>Tested at {whose}, each against <b>{k} sigma of the error model</b> (the sensor specification propagated \
-         through the method, docs/METHOD.md section 6), not a fixed number:</p>\n<ul>\n\
-         <li><b>earth rate</b>: |measured horizontal earth rate &minus; Omega cos(latitude)| &le; {k} &sigma;<sub>ER</sub> \
-         (&sigma;<sub>ER</sub> floored at 1e-3 of Omega cos(latitude)); tolerances used {};</li>\n\
-         <li><b>gravity</b>: | |g| &minus; g<sub>expected</sub> | &le; {k} &sigma;<sub>g</sub> (floored at 1e-6 g); \
-         tolerances used {};</li>\n\
-         <li><b>repeatability</b>: stations within {:.2} m of depth agree within {} combined sigmas (below);</li>\n\
-         <li>the station finder's <code>missing_position</code>, <code>short_position</code>, <code>outliers</code> \
-         (more than 1 % of a position's samples left out of its robust mean); <code>unsolved</code>; \
-         continuous runs' <code>near_vertical</code>, <code>frame_off_apsidal</code>, <code>depth_reversal</code>, \
-         <code>gap</code> (<code>point_station</code> and <code>closure</code> mark rows and are not failures).</li>\n</ul>\n",
-        range(er_range, "deg/h"),
-        range(g_range, "mg"),
-        r.repeat_options.depth_tol_m,
-        r.repeat_options.k_sigma,
-    );
-    body.push_str(&facts(&[
-        (
-            "Result",
-            format!(
-                "{} of {} stations pass every check {}",
-                q.passed,
-                q.stations,
-                verdict(q.passed == q.stations)
+    let failed = if q.failed.is_empty() {
+        t("none")
+    } else {
+        html! {
+            @for (i, (name, count)) in q.failed.iter().enumerate() {
+                @if i > 0 { ", " }
+                code { (name) } ": " (count)
+            }
+        }
+    };
+    html! {
+        p {
+            "Tested at " (whose) ", each against " b { (k) " sigma of the error model" }
+            " (the sensor specification propagated through the method, docs/METHOD.md section 6), not a fixed number:"
+        }
+        ul {
+            li {
+                b { "earth rate" } ": |measured horizontal earth rate \u{2212} Omega cos(latitude)| \u{2264} " (k)
+                " \u{3c3}" sub { "ER" } " (\u{3c3}" sub { "ER" } " floored at 1e-3 of Omega cos(latitude)); \
+                tolerances used " (range(er_range, "deg/h")) ";"
+            }
+            li {
+                b { "gravity" } ": | |g| \u{2212} g" sub { "expected" } " | \u{2264} " (k) " \u{3c3}" sub { "g" }
+                " (floored at 1e-6 g); tolerances used " (range(g_range, "mg")) ";"
+            }
+            li {
+                b { "repeatability" } ": stations within " (format!("{:.2}", r.repeat_options.depth_tol_m))
+                " m of depth agree within " (r.repeat_options.k_sigma) " combined sigmas (below);"
+            }
+            li {
+                "the station finder's " code { "missing_position" } ", " code { "short_position" } ", "
+                code { "outliers" } " (more than 1 % of a position's samples left out of its robust mean); "
+                code { "unsolved" } "; continuous runs' " code { "near_vertical" } ", " code { "frame_off_apsidal" }
+                ", " code { "depth_reversal" } ", " code { "gap" } " (" code { "point_station" } " and "
+                code { "closure" } " mark rows and are not failures)."
+            }
+        }
+        (facts(&[
+            (
+                "Result",
+                html! {
+                    (q.passed) " of " (q.stations) " stations pass every check " (verdict(q.passed == q.stations))
+                },
             ),
-        ),
-        (
-            "Solved",
-            format!("{} ({} vertical: heading only)", q.solved, q.vertical),
-        ),
-        ("Stations failing each check", failed),
-        (
-            "Largest predicted azimuth sigma",
-            format!("{} deg (1 sigma)", num(q.max_sigma_azimuth_deg, 3)),
-        ),
-    ]));
-    let _ = writeln!(body, "<div class=\"scroll\">{table}</div>");
-    for s in r.solutions.iter().filter(|s| s.note.is_some()) {
-        let _ = writeln!(
-            body,
-            "<p class=\"note\">station {}: {}</p>",
-            s.station,
-            esc(s.note.as_deref().unwrap_or(""))
-        );
+            ("Solved", t(format!("{} ({} vertical: heading only)", q.solved, q.vertical))),
+            ("Stations failing each check", failed),
+            (
+                "Largest predicted azimuth sigma",
+                t(format!("{} deg (1 sigma)", num(q.max_sigma_azimuth_deg, 3))),
+            ),
+        ]))
+        div.scroll { (table) }
+        @for s in r.solutions.iter().filter(|s| s.note.is_some()) {
+            p.note { "station " (s.station) ": " (s.note.as_deref().unwrap_or("")) }
+        }
     }
-    body
 }
 
-fn repeatability(r: &LogReport) -> String {
+fn repeatability(r: &LogReport) -> Markup {
     let o = &r.repeat_options;
-    let mut body = format!(
-        "<p>Every two solved stations within {:.2} m of measured depth are repeats of one station and must agree \
-         within {} times their combined predicted sigma, sqrt(&sigma;<sub>1</sub><sup>2</sup> + \
-         &sigma;<sub>2</sub><sup>2</sup>), in inclination and (where both have one) in azimuth; differences are \
-         second minus first. A failed pair marks both stations <code>repeatability</code>.</p>\n",
-        o.depth_tol_m, o.k_sigma
-    );
+    let intro = html! {
+        p {
+            "Every two solved stations within " (format!("{:.2}", o.depth_tol_m)) " m of measured depth are repeats \
+             of one station and must agree within " (o.k_sigma) " times their combined predicted sigma, sqrt(\u{3c3}"
+            sub { "1" } sup { "2" } " + \u{3c3}" sub { "2" } sup { "2" } "), in inclination and (where both have \
+             one) in azimuth; differences are second minus first. A failed pair marks both stations "
+            code { "repeatability" } "."
+        }
+    };
     if r.repeats.is_empty() {
-        body.push_str("<p>No repeated stations: no two solved stations are that close in depth.</p>\n");
-        return body;
+        return html! { (intro) p { "No repeated stations: no two solved stations are that close in depth." } };
     }
-    let mut t = Table::listing(&[
+    let mut table = Table::listing(&[
         "stations",
         "MD (m)",
-        "&Delta; inclination (deg)",
+        "\u{394} inclination (deg)",
         "tolerance (deg)",
-        "&Delta; azimuth (deg)",
+        "\u{394} azimuth (deg)",
         "tolerance (deg)",
         "verdict",
     ]);
     for p in &r.repeats {
         let pass = p.verdict.passed();
         let cells = vec![
-            format!("{} / {}", p.station_1, p.station_2),
-            format!("{:.2} / {:.2}", p.md_1_m, p.md_2_m),
-            format!("{:+.4}", p.d_inclination_deg),
-            num(p.inclination_tol_deg, 4),
-            num(p.d_azimuth_deg, 3),
-            num(p.azimuth_tol_deg, 3),
+            t(format!("{} / {}", p.station_1, p.station_2)),
+            t(format!("{:.2} / {:.2}", p.md_1_m, p.md_2_m)),
+            t(format!("{:+.4}", p.d_inclination_deg)),
+            t(num(p.inclination_tol_deg, 4)),
+            t(num(p.d_azimuth_deg, 3)),
+            t(num(p.azimuth_tol_deg, 3)),
             verdict(pass),
         ];
-        t.row_marked((!pass).then_some("fail"), cells);
+        table.row_marked((!pass).then_some("fail"), cells);
     }
     let failed = r.repeats.iter().filter(|p| !p.verdict.passed()).count();
-    let _ = write!(body, "<p>{} pairs, {failed} failed.</p>\n{}", r.repeats.len(), t.html());
-    body
+    html! { (intro) p { (r.repeats.len()) " pairs, " (failed) " failed." } (table) }
 }
 
 /// One log's part: every item of [`ITEMS`], in order.
-fn log_part(n: usize, r: &LogReport, report: &Report) -> Result<String> {
-    let mut out = format!(
-        "<h2 id=\"log{n}\">Log {n}: {}{}</h2>\n",
-        esc(&r.log.path),
-        r.metadata
-            .get("well")
-            .map(|w| format!(" &mdash; well {}", esc(w)))
-            .unwrap_or_default()
-    );
+fn log_part(n: usize, r: &LogReport, report: &Report) -> Result<Markup> {
+    let mut items = Vec::new();
     for (item, heading) in ITEMS {
         let id = item_id(n, item);
         let body = match item {
@@ -789,6 +933,7 @@ fn log_part(n: usize, r: &LogReport, report: &Report) -> Result<String> {
             "probe" => probe(r),
             "mode" => mode(r),
             "latitude" => latitude(r),
+            "north-reference" => north_reference(r),
             "depth-reference" => depth_reference(r),
             "running-speed" => running_speed(r),
             "averaging-time" => averaging_time(r),
@@ -804,18 +949,24 @@ fn log_part(n: usize, r: &LogReport, report: &Report) -> Result<String> {
                     "plot-inclination-azimuth" => plots::inclination_azimuth(r)?,
                     _ => plots::earth_rate(r)?,
                 };
-                out.push_str(&figure(&id, heading, &p.svg, &p.caption));
+                items.push(figure(&id, heading, &p.svg, &p.caption));
                 continue;
             }
         };
-        out.push_str(&section(&id, heading, &body));
+        items.push(section(&id, heading, body));
     }
-    Ok(out)
+    Ok(html! {
+        h2 id={ "log" (n) } {
+            "Log " (n) ": " (r.log.path)
+            @if let Some(w) = r.metadata.get("well") { " \u{2014} well " (w) }
+        }
+        @for i in &items { (i) }
+    })
 }
 
-/// The summary of every log: one row each.
-fn summary(report: &Report) -> String {
-    let mut t = Table::listing(&[
+/// The summary of every log: one row each, the TD position and its ellipse, the verdict.
+fn summary_table(report: &Report) -> Markup {
+    let mut table = Table::listing(&[
         "log",
         "well",
         "run",
@@ -823,73 +974,186 @@ fn summary(report: &Report) -> String {
         "stations",
         "MD at TD (m)",
         "TVD at TD (m)",
+        "N at TD (m)",
+        "E at TD (m)",
         "closure (m)",
         "toward (deg)",
+        "TD ellipse 95 % (m)",
         "QC",
     ]);
+    let k95 = confidence_scale_2d(ELLIPSE_CONFIDENCE).unwrap_or(1.0);
     for (i, r) in report.logs.iter().enumerate() {
-        let td = r.points.iter().rev().flatten().next();
-        let closure = td.map(trajectory::closure);
+        let td = td_point(r);
+        let ne = td.map(|p| r.north_east(p.north_m, p.east_m));
+        let cl = td.map(|p| closure(r, p));
         let q = &r.qc_summary;
-        t.row(vec![
-            format!("<a href=\"#log{}\">{}</a>", i + 1, esc(&r.log.path)),
-            r.metadata.get("well").map(esc).unwrap_or_else(|| num(None, 0)),
-            r.metadata.get("run").map(esc).unwrap_or_else(|| num(None, 0)),
-            r.mode.name().into(),
-            r.solutions.len().to_string(),
-            num(td.map(|p| p.md_m), 2),
-            num(td.map(|p| p.tvd_m), 2),
-            num(closure.map(|c| c.0), 2),
-            num(closure.map(|c| c.1.to_degrees()), 2),
-            format!(
-                "{} of {} pass {}",
-                q.passed,
-                q.stations,
-                verdict(q.passed == q.stations)
-            ),
+        let ellipse = match td_ellipse(r) {
+            Some((_, c)) => {
+                let e = c.ellipse(k95);
+                t(format!(
+                    "{} \u{d7} {}",
+                    fixed_or_undefined(e.semi_major_m, 2),
+                    fixed_or_undefined(e.semi_minor_m, 2)
+                ))
+            }
+            None => t(DASH),
+        };
+        table.row(vec![
+            html! { a href={ "#log" (i + 1) } { (r.log.path) } },
+            t(r.metadata.get("well").unwrap_or(DASH)),
+            t(r.metadata.get("run").unwrap_or(DASH)),
+            t(r.mode.name()),
+            t(r.solutions.len().to_string()),
+            t(num(td.map(|p| p.md_m), 2)),
+            t(num(td.map(|p| p.tvd_m), 2)),
+            t(num(ne.map(|x| x.0), 2)),
+            t(num(ne.map(|x| x.1), 2)),
+            t(num(cl.map(|c| c.0), 2)),
+            t(num(cl.map(|c| c.1), 2)),
+            ellipse,
+            html! { (q.passed) " of " (q.stations) " pass " (verdict(q.passed == q.stations)) },
         ]);
     }
-    t.html()
+    table.render()
 }
 
-fn contents(report: &Report) -> String {
-    let mut s = String::from("<nav id=\"contents\">\n");
+/// Each log's references on the summary page: north, depth reference and datum, tie-on.
+fn references_table(report: &Report) -> Markup {
+    let mut table = Table::new(&[
+        "log",
+        "north reference",
+        "depth reference",
+        "datum elevation (m)",
+        "tie-on",
+    ]);
     for (i, r) in report.logs.iter().enumerate() {
-        let n = i + 1;
-        let _ = write!(
-            s,
-            "<h4><a href=\"#log{n}\">Log {n}: {}</a></h4>\n<ul>\n",
-            esc(&r.log.path)
-        );
-        for (item, heading) in ITEMS {
-            let _ = writeln!(s, "<li><a href=\"#{}\">{}</a></li>", item_id(n, item), esc(heading));
-        }
-        s.push_str("</ul>\n");
+        let ti = tie_on(r);
+        table.row(vec![
+            t(format!("{}", i + 1)),
+            t(r.north.describe()),
+            t(r.depth_reference.as_deref().unwrap_or("not stated")),
+            t(r.datum
+                .as_ref()
+                .map_or_else(|| "not known".into(), |d| format!("{:.2}", d.elevation_m))),
+            t(format!(
+                "MD {:.2} m, inc {} deg, azi {} deg, TVD {:.2} m, N {:.2} m, E {:.2} m{}",
+                ti.md_m,
+                num(ti.inclination_deg, 2),
+                num(ti.azimuth_deg, 2),
+                ti.tvd_m,
+                ti.north_m,
+                ti.east_m,
+                if r.tie_in.is_none() { " (none given)" } else { "" }
+            )),
+        ]);
     }
-    s.push_str("</nav>\n");
-    s
+    table.render()
 }
 
-/// The page: title, summary, contents, every log's part.
+/// The approval block: a row per role, the name and date where given, lines to sign on.
+fn sign_off(report: &Report) -> Markup {
+    let s = &report.sign_off;
+    let row = |role: &str, who: &Signature| {
+        html! {
+            tr {
+                th { (role) }
+                td.name { @if let Some(n) = &who.name { (n) } }
+                td.signature {}
+                td.date { @if let Some(d) = &who.date { (d) } }
+            }
+        }
+    };
+    html! {
+        section.signoff id="sign-off" {
+            h3 { "Approval" }
+            table.signoff {
+                thead { tr { th { "role" } th { "name" } th { "signature" } th { "date" } } }
+                tbody {
+                    (row("Prepared by", &s.prepared))
+                    (row("Checked by", &s.checked))
+                    (row("Approved by", &s.approved))
+                }
+            }
+            p.note {
+                "Names and dates from " code { "--prepared-by" } ", " code { "--checked-by" } ", "
+                code { "--approved-by" } " and their " code { "--*-date" } " options, or the log's "
+                code { "prepared_by" } ", " code { "checked_by" } ", " code { "approved_by" } " metadata; \
+                blank where not given, to be filled in by hand."
+            }
+        }
+    }
+}
+
+/// The first page: what the survey found and who signs it.
+fn summary_page(report: &Report, title: &str) -> Markup {
+    let first = report.logs.first();
+    let ids: Vec<(&str, String)> = first
+        .map(|r| {
+            IDENTITY_KEYS
+                .iter()
+                .filter(|(k, _)| ["well", "field", "company", "client", "rig", "job", "date"].contains(k))
+                .filter_map(|&(k, label)| Some((label, r.metadata.get(k)?.to_string())))
+                .collect()
+        })
+        .unwrap_or_default();
+    let all_pass = report.logs.iter().all(|r| r.qc_summary.passed == r.qc_summary.stations);
+    html! {
+        section.summary-page id="summary" {
+            header {
+                h1 { (title) }
+                p.sub {
+                    (report.logs.len()) " log" (if report.logs.len() == 1 { "" } else { "s" }) "; made "
+                    (report.generated_utc) " by gyrosurvey " (env!("CARGO_PKG_VERSION"))
+                    ". Units: metres, degrees, deg/h; sigmas 1 sigma unless stated; azimuths in each log's north \
+                     reference (below)."
+                }
+            }
+            @if !ids.is_empty() {
+                (facts(&ids.iter().map(|(k, v)| (*k, t(v))).collect::<Vec<_>>()))
+            }
+            h3 { "Summary" }
+            (summary_table(report))
+            p {
+                "QC verdict: " (verdict(all_pass))
+                @if all_pass { " (every station of every log passes every check)" }
+                @else { " (see each log's QC summary)" }
+                ". TD ellipse: the horizontal semi-axes at " (format!("{:.0}", 100.0 * ELLIPSE_CONFIDENCE))
+                " % confidence under each log's error model."
+            }
+            h3 { "References" }
+            (references_table(report))
+            (sign_off(report))
+        }
+    }
+}
+
+fn contents(report: &Report) -> Markup {
+    html! {
+        nav id="contents" {
+            @for (i, r) in report.logs.iter().enumerate() {
+                @let n = i + 1;
+                h4 { a href={ "#log" (n) } { "Log " (n) ": " (r.log.path) } }
+                ul { @for (item, heading) in ITEMS { li { a href={ "#" (item_id(n, item)) } { (heading) } } } }
+            }
+        }
+    }
+}
+
+/// The page: the summary page, contents, every log's part.
 pub fn page(report: &Report) -> Result<String> {
     let wells: Vec<&str> = report.logs.iter().filter_map(|r| r.metadata.get("well")).collect();
     let title = match wells.first() {
         Some(w) => format!("Gyro survey report: {w}"),
         None => "Gyro survey report".to_string(),
     };
-    let mut body = format!(
-        "<header>\n<h1>{}</h1>\n<p class=\"sub\">{} log{}; made {} by gyrosurvey {}. Units: metres, degrees, \
-         deg/h; sigmas 1 sigma unless stated.</p>\n</header>\n",
-        esc(&title),
-        report.logs.len(),
-        if report.logs.len() == 1 { "" } else { "s" },
-        esc(&report.generated_utc),
-        env!("CARGO_PKG_VERSION")
-    );
-    body.push_str(&section("summary", "Summary", &summary(report)));
-    body.push_str(&contents(report));
+    let mut parts = Vec::new();
     for (i, r) in report.logs.iter().enumerate() {
-        body.push_str(&log_part(i + 1, r, report)?);
+        parts.push(log_part(i + 1, r, report)?);
     }
-    Ok(super::html::page(&title, &body))
+    let body = html! {
+        (summary_page(report, &title))
+        (contents(report))
+        @for p in &parts { (p) }
+    };
+    Ok(super::html::page(&title, body))
 }
