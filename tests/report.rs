@@ -157,6 +157,17 @@ fn check_page(html: &str, logs: usize) {
         let svg = &svg[..svg.find("</svg>").expect("an unclosed svg")];
         check_balanced(&format!("<svg{svg}</svg>"));
         assert!(svg.contains("viewBox="), "an SVG without a viewBox");
+        // Its text at least 11 px where the page is narrowest: printed 180 mm (680 CSS px)
+        // wide, A4 or Letter less their margins, when the plot is wider than that.
+        let attr = |name: &str| -> f64 {
+            let at = svg.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+            svg[at..at + svg[at..].find('"').unwrap()].parse().unwrap()
+        };
+        let scale = (680.0 / attr("width")).min(1.0);
+        for size in svg.split("font-size=\"").skip(1) {
+            let px: f64 = size[..size.find('"').unwrap()].parse().unwrap();
+            assert!(px * scale >= 11.0, "plot text of {px} px, {:.1} px printed", px * scale);
+        }
         assert!(svg.matches("<polyline").count() + svg.matches("<path").count() + svg.matches("<circle").count() > 3);
     }
 }

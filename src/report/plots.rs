@@ -75,15 +75,16 @@ fn svg(size: (u32, u32), label: &str, draw: impl FnOnce(&Area) -> DrawResult) ->
     Ok(Svg(text.replacen("<svg ", &format!("<svg {attrs} "), 1)))
 }
 
-/// Text sizes, px of the drawing: the plots are drawn about 900 px wide and printed about
-/// 680 px wide (A4 or Letter less their margins), so 15 px comes out at 11 px or more.
-const LABEL_PX: u32 = 15;
-const TITLE_PX: u32 = 16;
+/// Text sizes as plotters takes them: its SVG writes `font-size` = size / 1.24, so 19 gives
+/// 15.3 px of the drawing. The plots are drawn at most 900 px wide and printed 680 px wide
+/// (180 mm: A4 or Letter less their margins), where that text is 11.6 px.
+const LABEL_PX: u32 = 19;
+const TITLE_PX: u32 = 20;
 
 /// The margin around a chart and the room for its axes' labels, px.
 const MARGIN_PX: u32 = 15;
-const X_LABELS_PX: u32 = 50;
-const Y_LABELS_PX: u32 = 80;
+const X_LABELS_PX: u32 = 55;
+const Y_LABELS_PX: u32 = 90;
 
 /// A chart on `area` over `x` and `y`, with the room for the axes' labels.
 fn chart<'a, 'b>(
