@@ -435,7 +435,7 @@ pub fn run(args: Args) -> Result<()> {
         recommendation,
     };
     if let Some(p) = &args.plot {
-        crate::io::plot::plot_allan(p, &analysis_plot(&analysis))?;
+        crate::io::plot::plot_allan(p, &analysis_plot(&analysis, &file, args.confidence))?;
     }
     let gaps = GapsRow {
         gaps: series.gap_count,
@@ -454,32 +454,56 @@ pub fn run(args: Args) -> Result<()> {
     })
 }
 
-/// The plot's content in the column's units.
-fn analysis_plot(a: &Analysis) -> crate::io::plot::AllanPlot {
+/// The plot's content in the column's units: the curve and its confidence intervals, the
+/// fitted noise terms `allan` reports (values as its table gives them), titled with the
+/// quantity and `file` as the user named it.
+fn analysis_plot(a: &Analysis, file: &str, confidence: f64) -> crate::io::plot::AllanPlot {
+    use crate::io::plot::{spelt_unit, NoiseLine};
     let unit = unit_of(&a.column);
-    let fit: Vec<(Term, f64)> = a
-        .noise
-        .fit
-        .iter()
-        .filter_map(|r| r.value.map(|v| (r.term, v)))
-        .collect();
+    let noise_lines = if matches!(a.kind, Kind::Adev | Kind::Oadev | Kind::Totdev) {
+        a.noise
+            .fit
+            .iter()
+            .filter_map(|r| {
+                let value = r.value?;
+                let (u, k) = term_unit(r.term, unit);
+                Some(NoiseLine {
+                    term: r.term,
+                    value,
+                    reported: value * k,
+                    unit: spelt_unit(&u),
+                    resolved: r.resolved,
+                })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let quantity = match a.kind {
+        Kind::Adev => "Allan deviation",
+        Kind::Oadev => "overlapping Allan deviation",
+        Kind::Mdev => "modified Allan deviation",
+        Kind::Hdev => "Hadamard deviation",
+        Kind::Ohdev => "overlapping Hadamard deviation",
+        Kind::Tdev => "time deviation",
+        Kind::Totdev => "total deviation",
+    };
+    let spelt = spelt_unit(unit);
+    let y_unit = match (a.kind, unit.is_empty()) {
+        (Kind::Tdev, true) => "s".to_string(),
+        (Kind::Tdev, false) => format!("({spelt}) s"),
+        (_, _) => spelt,
+    };
     crate::io::plot::AllanPlot {
-        title: format!("{} of {}", a.kind.name().to_uppercase(), a.column),
-        y_label: format!(
-            "{} ({})",
-            a.kind.name(),
-            if a.kind == Kind::Tdev {
-                format!("{unit} s")
-            } else {
-                unit.to_string()
-            }
-        ),
-        points: a.points.iter().map(|p| (p.tau_s, p.dev, p.ci)).collect(),
-        noise_lines: if matches!(a.kind, Kind::Adev | Kind::Oadev | Kind::Totdev) {
-            fit
+        title: format!("{} ({}) of {}: {file}", quantity, a.kind.name(), a.column),
+        y_label: if y_unit.is_empty() {
+            quantity.to_string()
         } else {
-            Vec::new()
+            format!("{quantity} ({y_unit})")
         },
+        points: a.points.iter().map(|p| (p.tau_s, p.dev, p.ci)).collect(),
+        confidence,
+        noise_lines,
     }
 }
 

@@ -419,7 +419,10 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     if let Some(path) = &args.plot {
-        crate::io::plot::plot_trajectory(path, &trajectory_plot(&report, &name))?;
+        let well = WellInfo::from_metadata(report.metadata)
+            .overridden_by(args.well.info())
+            .well;
+        crate::io::plot::plot_trajectory(path, &trajectory_plot(&report, &name, well))?;
     }
     if let Some(why) = undefined {
         // A requested output that cannot be computed: exit 1, whatever `-q` says.
@@ -453,19 +456,30 @@ fn export_stations(r: &Report) -> Vec<ExportStation> {
         .collect()
 }
 
-/// What `--plot` draws of the report: the path in plan and section, the ellipses of `--budget`.
-fn trajectory_plot(r: &Report, name: &str) -> crate::io::plot::TrajectoryPlot {
+/// What `--plot` draws of the report: the path in plan and section, the ellipses of
+/// `--budget`; titled with the `well`'s name (`--well`, else the stations file's `# well =`),
+/// else with the file `name` as the user gave it.
+fn trajectory_plot(r: &Report, name: &str, well: Option<String>) -> crate::io::plot::TrajectoryPlot {
     use crate::io::plot::{PlotEllipse, PlotStation, TrajectoryPlot};
     let k = 1.0 / r.unit.metres();
+    let north = r.north.reference.name();
+    let subtitle = match &well {
+        Some(_) => format!("{name}, {}; north and east to {north} north", method_name(r.method)),
+        None => format!("{}; north and east to {north} north", method_name(r.method)),
+    };
     TrajectoryPlot {
-        title: format!("{name}: {}", method_name(r.method)),
+        title: well.unwrap_or_else(|| name.to_string()),
+        subtitle,
         unit: r.unit.suffix().to_string(),
+        north: north.to_string(),
         vs_azimuth_deg: azimuth_deg(r.vs_azimuth_rad, Some(ANGLE_DECIMALS)),
+        tie_in: r.tie_in_rows == 1,
         stations: r
             .points
             .iter()
             .enumerate()
             .map(|(i, p)| PlotStation {
+                md: p.md_m * k,
                 north: p.north_m * k,
                 east: p.east_m * k,
                 tvd: p.tvd_m * k,

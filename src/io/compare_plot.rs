@@ -4,10 +4,9 @@
 //! [`crate::io::plot`], written by [`crate::io::plot::write_plot`].
 
 use crate::core::qc::{Comparison, StationDiff};
-use crate::io::plot::{area_error, write_plot, Error, Figure, FAMILY};
+use crate::io::plot::{area_error, font, linear_legend, linear_mesh, write_plot, Chart2d, Error, Figure, TITLE_PX};
 
 type Result<T, E = Error> = std::result::Result<T, E>;
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -56,27 +55,15 @@ fn chart<'a, DB: DrawingBackend>(
         .x_label_area_size(40)
         .y_label_area_size(70)
         .build_cartesian_2d(depth, -top..top)?;
-    chart
-        .configure_mesh()
-        .x_desc("measured depth (m)")
-        .y_desc(label)
-        .label_style((FAMILY, 13))
-        .axis_desc_style((FAMILY, 15))
-        .draw()?;
+    linear_mesh(&mut chart, "measured depth (m)", label, false)?;
     Ok(chart)
 }
 
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type Chart<'a, DB> = Chart2d<'a, DB>;
 
 /// The legend of a panel's labelled series, top left.
 fn legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FAMILY, 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
+    linear_legend(chart, SeriesLabelPosition::UpperLeft)
 }
 
 /// One panel's difference of a station (deg), its tolerance (None: no band there) and
@@ -88,7 +75,7 @@ where
     DB::ErrorType: 'static,
 {
     let err = area_error::<DB::ErrorType>;
-    let root = root.titled(title, (FAMILY, 20)).map_err(err)?;
+    let root = root.titled(title, font(TITLE_PX)).map_err(err)?;
     let panels = root.split_evenly((3, 1));
     let first = c.stations.first().map_or(0.0, |s| s.md_m);
     let last = c.stations.last().map_or(1.0, |s| s.md_m);

@@ -114,7 +114,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let mut answer = None;
             run_form(&args, &mut guard, Some(&mut answer))?;
             let doc = answer.ok_or_else(|| anyhow::anyhow!("--plot: this form keeps no answer to draw"))?;
-            plot::draw(&doc, &path)
+            plot::draw(&args, &doc, &path)
         }
         None => run_form(&args, &mut guard, None),
     }

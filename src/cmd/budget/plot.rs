@@ -12,7 +12,7 @@
 
 use super::Args;
 use crate::io::plot::{check_extension, plot_against_depth, DepthPlot};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use serde_json::Value;
 use std::path::Path;
 
@@ -35,9 +35,31 @@ pub fn check(args: &Args, plot: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Draws the form's JSON answer `doc` to `plot`.
-pub fn draw(doc: &Value, plot: &Path) -> Result<()> {
-    Ok(plot_against_depth(plot, &depth_plot(doc)?)?)
+/// Draws the form's JSON answer `doc` to `plot`, naming the well and the latitude.
+pub fn draw(args: &Args, doc: &Value, plot: &Path) -> Result<()> {
+    let mut p = depth_plot(doc)?;
+    p.subtitle = Some(subtitle(args, doc)?);
+    Ok(plot_against_depth(plot, &p)?)
+}
+
+/// The line under the title: the well (the input's `# well =`, else the input as the user
+/// named it) and the latitude the budget used (none stated when the answer has none).
+fn subtitle(args: &Args, doc: &Value) -> Result<String> {
+    let input = args.stations.as_ref().or(args.log.as_ref());
+    let mut parts = Vec::new();
+    if let Some(path) = input {
+        let file = path.display().to_string();
+        let reader = crate::io::text::open(path).with_context(|| format!("cannot open {file}"))?;
+        let (meta, _) = crate::io::meta::read_metadata(&mut std::io::BufReader::new(reader), &file)?;
+        match crate::io::export::WellInfo::from_metadata(&meta).well {
+            Some(well) => parts.push(format!("well {well} ({file})")),
+            None => parts.push(file),
+        }
+    }
+    if let Some(lat) = doc["latitude_deg"].as_f64() {
+        parts.push(format!("latitude {} deg", crate::io::number::plain(lat)));
+    }
+    Ok(parts.join(", "))
 }
 
 /// The series of a budget's JSON answer: the covariance form's when it has ellipse keys,
@@ -69,6 +91,7 @@ fn depth_plot(doc: &Value) -> Result<DepthPlot> {
         let model = doc["model"].as_str().unwrap_or("?");
         Ok(DepthPlot {
             title: format!("position uncertainty, model {model}"),
+            subtitle: None,
             depth_label,
             y_label: format!("uncertainty ({unit})"),
             series: vec![
@@ -95,6 +118,7 @@ fn depth_plot(doc: &Value) -> Result<DepthPlot> {
         }
         Ok(DepthPlot {
             title: format!("{file}: station sigmas (1 sigma), method {method}"),
+            subtitle: None,
             depth_label,
             y_label: "sigma (deg)".to_string(),
             series: v,
