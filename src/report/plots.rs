@@ -13,7 +13,7 @@ use super::{Error, Result};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
-use crate::io::plot::{register, FAMILY};
+use crate::io::plot::{register, Ticks, FAMILY, TICKS};
 use crate::units::rps_to_dph;
 use maud::{html, Markup, Render};
 use plotters::coord::types::RangedCoordf64;
@@ -101,12 +101,27 @@ fn chart<'a, 'b>(
 
 /// A chart's mesh with axis titles.
 fn mesh(chart: &mut Chart, x: &str, y: &str) -> DrawResult {
+    depth_mesh(chart, x, y, false)
+}
+
+/// The same; `flip_y`: the chart's y is a depth drawn negated (-TVD), labelled as the
+/// depth. Tick labels by the plots' one rule ([`Ticks`]: `300`, not `300.0`; never `-0`).
+fn depth_mesh(chart: &mut Chart, x: &str, y: &str, flip_y: bool) -> DrawResult {
+    let xt = Ticks::linear(&chart.x_range());
+    let yt = Ticks::linear(&chart.y_range());
+    let sign = if flip_y { -1.0 } else { 1.0 };
+    let x_label = move |v: &f64| xt.label(*v);
+    let y_label = move |v: &f64| yt.label(sign * *v);
     chart
         .configure_mesh()
+        .x_labels(TICKS)
+        .y_labels(TICKS)
         .x_desc(x)
         .y_desc(y)
         .label_style((FAMILY, LABEL_PX))
         .axis_desc_style((FAMILY, TITLE_PX))
+        .x_label_formatter(&x_label)
+        .y_label_formatter(&y_label)
         .draw()
 }
 
@@ -364,14 +379,7 @@ pub fn section(r: &LogReport) -> Result<Plot> {
     let svg = svg(size, label, |root| {
         let mut chart = chart(root, xr, yr)?;
         // TVD grows downwards: the axis holds -TVD and its labels show TVD.
-        chart
-            .configure_mesh()
-            .x_desc("vertical section (m)")
-            .y_desc("TVD (m)")
-            .y_label_formatter(&|v| format!("{:.0}", 0.0 - v))
-            .label_style((FAMILY, LABEL_PX))
-            .axis_desc_style((FAMILY, TITLE_PX))
-            .draw()?;
+        depth_mesh(&mut chart, "vertical section (m)", "TVD (m)", true)?;
         chart.draw_series(LineSeries::new(
             std::iter::once((vs0, -tvd0)).chain(pts.iter().copied()),
             PATH.stroke_width(2),
