@@ -610,6 +610,17 @@ pub fn linear_mesh<DB: DrawingBackend>(
     y: &str,
     flip_y: bool,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    linear_mesh_sized(chart, (x, y), flip_y, (SMALL_PX, AXIS_PX))
+}
+
+/// [`linear_mesh`] with its tick labels and axis descriptions at `(tick_px, axis_px)` SVG
+/// pixels (the survey report draws larger text, for print).
+pub fn linear_mesh_sized<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    (x, y): (&str, &str),
+    flip_y: bool,
+    (tick_px, axis_px): (f64, f64),
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let xt = Ticks::linear(&chart.x_range());
     let yt = Ticks::linear(&chart.y_range());
     let sign = if flip_y { -1.0 } else { 1.0 };
@@ -621,8 +632,8 @@ pub fn linear_mesh<DB: DrawingBackend>(
         .y_labels(TICKS)
         .x_desc(x)
         .y_desc(y)
-        .label_style(font(SMALL_PX))
-        .axis_desc_style(font(AXIS_PX))
+        .label_style(font(tick_px))
+        .axis_desc_style(font(axis_px))
         .x_label_formatter(&x_label)
         .y_label_formatter(&y_label)
         .draw()

@@ -13,7 +13,7 @@ use super::{Error, Result};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
-use crate::io::plot::{register, Ticks, FAMILY, TICKS};
+use crate::io::plot::{linear_mesh_sized, register, FAMILY};
 use crate::units::rps_to_dph;
 use maud::{html, Markup, Render};
 use plotters::coord::types::RangedCoordf64;
@@ -80,6 +80,9 @@ fn svg(size: (u32, u32), label: &str, draw: impl FnOnce(&Area) -> DrawResult) ->
 /// (180 mm: A4 or Letter less their margins), where that text is 11.6 px.
 const LABEL_PX: u32 = 19;
 const TITLE_PX: u32 = 20;
+/// The same sizes as SVG pixels, as [`crate::io::plot::font`] takes them.
+const TEXT_PX: f64 = LABEL_PX as f64 / 1.24;
+const AXIS_TEXT_PX: f64 = TITLE_PX as f64 / 1.24;
 
 /// The margin around a chart and the room for its axes' labels, px.
 const MARGIN_PX: u32 = 15;
@@ -105,24 +108,10 @@ fn mesh(chart: &mut Chart, x: &str, y: &str) -> DrawResult {
 }
 
 /// The same; `flip_y`: the chart's y is a depth drawn negated (-TVD), labelled as the
-/// depth. Tick labels by the plots' one rule ([`Ticks`]: `300`, not `300.0`; never `-0`).
+/// depth. Tick labels by the plots' one rule ([`crate::io::plot::Ticks`]: `300`, not
+/// `300.0`; never `-0`), text at the report's sizes.
 fn depth_mesh(chart: &mut Chart, x: &str, y: &str, flip_y: bool) -> DrawResult {
-    let xt = Ticks::linear(&chart.x_range());
-    let yt = Ticks::linear(&chart.y_range());
-    let sign = if flip_y { -1.0 } else { 1.0 };
-    let x_label = move |v: &f64| xt.label(*v);
-    let y_label = move |v: &f64| yt.label(sign * *v);
-    chart
-        .configure_mesh()
-        .x_labels(TICKS)
-        .y_labels(TICKS)
-        .x_desc(x)
-        .y_desc(y)
-        .label_style((FAMILY, LABEL_PX))
-        .axis_desc_style((FAMILY, TITLE_PX))
-        .x_label_formatter(&x_label)
-        .y_label_formatter(&y_label)
-        .draw()
+    linear_mesh_sized(chart, (x, y), flip_y, (TEXT_PX, AXIS_TEXT_PX))
 }
 
 fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> DrawResult {
