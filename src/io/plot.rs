@@ -750,12 +750,17 @@ fn equal_scale(
 /// The round factor (1, 2, 5, 10, 20, ...) that draws an error of `largest` at about 4 % of
 /// a plot `side` long; 1 where it is that large already.
 fn magnification(largest: f64, side: f64) -> f64 {
-    let raw = 0.04 * side / largest;
-    if !raw.is_finite() || raw <= 1.0 {
+    round_factor(0.04 * side / largest)
+}
+
+/// The largest of 1, 2, 5 x 10^n not above `x` (1 for `x <= 1` or not finite): the round
+/// exaggeration every plot states ("drawn x5").
+pub fn round_factor(x: f64) -> f64 {
+    if !x.is_finite() || x <= 1.0 {
         return 1.0;
     }
-    let decade = 10f64.powf(raw.log10().floor());
-    let step = [5.0, 2.0, 1.0].into_iter().find(|m| m * decade <= raw).unwrap_or(1.0);
+    let decade = 10f64.powf(x.log10().floor());
+    let step = [5.0, 2.0, 1.0].into_iter().find(|m| m * decade <= x).unwrap_or(1.0);
     step * decade
 }
 
@@ -1164,5 +1169,20 @@ impl Figure for DepthPlot {
             }
         }
         linear_legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(area_error)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_factors() {
+        assert_eq!(round_factor(0.3), 1.0);
+        assert_eq!(round_factor(1.7), 1.0);
+        assert_eq!(round_factor(3.9), 2.0);
+        assert_eq!(round_factor(7.0), 5.0);
+        assert_eq!(round_factor(19.0), 10.0);
+        assert_eq!(round_factor(260.0), 200.0);
     }
 }

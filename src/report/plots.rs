@@ -13,7 +13,7 @@ use super::{Error, Result};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
-use crate::io::plot::{linear_mesh_sized, register, FAMILY};
+use crate::io::plot::{linear_mesh_sized, register, round_factor, FAMILY};
 use crate::units::rps_to_dph;
 use maud::{html, Markup, Render};
 use plotters::coord::types::RangedCoordf64;
@@ -158,19 +158,6 @@ fn padded(lo: f64, hi: f64, pad: f64, min_span: f64) -> std::ops::Range<f64> {
 fn min_max(xs: impl Iterator<Item = f64>) -> (f64, f64) {
     xs.filter(|x| x.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
-}
-
-/// The largest of 1, 2, 5 x 10^n not above `x` (1 for `x <= 1`): a round exaggeration.
-fn round_factor(x: f64) -> f64 {
-    if !(x.is_finite() && x > 1.0) {
-        return 1.0;
-    }
-    let p = 10f64.powf(x.log10().floor());
-    [5.0, 2.0, 1.0]
-        .into_iter()
-        .map(|m| m * p)
-        .find(|&f| f <= x)
-        .unwrap_or(p)
 }
 
 /// The outline of `e` around `(east, north)`, axes times `k`, as (east, north) points.
@@ -535,16 +522,6 @@ pub fn earth_rate(r: &LogReport) -> Result<Plot> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn round_factors() {
-        assert_eq!(round_factor(0.3), 1.0);
-        assert_eq!(round_factor(1.7), 1.0);
-        assert_eq!(round_factor(3.9), 2.0);
-        assert_eq!(round_factor(7.0), 5.0);
-        assert_eq!(round_factor(19.0), 10.0);
-        assert_eq!(round_factor(260.0), 200.0);
-    }
 
     #[test]
     fn ellipse_outline_has_its_axes() {
