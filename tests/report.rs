@@ -196,6 +196,22 @@ fn demo_report_has_every_item_and_agrees_with_the_json() {
     let s = &doc["surveys"][0];
     let st = s["stations"].as_array().unwrap();
     let td = st.last().unwrap();
+    // The plan view labels TD and stations along the way by their MD (beyond 500 m, which
+    // no tick of the demo's axes reaches), and has a north arrow.
+    let texts: Vec<String> = section(&html, "log1-plot-plan")
+        .split("<text")
+        .skip(1)
+        .map(|t| {
+            t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()]
+                .trim()
+                .to_string()
+        })
+        .collect();
+    let md_label = |v: &serde_json::Value| format!("{:.0}", v["md_m"].as_f64().unwrap());
+    assert!(texts.contains(&md_label(td)), "no TD label in {texts:?}");
+    let deep = st.iter().filter(|x| x["md_m"].as_f64().unwrap() > 500.0);
+    assert!(deep.filter(|x| texts.contains(&md_label(x))).count() >= 5, "{texts:?}");
+    assert!(texts.iter().any(|t| t == "true north"));
     for (key, json_key) in [
         ("td-md-m", "md_m"),
         ("td-tvd-m", "tvd_m"),

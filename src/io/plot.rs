@@ -781,7 +781,7 @@ fn ellipse_outline(east: f64, north: f64, e: &PlotEllipse, factor: f64) -> Vec<(
 /// The stations to label, from their pixel positions `px`: the first, then each one at
 /// least `spacing` px from the last labelled, and the last (TD) always, the labels too
 /// close before it given up for it (never the first).
-fn labelled(px: &[(i32, i32)], spacing: f64) -> Vec<usize> {
+pub fn labelled(px: &[(i32, i32)], spacing: f64) -> Vec<usize> {
     let far = |a: (i32, i32), b: (i32, i32)| f64::from(a.0 - b.0).hypot(f64::from(a.1 - b.1)) >= spacing;
     let Some(last) = px.len().checked_sub(1) else {
         return Vec::new();

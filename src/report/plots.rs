@@ -13,7 +13,7 @@ use super::{Error, Result};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
-use crate::io::plot::{linear_mesh_sized, register, round_factor, FAMILY};
+use crate::io::plot::{labelled, linear_mesh_sized, register, round_factor, FAMILY};
 use crate::units::rps_to_dph;
 use maud::{html, Markup, Render};
 use plotters::coord::types::RangedCoordf64;
@@ -210,6 +210,10 @@ fn equal_scales(
     )
 }
 
+/// The least distance between two MD labels of the plan view, px (a label is about 40 px
+/// wide at the report's text size).
+const MD_LABEL_SPACING_PX: f64 = 60.0;
+
 /// The room right of a plan view's chart for its north arrow, px.
 const NORTH_ARROW_PX: u32 = 90;
 
@@ -236,7 +240,7 @@ fn north_arrow(root: &Area, size: (u32, u32), north: &str) -> DrawResult {
 /// Plan view: north against east at one scale on both axes, in the report's north, the
 /// stations, and each station's horizontal error ellipse at [`ELLIPSE_CONFIDENCE`],
 /// exaggerated by a round factor (stated) so that the ellipse at TD is visible beside the
-/// well's extent; a north arrow.
+/// well's extent; stations labelled by MD; a north arrow.
 pub fn plan(r: &LogReport) -> Result<Plot> {
     let label = "Plan view: north against east with error ellipses";
     let gamma = r.north.reference.offset_rad();
@@ -249,6 +253,7 @@ pub fn plan(r: &LogReport) -> Result<Plot> {
             (e, n)
         })
         .collect();
+    let mds: Vec<f64> = r.points.iter().flatten().map(|p| p.md_m).collect();
     let (n0, e0, _, _) = start(r);
     let scale = confidence_scale_2d(ELLIPSE_CONFIDENCE).unwrap_or(1.0);
     let ellipses: Vec<(f64, f64, Ellipse)> = r
@@ -309,6 +314,14 @@ pub fn plan(r: &LogReport) -> Result<Plot> {
                     .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], ELLIPSE.mix(0.4).filled()));
             }
             chart.draw_series(std::iter::once(PathElement::new(outline, ELLIPSE.stroke_width(1))))?;
+        }
+        // Stations labelled by MD, at least MD_LABEL_SPACING_PX apart (the first and TD
+        // always), right of and below their dots.
+        let px: Vec<(i32, i32)> = pts.iter().map(|&p| chart.backend_coord(&p)).collect();
+        let style = TextStyle::from((FAMILY, LABEL_PX).into_font()).color(&BLACK);
+        for k in labelled(&px, MD_LABEL_SPACING_PX) {
+            let text = format!("{:.0}", mds[k]);
+            root.draw(&Text::new(text, (px[k].0 + 6, px[k].1 + 4), style.clone()))?;
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         north_arrow(root, size, &north)
