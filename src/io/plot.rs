@@ -734,7 +734,7 @@ fn span(values: impl Iterator<Item = f64>) -> f64 {
 
 /// `x` and `y` widened about their middles so that one unit is as many pixels across as
 /// up on a plotting area of `px` (width, height): an equal-scale chart.
-fn equal_scale(
+pub fn equal_scale(
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     px: (f64, f64),

@@ -13,7 +13,7 @@ use super::{Error, Result};
 use crate::core::budget::ipm::{confidence_scale_2d, Ellipse};
 use crate::core::compass::earth_rate_tolerance_rps;
 use crate::core::qc::Flag;
-use crate::io::plot::{labelled, linear_mesh_sized, register, round_factor, FAMILY};
+use crate::io::plot::{equal_scale, labelled, linear_mesh_sized, register, round_factor, FAMILY};
 use crate::units::rps_to_dph;
 use maud::{html, Markup, Render};
 use plotters::coord::types::RangedCoordf64;
@@ -202,12 +202,17 @@ fn equal_scales(
     let height_px = (width_px * y_span / x_span.max(1e-9))
         .clamp(PLAN_MIN_PX, PLAN_MAX_PX)
         .round();
-    let m_per_px = (x_span / width_px).max(y_span / height_px).max(1.0 / width_px);
-    (
-        padded(x0, x1, 0.0, m_per_px * width_px),
-        padded(y0, y1, 0.0, m_per_px * height_px),
-        height_px,
-    )
+    // At least 1 m across, so a vertical hole's plan is a point in a square.
+    let about = |lo: f64, hi: f64, span: f64| {
+        let mid = 0.5 * (lo + hi);
+        (mid - 0.5 * span)..(mid + 0.5 * span)
+    };
+    let (xr, yr) = equal_scale(
+        about(x0, x1, x_span.max(1.0)),
+        about(y0, y1, y_span),
+        (width_px, height_px),
+    );
+    (xr, yr, height_px)
 }
 
 /// The least distance between two MD labels of the plan view, px (a label is about 40 px
